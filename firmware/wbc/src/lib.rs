@@ -1,0 +1,3 @@
+//! Model-reference adaptive whole-body controller (MRA-WBC): feedback-linearized QP, CLF, adaptation, dense QP solver.
+#![no_std]
+#![warn(missing_docs)]

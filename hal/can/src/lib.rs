@@ -1,0 +1,2 @@
+//! MIT-mode CAN motor protocol over embedded-can frames, and a SocketCAN backend.
+#![warn(missing_docs)]

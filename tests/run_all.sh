@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# The project's test command: sets up everything it needs on a fresh machine (Python reference
+# environment, MuJoCo library, bare-metal target), then runs every check. Exits non-zero on the
+# first failure; nothing is skipped silently.
+set -euo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+cd "$root"
+
+step() { printf '\n==> %s\n' "$*"; }
+
+step "set-up: Python reference environment (Pinocchio), MuJoCo library, bare-metal target"
+PYTHON=$(bash tools/setup/python_env.sh)
+export PYTHON
+MUJOCO_DYNAMIC_LINK_DIR=$(bash tools/setup/mujoco.sh)
+export MUJOCO_DYNAMIC_LINK_DIR
+export LD_LIBRARY_PATH="$MUJOCO_DYNAMIC_LINK_DIR${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+rustup target add thumbv7em-none-eabihf >/dev/null 2>&1 || rustup target add thumbv7em-none-eabihf
+
+step "format"
+cargo fmt --all --check
+
+step "no_std: firmware core and hal core build for a bare-metal target (no alloc, no std)"
+cargo build --quiet --target thumbv7em-none-eabihf -p quad_model -p mra_wbc -p hal
+
+step "clippy"
+cargo clippy --quiet --workspace --all-targets -- -D warnings
+
+step "reference data still reproduces from Pinocchio"
+bash tools/pinocchio/check_reference.sh
+
+step "tests"
+cargo nextest run --workspace --no-fail-fast
+cargo test --quiet --workspace --doc
