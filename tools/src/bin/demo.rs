@@ -1,0 +1,6 @@
+//! Placeholder until the rbd stage lands: fails loudly so nobody mistakes it for a result.
+
+fn main() {
+    eprintln!("demo: not implemented yet");
+    std::process::exit(1);
+}
