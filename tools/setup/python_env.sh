@@ -12,5 +12,5 @@ if [ ! -x "$venv/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$requireme
   "$venv/bin/python" -m pip install --quiet --disable-pip-version-check $requirements >&2
   echo "$requirements" > "$stamp"
 fi
-"$venv/bin/python" -c 'import pinocchio, example_robot_data' >&2
+"$venv/bin/python" -c 'import pinocchio' >&2
 echo "$venv/bin/python"
