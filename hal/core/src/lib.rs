@@ -1,3 +1,93 @@
-//! Hardware abstraction for a 12-motor quadruped: state/command types, the Hal trait, safety layer, mock.
+//! Hardware abstraction for a 12-motor quadruped: state/command types, the [`Hal`] trait, a
+//! safety layer that wraps any HAL, a scriptable mock, and a conformance suite.
+//!
+//! The firmware loop talks to motors only through [`Hal`], so the same loop drives a Go1 or an
+//! A1 over Unitree's UDP protocol (`hal_unitree`), MIT-mode CAN motors (`hal_can`), the MuJoCo
+//! simulator, or the mock. The crate is `no_std` without `alloc`: every type has a fixed
+//! size so a whole sample or command is a plain `Copy` value on the real-time stack.
+//!
+//! Layout:
+//! - [`types`]: [`RobotState`], [`RobotCommand`] and their parts (Unitree motor order).
+//! - [`error`]: [`ErrorType`], [`Error`], [`ErrorKind`] (embedded-hal style).
+//! - `safety`: the safety layer (`safety::SafetyLayer`), limits, power protection, watchdog, e-stop.
+//! - `mock`: `MockHal`, scripted samples with fault injection, recorded commands.
+//! - `conformance`: checks every implementation must pass, driven through a small harness.
 #![no_std]
 #![warn(missing_docs)]
+
+pub mod error;
+
+pub mod types;
+
+pub use error::{Error, ErrorKind, ErrorType};
+pub use types::{
+    Imu, MotorCommand, MotorMode, MotorState, NUM_LEGS, NUM_MOTORS, RobotCommand, RobotState,
+};
+
+/// Upper bound, for every implementation, on how long one call of [`Hal::read_state`] or
+/// [`Hal::write_command`] may block: 0.5 ms, under half of the 800 Hz WBC period (1.25 ms), so a
+/// loop that reads and writes once per tick keeps its deadline even when both calls hit their
+/// bound.
+pub const MAX_BLOCKING_NS: u64 = 500_000;
+
+/// A robot's motors and sensors, read and commanded once per control tick.
+///
+/// # What implementations MUST guarantee
+///
+/// 1. **Monotonic samples.** Across successful [`read_state`](Hal::read_state) calls,
+///    `RobotState::tick` is strictly increasing and `RobotState::timestamp_ns` is
+///    non-decreasing. A sample whose source tick did not advance is not returned as `Ok`: it is
+///    reported as [`ErrorKind::Stale`] (or [`ErrorKind::Timeout`] if nothing arrived at all).
+/// 2. **Finite samples.** An `Ok` sample has only finite floating-point fields
+///    ([`RobotState::is_finite`]); a sample that decodes to NaN/inf is rejected with
+///    [`ErrorKind::Format`].
+/// 3. **No partial output.** When `read_state` returns `Err`, `out` is left exactly as it was.
+/// 4. **Bounded blocking.** Neither method blocks longer than
+///    [`max_blocking_ns`](Hal::max_blocking_ns), which is at most [`MAX_BLOCKING_NS`].
+///    Network backends are non-blocking (bound ≈ 0): "no packet yet" is an immediate
+///    [`ErrorKind::Timeout`].
+/// 5. **A failed read does not touch the motors.** `read_state` never writes to the motors, and
+///    an `Err` from it does not cancel, queue or alter any command: the motors keep executing the
+///    last command they received (until their own firmware timeout, if any), and the next
+///    [`write_command`](Hal::write_command) sends exactly what it is given. Deciding what to
+///    command after failed reads is the caller's job — the safety layer (`safety::SafetyLayer`) switches to
+///    damping after a configurable number of them.
+/// 6. **No non-finite command reaches a motor.** `write_command` with any NaN/inf field
+///    returns [`ErrorKind::OutOfRange`] and sends nothing. Finite values beyond what the wire
+///    can encode are clamped to the wire's range before packing, never wrapped.
+/// 7. **What `Ok` from `write_command` means.** The whole command was handed to the transport
+///    (a UDP datagram accepted by the kernel, every CAN frame queued, the simulator's actuators
+///    set); it does not mean the motors applied it. On `Err`, some motors may have received it
+///    (e.g. one CAN bus of four failed); the caller should send a fresh command next tick.
+///
+/// The conformance suite (`conformance`) checks 1–3 and 6 for any implementation.
+pub trait Hal: ErrorType {
+    /// Reads the newest state sample into `out`.
+    ///
+    /// Returns `Ok` only with a sample newer than the previously returned one. See the trait
+    /// docs for the invariants.
+    fn read_state(&mut self, out: &mut RobotState) -> Result<(), Self::Error>;
+
+    /// Sends one batched command to all motors. See the trait docs for the invariants.
+    fn write_command(&mut self, command: &RobotCommand) -> Result<(), Self::Error>;
+
+    /// The longest one call of `read_state` or `write_command` of this implementation can
+    /// block, ns (≤ [`MAX_BLOCKING_NS`]). The default claims the trait-wide bound.
+    fn max_blocking_ns(&self) -> u64 {
+        MAX_BLOCKING_NS
+    }
+}
+
+impl<T: Hal + ?Sized> Hal for &mut T {
+    fn read_state(&mut self, out: &mut RobotState) -> Result<(), Self::Error> {
+        T::read_state(self, out)
+    }
+
+    fn write_command(&mut self, command: &RobotCommand) -> Result<(), Self::Error> {
+        T::write_command(self, command)
+    }
+
+    fn max_blocking_ns(&self) -> u64 {
+        T::max_blocking_ns(self)
+    }
+}

@@ -1,0 +1,206 @@
+//! State and command types shared by every backend.
+//!
+//! Values are `f32` because every wire format we talk to (Unitree UDP, MIT-mode CAN) carries
+//! single precision or less; widening to `f64` happens in the model/WBC crates. Arrays are fixed
+//! size so a whole sample or command is `Copy` and lives on the stack of a real-time loop.
+
+/// Number of actuated joints of a quadruped: 4 legs × (hip, thigh, calf).
+pub const NUM_MOTORS: usize = 12;
+
+/// Number of legs (foot-force channels).
+pub const NUM_LEGS: usize = 4;
+
+/// Motor control mode.
+///
+/// The numeric values are Unitree's `mode` byte (legged_sdk `comm.h` comments and the
+/// `unitree_legged_sdk` examples: 0x00 idle/damping, 0x0A servo / FOC closed loop, 0x08 reported
+/// when the driver is overheated). MIT-mode CAN motors have no mode field; their backend maps
+/// [`MotorMode::Damping`] to Kp = 0, τ = 0.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum MotorMode {
+    /// Motor output off except viscous damping (Kd only, zero torque). The safe state.
+    #[default]
+    Damping,
+    /// Hybrid position/velocity/torque control: τ = Kp(q_des − q) + Kd(dq_des − dq) + τ_ff.
+    Servo,
+    /// Reported by the motor driver when it protects itself from overheating (state only).
+    Overheat,
+    /// Any other mode byte a motor reported (state only; never commanded by this crate).
+    Other(u8),
+}
+
+impl MotorMode {
+    /// Unitree wire value of the damping mode.
+    pub const DAMPING_BYTE: u8 = 0x00;
+    /// Unitree wire value of the servo (FOC closed-loop) mode.
+    pub const SERVO_BYTE: u8 = 0x0A;
+    /// Unitree wire value reported by an overheated motor.
+    pub const OVERHEAT_BYTE: u8 = 0x08;
+
+    /// The Unitree mode byte.
+    pub const fn to_byte(self) -> u8 {
+        match self {
+            MotorMode::Damping => Self::DAMPING_BYTE,
+            MotorMode::Servo => Self::SERVO_BYTE,
+            MotorMode::Overheat => Self::OVERHEAT_BYTE,
+            MotorMode::Other(b) => b,
+        }
+    }
+
+    /// Parses a Unitree mode byte (total: unknown bytes become [`MotorMode::Other`]).
+    pub const fn from_byte(b: u8) -> Self {
+        match b {
+            Self::DAMPING_BYTE => MotorMode::Damping,
+            Self::SERVO_BYTE => MotorMode::Servo,
+            Self::OVERHEAT_BYTE => MotorMode::Overheat,
+            other => MotorMode::Other(other),
+        }
+    }
+}
+
+/// Measured state of one motor, at the joint (after any gear ratio and direction mapping).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MotorState {
+    /// Joint angle, rad.
+    pub q: f32,
+    /// Joint velocity, rad/s.
+    pub dq: f32,
+    /// Estimated joint torque (from motor current), N·m.
+    pub tau_est: f32,
+    /// Motor (winding or driver) temperature, °C. 0 when the backend cannot measure it.
+    pub temperature_c: f32,
+    /// Mode the motor reports it is in.
+    pub mode: MotorMode,
+    /// Backend-specific fault code, 0 = none (MIT-mode AK motors: 1 over-temperature,
+    /// 2 over-current, 3 over-voltage, 4 under-voltage, 5 encoder, 6 phase-current unbalance).
+    pub fault: u8,
+}
+
+/// Inertial measurement of the trunk IMU.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Imu {
+    /// Orientation of the IMU (body) frame in the world, unit quaternion (w, x, y, z) — the order
+    /// Unitree sends; note the model crates use (x, y, z, w).
+    pub quaternion_wxyz: [f32; 4],
+    /// Angular velocity in the body frame, rad/s.
+    pub gyroscope: [f32; 3],
+    /// Specific force (proper acceleration) in the body frame, m/s².
+    pub accelerometer: [f32; 3],
+}
+
+impl Default for Imu {
+    /// Identity orientation, at rest, no gravity reading (an IMU-less backend reports this).
+    fn default() -> Self {
+        Imu {
+            quaternion_wxyz: [1.0, 0.0, 0.0, 0.0],
+            gyroscope: [0.0; 3],
+            accelerometer: [0.0; 3],
+        }
+    }
+}
+
+/// One state sample of the whole robot.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RobotState {
+    /// Sample counter of the source (robot MCU tick, simulator step, …), widened to 64 bits.
+    /// Strictly increasing across successful [`crate::Hal::read_state`] calls.
+    pub tick: u64,
+    /// Monotonic time the sample was taken or received, ns, from a clock private to the
+    /// backend (not wall time). Non-decreasing across successful reads.
+    pub timestamp_ns: u64,
+    /// Motors in Unitree order: index = 3·leg + joint, legs FR, FL, RR, RL, joints hip, thigh, calf.
+    pub motors: [MotorState; NUM_MOTORS],
+    /// Trunk IMU.
+    pub imu: Imu,
+    /// Foot contact force sensor readings FR, FL, RR, RL, in the sensor's raw units as reported
+    /// (Unitree's are uncalibrated counts, roughly proportional to N). 0 when absent.
+    pub foot_force: [f32; NUM_LEGS],
+}
+
+impl RobotState {
+    /// True when every floating-point field is finite (no NaN, no ±inf).
+    pub fn is_finite(&self) -> bool {
+        self.motors.iter().all(|m| {
+            m.q.is_finite()
+                && m.dq.is_finite()
+                && m.tau_est.is_finite()
+                && m.temperature_c.is_finite()
+        }) && self.imu.quaternion_wxyz.iter().all(|x| x.is_finite())
+            && self.imu.gyroscope.iter().all(|x| x.is_finite())
+            && self.imu.accelerometer.iter().all(|x| x.is_finite())
+            && self.foot_force.iter().all(|x| x.is_finite())
+    }
+}
+
+/// Command for one motor: the hybrid joint command τ = Kp(q − q_meas) + Kd(dq − dq_meas) + τ.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MotorCommand {
+    /// Requested mode. [`MotorMode::Damping`] ignores `q`, `dq`, `tau` and `kp`.
+    pub mode: MotorMode,
+    /// Desired joint angle, rad.
+    pub q: f32,
+    /// Desired joint velocity, rad/s.
+    pub dq: f32,
+    /// Feed-forward joint torque, N·m.
+    pub tau: f32,
+    /// Position gain, N·m/rad (≥ 0).
+    pub kp: f32,
+    /// Velocity gain, N·m·s/rad (≥ 0).
+    pub kd: f32,
+}
+
+impl MotorCommand {
+    /// Damping: Kd only, zero torque, zero position gain. The safe command.
+    pub const fn damping(kd: f32) -> Self {
+        MotorCommand {
+            mode: MotorMode::Damping,
+            q: 0.0,
+            dq: 0.0,
+            tau: 0.0,
+            kp: 0.0,
+            kd,
+        }
+    }
+
+    /// A servo command with the given set-points and gains.
+    pub const fn servo(q: f32, dq: f32, tau: f32, kp: f32, kd: f32) -> Self {
+        MotorCommand {
+            mode: MotorMode::Servo,
+            q,
+            dq,
+            tau,
+            kp,
+            kd,
+        }
+    }
+
+    /// True when every numeric field is finite.
+    pub fn is_finite(&self) -> bool {
+        self.q.is_finite()
+            && self.dq.is_finite()
+            && self.tau.is_finite()
+            && self.kp.is_finite()
+            && self.kd.is_finite()
+    }
+}
+
+/// One batched command for all motors, written once per control tick.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RobotCommand {
+    /// Motors in Unitree order (see [`RobotState::motors`]).
+    pub motors: [MotorCommand; NUM_MOTORS],
+}
+
+impl RobotCommand {
+    /// Every motor in damping with gain `kd` (N·m·s/rad).
+    pub const fn damping(kd: f32) -> Self {
+        RobotCommand {
+            motors: [MotorCommand::damping(kd); NUM_MOTORS],
+        }
+    }
+
+    /// True when every numeric field of every motor is finite.
+    pub fn is_finite(&self) -> bool {
+        self.motors.iter().all(MotorCommand::is_finite)
+    }
+}
