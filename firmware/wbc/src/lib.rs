@@ -1,3 +1,8 @@
 //! Model-reference adaptive whole-body controller (MRA-WBC): feedback-linearized QP, CLF, adaptation, dense QP solver.
 #![no_std]
 #![warn(missing_docs)]
+
+#[cfg(feature = "std")]
+extern crate std;
+
+pub mod qp;
