@@ -5,4 +5,6 @@
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod adaptation;
+pub mod lyapunov;
 pub mod qp;
