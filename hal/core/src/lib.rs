@@ -3,20 +3,22 @@
 //!
 //! The firmware loop talks to motors only through [`Hal`], so the same loop drives a Go1 or an
 //! A1 over Unitree's UDP protocol (`hal_unitree`), MIT-mode CAN motors (`hal_can`), the MuJoCo
-//! simulator, or the mock. The crate is `no_std` without `alloc`: every type has a fixed
+//! simulator, or [`mock::MockHal`]. The crate is `no_std` without `alloc`: every type has a fixed
 //! size so a whole sample or command is a plain `Copy` value on the real-time stack.
 //!
 //! Layout:
 //! - [`types`]: [`RobotState`], [`RobotCommand`] and their parts (Unitree motor order).
 //! - [`error`]: [`ErrorType`], [`Error`], [`ErrorKind`] (embedded-hal style).
-//! - `safety`: the safety layer (`safety::SafetyLayer`), limits, power protection, watchdog, e-stop.
-//! - `mock`: `MockHal`, scripted samples with fault injection, recorded commands.
-//! - `conformance`: checks every implementation must pass, driven through a small harness.
+//! - [`safety`]: [`safety::SafetyLayer`], limits, power protection, watchdog, e-stop.
+//! - [`mock`]: [`mock::MockHal`], scripted samples with fault injection, recorded commands.
+//! - [`conformance`]: checks every implementation must pass, driven through a small harness.
 #![no_std]
 #![warn(missing_docs)]
 
+pub mod conformance;
 pub mod error;
-
+pub mod mock;
+pub mod safety;
 pub mod types;
 
 pub use error::{Error, ErrorKind, ErrorType};
@@ -50,17 +52,18 @@ pub const MAX_BLOCKING_NS: u64 = 500_000;
 ///    an `Err` from it does not cancel, queue or alter any command: the motors keep executing the
 ///    last command they received (until their own firmware timeout, if any), and the next
 ///    [`write_command`](Hal::write_command) sends exactly what it is given. Deciding what to
-///    command after failed reads is the caller's job — the safety layer (`safety::SafetyLayer`) switches to
+///    command after failed reads is the caller's job — [`safety::SafetyLayer`] switches to
 ///    damping after a configurable number of them.
 /// 6. **No non-finite command reaches a motor.** `write_command` with any NaN/inf field
-///    returns [`ErrorKind::OutOfRange`] and sends nothing. Finite values beyond what the wire
+///    returns [`ErrorKind::OutOfRange`] and never forwards those values: a backend sends
+///    nothing, [`safety::SafetyLayer`] sends damping instead. Finite values beyond what the wire
 ///    can encode are clamped to the wire's range before packing, never wrapped.
 /// 7. **What `Ok` from `write_command` means.** The whole command was handed to the transport
 ///    (a UDP datagram accepted by the kernel, every CAN frame queued, the simulator's actuators
 ///    set); it does not mean the motors applied it. On `Err`, some motors may have received it
 ///    (e.g. one CAN bus of four failed); the caller should send a fresh command next tick.
 ///
-/// The conformance suite (`conformance`) checks 1–3 and 6 for any implementation.
+/// The conformance suite in [`conformance`] checks 1–3 and 6 for any implementation.
 pub trait Hal: ErrorType {
     /// Reads the newest state sample into `out`.
     ///

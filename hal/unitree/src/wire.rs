@@ -350,7 +350,7 @@ pub struct LowCmd {
     pub robot_id: u16,
     /// 20 motor slots; slots 0..12 are the joints in Unitree order.
     pub motor_cmd: [WireMotorCmd; MOTOR_SLOTS],
-    /// Go1 only: `BmsCmd` (`off`, reserve[3]).
+    /// Go1 only: `BmsCmd` (`off`, then 3 reserved bytes).
     pub bms: [u8; 4],
     /// A1 only: foot LEDs (r, g, b).
     pub led: [[u8; 3]; 4],
