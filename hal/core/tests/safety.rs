@@ -308,7 +308,7 @@ proptest! {
         let mut l = layer();
         let mut s = standing();
         for i in 0..12 {
-            s.motors[i].q = s.motors[i].q + meas[i] * 0.01;
+            s.motors[i].q += meas[i] * 0.01;
             s.motors[i].dq = meas[12 + i];
         }
         let mut c = RobotCommand::default();
