@@ -1,0 +1,309 @@
+//! Swing-foot trajectories from liftoff to touchdown that clear the terrain in between.
+//!
+//! Why this design: the x-y path is the straight segment from liftoff to touchdown timed by a
+//! quintic smoothstep, and the height rises to an apex at mid-swing and descends, each half a
+//! quintic — position, velocity and acceleration are continuous and zero-velocity at both ends,
+//! which the WBC's swing task tracks without kicks. Clearance is *verified*, not hoped for: the
+//! path is cut into intervals on which the height is monotone, and over each interval the foot
+//! disk swept along its x-y chord must stay above the terrain's conservative obstacle model
+//! ([`SafeRegions::max_height_in_disk`]) by the clearance (faded in near the endpoints, where the
+//! foot is on its own stone). When it does not, the apex is raised by the worst deficit and the
+//! check repeats; if even the highest allowed apex clips, a status says so. Because every point
+//! of an interval is at least as high as the lower end of the interval and inside the swept disk,
+//! the check holds for the continuous path, not only at samples.
+
+use crate::SafeRegions;
+use nalgebra::{Vector2, Vector3};
+use std::fmt;
+
+/// Tunables of [`SwingTrajectory::plan`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SwingSettings {
+    /// Apex above the higher endpoint (m) before any terrain raises it. Default 0.08.
+    pub apex_height_m: f64,
+    /// Highest apex above the higher endpoint (m) the planner may use. Default 0.35.
+    pub max_apex_height_m: f64,
+    /// Clearance (m) kept above obstacles away from the endpoints. Default 0.03.
+    pub clearance_m: f64,
+    /// Foot radius (m): terrain within this x-y distance counts. Default 0.02 (Unitree feet).
+    pub foot_radius_m: f64,
+    /// x-y distance (m) from an endpoint over which the clearance fades in. Default 0.05.
+    pub ramp_distance_m: f64,
+    /// Monotone intervals checked per half swing. Default 32.
+    pub intervals_per_half: usize,
+}
+
+impl Default for SwingSettings {
+    fn default() -> Self {
+        Self {
+            apex_height_m: 0.08,
+            max_apex_height_m: 0.35,
+            clearance_m: 0.03,
+            foot_radius_m: 0.02,
+            ramp_distance_m: 0.05,
+            intervals_per_half: 32,
+        }
+    }
+}
+
+/// Why no swing trajectory was produced.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SwingError {
+    /// Non-finite endpoint or time, touchdown not after liftoff, or settings out of range.
+    InvalidInput,
+    /// Even the highest allowed apex leaves the foot below the terrain plus clearance; the worst
+    /// deficit (m) at that apex.
+    CannotClear {
+        /// Worst height deficit (m).
+        deficit_m: f64,
+    },
+}
+
+impl fmt::Display for SwingError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::InvalidInput => write!(f, "invalid swing endpoints, times or settings"),
+            Self::CannotClear { deficit_m } => {
+                write!(
+                    f,
+                    "swing cannot clear the terrain (deficit {deficit_m:.3} m at the highest apex)"
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for SwingError {}
+
+/// Quintic smoothstep q(s) = 10s³ − 15s⁴ + 6s⁵ and its first two derivatives, s clamped to [0, 1].
+#[inline]
+fn quintic(s: f64) -> (f64, f64, f64) {
+    let s = s.clamp(0.0, 1.0);
+    let s2 = s * s;
+    (
+        s2 * s * (10.0 - 15.0 * s + 6.0 * s2),
+        30.0 * s2 * (1.0 - s) * (1.0 - s),
+        60.0 * s * (1.0 - s) * (1.0 - 2.0 * s),
+    )
+}
+
+/// A swing of one foot (the contact point) from liftoff to touchdown.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SwingTrajectory {
+    /// Liftoff position (m, world).
+    pub p_liftoff: Vector3<f64>,
+    /// Touchdown position (m, world).
+    pub p_touchdown: Vector3<f64>,
+    /// Liftoff time (s).
+    pub t_liftoff_s: f64,
+    /// Touchdown time (s).
+    pub t_touchdown_s: f64,
+    /// Apex height (m, world z) reached at mid-swing.
+    pub z_apex: f64,
+}
+
+impl SwingTrajectory {
+    /// A swing with its apex `apex_height_m` above the higher endpoint, without any terrain check.
+    pub fn new(
+        p_liftoff: Vector3<f64>,
+        p_touchdown: Vector3<f64>,
+        t_liftoff_s: f64,
+        t_touchdown_s: f64,
+        apex_height_m: f64,
+    ) -> Result<Self, SwingError> {
+        let finite = p_liftoff
+            .iter()
+            .chain(p_touchdown.iter())
+            .all(|v| v.is_finite())
+            && t_liftoff_s.is_finite()
+            && t_touchdown_s.is_finite()
+            && apex_height_m.is_finite();
+        if !finite || t_touchdown_s <= t_liftoff_s || apex_height_m < 0.0 {
+            return Err(SwingError::InvalidInput);
+        }
+        let z_apex = p_liftoff.z.max(p_touchdown.z) + apex_height_m;
+        Ok(Self {
+            p_liftoff,
+            p_touchdown,
+            t_liftoff_s,
+            t_touchdown_s,
+            z_apex,
+        })
+    }
+
+    /// A swing whose path clears `terrain` (see the module docs): the apex starts at
+    /// `settings.apex_height_m` and is raised until the check passes.
+    pub fn plan(
+        p_liftoff: Vector3<f64>,
+        p_touchdown: Vector3<f64>,
+        t_liftoff_s: f64,
+        t_touchdown_s: f64,
+        terrain: &SafeRegions,
+        settings: &SwingSettings,
+    ) -> Result<Self, SwingError> {
+        let s = settings;
+        let valid = s.apex_height_m >= 0.0
+            && s.max_apex_height_m >= s.apex_height_m
+            && s.max_apex_height_m.is_finite()
+            && s.clearance_m >= 0.0
+            && s.clearance_m.is_finite()
+            && s.foot_radius_m >= 0.0
+            && s.foot_radius_m.is_finite()
+            && s.ramp_distance_m > 0.0
+            && s.ramp_distance_m.is_finite()
+            && s.intervals_per_half >= 1;
+        if !valid {
+            return Err(SwingError::InvalidInput);
+        }
+        let mut traj = Self::new(
+            p_liftoff,
+            p_touchdown,
+            t_liftoff_s,
+            t_touchdown_s,
+            s.apex_height_m,
+        )?;
+        let z_top = p_liftoff.z.max(p_touchdown.z);
+        // Where the obstacle model itself reaches above an endpoint (its cell is an edge, a slope
+        // cell evaluated a bit off), that excess is the foot's own stone: forgive it near there.
+        let excess = |p: &Vector3<f64>| {
+            terrain
+                .max_height_in_disk(&p.xy(), s.foot_radius_m)
+                .map_or(0.0, |h| (h - p.z).max(0.0))
+        };
+        let (e0, e1) = (excess(&p_liftoff), excess(&p_touchdown));
+        for _ in 0..64 {
+            let deficit = traj.worst_deficit(terrain, s, e0, e1);
+            if deficit <= 0.0 {
+                return Ok(traj);
+            }
+            if traj.z_apex >= z_top + s.max_apex_height_m {
+                return Err(SwingError::CannotClear { deficit_m: deficit });
+            }
+            // The apex lifts the profile by at most its own change, so raising it by the deficit
+            // (plus a little) is the smallest step that can fix the worst interval.
+            traj.z_apex = (traj.z_apex + deficit + 1e-3).min(z_top + s.max_apex_height_m);
+        }
+        Err(SwingError::CannotClear {
+            deficit_m: traj.worst_deficit(terrain, s, e0, e1),
+        })
+    }
+
+    /// Swing duration (s).
+    pub fn duration_s(&self) -> f64 {
+        self.t_touchdown_s - self.t_liftoff_s
+    }
+
+    /// Normalised time in [0, 1].
+    #[inline]
+    fn tau(&self, t: f64) -> f64 {
+        ((t - self.t_liftoff_s) / self.duration_s()).clamp(0.0, 1.0)
+    }
+
+    /// (z, dz/dτ, d²z/dτ²) at normalised time τ.
+    #[inline]
+    fn height(&self, tau: f64) -> (f64, f64, f64) {
+        let (z0, z1, za) = (self.p_liftoff.z, self.p_touchdown.z, self.z_apex);
+        if tau <= 0.5 {
+            let (q, dq, ddq) = quintic(2.0 * tau);
+            (
+                z0 + (za - z0) * q,
+                (za - z0) * 2.0 * dq,
+                (za - z0) * 4.0 * ddq,
+            )
+        } else {
+            let (q, dq, ddq) = quintic(2.0 * tau - 1.0);
+            (
+                za + (z1 - za) * q,
+                (z1 - za) * 2.0 * dq,
+                (z1 - za) * 4.0 * ddq,
+            )
+        }
+    }
+
+    /// x-y at normalised time τ.
+    #[inline]
+    fn xy(&self, tau: f64) -> Vector2<f64> {
+        let (q, _, _) = quintic(tau);
+        self.p_liftoff.xy() + (self.p_touchdown.xy() - self.p_liftoff.xy()) * q
+    }
+
+    /// Position (m, world) at time `t` (s), clamped to the endpoints outside the swing.
+    pub fn position(&self, t: f64) -> Vector3<f64> {
+        let tau = self.tau(t);
+        let xy = self.xy(tau);
+        Vector3::new(xy.x, xy.y, self.height(tau).0)
+    }
+
+    /// Velocity (m/s) at `t`; zero outside the swing.
+    pub fn velocity(&self, t: f64) -> Vector3<f64> {
+        if t < self.t_liftoff_s || t > self.t_touchdown_s {
+            return Vector3::zeros();
+        }
+        let tau = self.tau(t);
+        let d = self.duration_s();
+        let (_, dq, _) = quintic(tau);
+        let dxy = (self.p_touchdown.xy() - self.p_liftoff.xy()) * (dq / d);
+        Vector3::new(dxy.x, dxy.y, self.height(tau).1 / d)
+    }
+
+    /// Acceleration (m/s²) at `t`; zero outside the swing.
+    pub fn acceleration(&self, t: f64) -> Vector3<f64> {
+        if t < self.t_liftoff_s || t > self.t_touchdown_s {
+            return Vector3::zeros();
+        }
+        let tau = self.tau(t);
+        let d2 = self.duration_s() * self.duration_s();
+        let (_, _, ddq) = quintic(tau);
+        let axy = (self.p_touchdown.xy() - self.p_liftoff.xy()) * (ddq / d2);
+        Vector3::new(axy.x, axy.y, self.height(tau).2 / d2)
+    }
+
+    /// Worst `required − available` height (m) over the monotone intervals; ≤ 0 means clear.
+    fn worst_deficit(&self, terrain: &SafeRegions, s: &SwingSettings, e0: f64, e1: f64) -> f64 {
+        let n = 2 * s.intervals_per_half;
+        let (a, b) = (self.p_liftoff.xy(), self.p_touchdown.xy());
+        let mut worst = f64::NEG_INFINITY;
+        for k in 0..n {
+            let (t0, t1) = (k as f64 / n as f64, (k + 1) as f64 / n as f64);
+            let (p0, p1) = (self.xy(t0), self.xy(t1));
+            let mid = 0.5 * (p0 + p1);
+            let sweep = s.foot_radius_m + 0.5 * (p1 - p0).norm();
+            let z_low = self.height(t0).0.min(self.height(t1).0);
+            let Some(h) = terrain.max_height_in_disk(&mid, sweep) else {
+                continue;
+            };
+            // Distance from the endpoints of the part of the chord nearest to them.
+            let d0 = (p0 - a).norm().min((p1 - a).norm());
+            let d1 = (p0 - b).norm().min((p1 - b).norm());
+            let fade0 = (d0 / s.ramp_distance_m).min(1.0);
+            let fade1 = (d1 / s.ramp_distance_m).min(1.0);
+            let required =
+                h + s.clearance_m * fade0.min(fade1) - e0 * (1.0 - fade0) - e1 * (1.0 - fade1);
+            worst = worst.max(required - z_low);
+        }
+        worst
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn endpoints_apex_and_derivatives() {
+        let a = Vector3::new(0.0, 0.0, 0.1);
+        let b = Vector3::new(0.3, 0.1, 0.2);
+        let s = SwingTrajectory::new(a, b, 1.0, 1.3, 0.08).unwrap();
+        assert!((s.position(1.0) - a).norm() < 1e-12);
+        assert!((s.position(1.3) - b).norm() < 1e-12);
+        assert!((s.position(1.15).z - 0.28).abs() < 1e-12);
+        assert!(s.velocity(1.0).norm() < 1e-12 && s.velocity(1.3).norm() < 1e-12);
+        // Finite differences of position and velocity.
+        let (t, h) = (1.07, 1e-6);
+        let v_fd = (s.position(t + h) - s.position(t - h)) / (2.0 * h);
+        let a_fd = (s.velocity(t + h) - s.velocity(t - h)) / (2.0 * h);
+        assert!((v_fd - s.velocity(t)).norm() < 1e-6);
+        assert!((a_fd - s.acceleration(t)).norm() < 1e-4);
+        assert!(SwingTrajectory::new(a, b, 1.0, 1.0, 0.08).is_err());
+    }
+}
