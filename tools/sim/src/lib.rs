@@ -1,2 +1,30 @@
 //! MuJoCo world behind the HAL: two quadrupeds, a rod, a payload, stepping stones.
+//!
+//! The mission is judged in closed loop against an independent physics engine, so this crate
+//! builds a MuJoCo world from a [`Scenario`] (terrain boxes, obstacles, one or two Unitree
+//! robots from `quad_model`'s own numbers, the rod with two rotational DOF at each end closing
+//! the loop, a payload whose true mass the controllers do not know, a seeded random force on it)
+//! and puts each robot behind the [`hal::Hal`] trait ([`World::robot`]), so the firmware code that
+//! drives hardware drives the simulation. [`udp`] serves a simulated robot over Unitree's UDP wire
+//! protocol on loopback, for the unchanged Unitree backend.
+//!
+//! Layout: [`scenario`] (the description, validated once), [`robot`] (kinds and their numbers),
+//! [`mjcf`] (MJCF text generation), [`world`] (stepping, motor model, sensors, ground truth).
+//!
+//! Build: mujoco-rs links against `libmujoco.so` found through `MUJOCO_DYNAMIC_LINK_DIR`
+//! (`export MUJOCO_DYNAMIC_LINK_DIR=$(bash tools/setup/mujoco.sh)`); `build.rs` bakes that folder
+//! into the binaries' rpath, so they also run without `LD_LIBRARY_PATH`.
 #![warn(missing_docs)]
+
+pub mod mjcf;
+pub mod robot;
+pub mod scenario;
+pub mod udp;
+pub mod world;
+
+pub use robot::RobotKind;
+pub use scenario::{
+    ForceSpec, Obstacle, ObstacleShape, PayloadSpec, PhysicsSpec, RobotSpec, RodSpec, Scenario,
+    ScenarioError, SensorSpec, TeamSpec, TerrainBox,
+};
+pub use world::{Clearance, SimRobot, Touchdown, World};
