@@ -1,0 +1,335 @@
+//! The UDP backend against a fake robot on 127.0.0.1: a thread, started and stopped by each
+//! test, that decodes every LowCmd with the robot-side codec and answers with a LowState whose
+//! joints echo the commanded positions. Also: the conformance suite, allocation-freedom of the
+//! read/write cycle, and rejection/counting of bad datagrams.
+
+use alloc_counter::{CountingAllocator, count_allocations};
+use hal::conformance::{self, Harness};
+use hal::{Error, ErrorKind, Hal, MotorCommand, RobotCommand, RobotState};
+use hal_unitree::udp::{UdpConfig, UnitreeUdp};
+use hal_unitree::{LowCmd, LowCmdReceiver, LowState, Robot, encode_low_state};
+use std::net::{SocketAddr, UdpSocket};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+#[global_allocator]
+static ALLOCATOR: CountingAllocator = CountingAllocator;
+
+/// What the peer does with each valid LowCmd.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Answer {
+    /// A valid LowState with a fresh tick.
+    Echo,
+    /// A LowState with one payload byte flipped after the CRC was computed.
+    Corrupt,
+    /// A LowState one byte short.
+    Truncated,
+    /// The same tick as the previous answer.
+    SameTick,
+}
+
+struct FakeRobot {
+    addr: SocketAddr,
+    stop: Arc<AtomicBool>,
+    last_command: Arc<Mutex<Option<RobotCommand>>>,
+    answer: Arc<Mutex<Answer>>,
+    thread: Option<JoinHandle<u64>>,
+}
+
+impl FakeRobot {
+    fn start(robot: Robot) -> FakeRobot {
+        let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
+        socket
+            .set_read_timeout(Some(Duration::from_millis(5)))
+            .unwrap();
+        let addr = socket.local_addr().unwrap();
+        let stop = Arc::new(AtomicBool::new(false));
+        let last_command = Arc::new(Mutex::new(None));
+        let answer = Arc::new(Mutex::new(Answer::Echo));
+        let (stop2, last2, answer2) = (stop.clone(), last_command.clone(), answer.clone());
+        let thread = std::thread::spawn(move || {
+            let mut rx = LowCmdReceiver::new(robot);
+            let mut buf = [0u8; 2048];
+            let mut tx = [0u8; 1024];
+            let mut tick = 1000u32;
+            let mut packet = LowCmd::default();
+            let mut cmd = RobotCommand::default();
+            while !stop2.load(Ordering::Relaxed) {
+                let Ok((n, from)) = socket.recv_from(&mut buf) else {
+                    continue;
+                };
+                if rx.accept(&buf[..n], &mut packet, &mut cmd).is_err() {
+                    continue;
+                }
+                *last2.lock().unwrap() = Some(cmd);
+                let mode = *answer2.lock().unwrap();
+                if mode != Answer::SameTick {
+                    tick += 2;
+                }
+                let mut state = RobotState {
+                    tick: tick as u64,
+                    ..RobotState::default()
+                };
+                for (m, c) in state.motors.iter_mut().zip(cmd.motors.iter()) {
+                    m.q = c.q;
+                    m.dq = c.dq;
+                    m.tau_est = c.tau;
+                    m.mode = c.mode;
+                    m.temperature_c = 31.0;
+                }
+                state.foot_force = [1.0, 2.0, 3.0, 4.0];
+                let len =
+                    encode_low_state(robot, &LowState::from_robot_state(&state), &mut tx).unwrap();
+                let len = match mode {
+                    Answer::Corrupt => {
+                        tx[100] ^= 0x40;
+                        len
+                    }
+                    Answer::Truncated => len - 1,
+                    _ => len,
+                };
+                socket.send_to(&tx[..len], from).unwrap();
+            }
+            rx.counters.accepted
+        });
+        FakeRobot {
+            addr,
+            stop,
+            last_command,
+            answer,
+            thread: Some(thread),
+        }
+    }
+
+    fn set_answer(&self, a: Answer) {
+        *self.answer.lock().unwrap() = a;
+    }
+
+    fn last_command(&self) -> Option<RobotCommand> {
+        *self.last_command.lock().unwrap()
+    }
+
+    /// Stops the thread and returns how many LowCmd it accepted.
+    fn stop(mut self) -> u64 {
+        self.stop.store(true, Ordering::Relaxed);
+        self.thread.take().unwrap().join().unwrap()
+    }
+}
+
+impl Drop for FakeRobot {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+fn open(robot: Robot, peer: &FakeRobot) -> UnitreeUdp {
+    let config = UdpConfig::new(robot)
+        .with_robot_addr(peer.addr)
+        .with_local_addr("127.0.0.1:0".parse().unwrap());
+    UnitreeUdp::open(config).unwrap()
+}
+
+fn command(k: usize) -> RobotCommand {
+    let mut c = RobotCommand::default();
+    for (i, m) in c.motors.iter_mut().enumerate() {
+        *m = MotorCommand::servo(0.01 * (k + i) as f32, 0.5, 1.0 + 0.25 * i as f32, 30.0, 1.5);
+    }
+    c
+}
+
+/// Writes, waits for the answer, reads.
+fn cycle(
+    hal: &mut UnitreeUdp,
+    cmd: &RobotCommand,
+    out: &mut RobotState,
+) -> Result<(), hal_unitree::udp::UdpError> {
+    hal.write_command(cmd)?;
+    assert!(
+        hal.wait_readable(Duration::from_secs(2)).unwrap(),
+        "fake robot did not answer"
+    );
+    hal.read_state(out)
+}
+
+fn loopback_echo(robot: Robot) {
+    let peer = FakeRobot::start(robot);
+    let mut hal = open(robot, &peer);
+    let mut out = RobotState::default();
+    let mut last_tick = 0;
+    for k in 0..50 {
+        let cmd = command(k);
+        cycle(&mut hal, &cmd, &mut out).unwrap();
+        assert!(out.tick > last_tick);
+        last_tick = out.tick;
+        for (m, c) in out.motors.iter().zip(cmd.motors.iter()) {
+            assert_eq!(m.q, c.q);
+            assert_eq!(m.dq, c.dq);
+            // τ went through two 1/256 quantisations (LowCmd, LowState).
+            assert!((m.tau_est - c.tau).abs() <= 1.0 / 256.0 + 1e-6);
+            assert_eq!(m.temperature_c, 31.0);
+        }
+        assert_eq!(out.foot_force, [1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(peer.last_command().unwrap().motors[3].kp, 30.0);
+    }
+    assert_eq!(hal.counters().accepted, 50);
+    assert_eq!(hal.counters().rejected(), 0);
+    assert_eq!(peer.stop(), 50);
+}
+
+#[test]
+fn go1_loopback_with_fake_robot() {
+    loopback_echo(Robot::Go1);
+}
+
+#[test]
+fn a1_loopback_with_fake_robot() {
+    loopback_echo(Robot::A1);
+}
+
+#[test]
+fn bad_datagrams_are_rejected_counted_and_leave_the_sample_alone() {
+    let peer = FakeRobot::start(Robot::Go1);
+    let mut hal = open(Robot::Go1, &peer);
+    let mut out = RobotState::default();
+    cycle(&mut hal, &command(0), &mut out).unwrap();
+    let good = out;
+    let expect_rejected = |hal: &mut UnitreeUdp, out: &mut RobotState, answer, kind| {
+        let good = *out;
+        peer.set_answer(answer);
+        let e = cycle(hal, &command(1), out).unwrap_err();
+        assert_eq!(e.kind(), kind);
+        assert_eq!(
+            *out, good,
+            "a rejected datagram leaves the last sample alone"
+        );
+    };
+    expect_rejected(&mut hal, &mut out, Answer::Corrupt, ErrorKind::Crc);
+    expect_rejected(&mut hal, &mut out, Answer::Truncated, ErrorKind::Format);
+    peer.set_answer(Answer::Echo);
+    cycle(&mut hal, &command(2), &mut out).unwrap();
+    // The peer now repeats the tick it just sent.
+    expect_rejected(&mut hal, &mut out, Answer::SameTick, ErrorKind::Stale);
+    let c = hal.counters();
+    assert_eq!(
+        (c.accepted, c.crc_errors, c.length_errors, c.stale),
+        (2, 1, 1, 1)
+    );
+    // Nothing queued: an immediate timeout, not a block.
+    assert_eq!(
+        hal.read_state(&mut out).unwrap_err().kind(),
+        ErrorKind::Timeout
+    );
+    peer.set_answer(Answer::Echo);
+    cycle(&mut hal, &command(2), &mut out).unwrap();
+    assert!(out.tick > good.tick);
+}
+
+#[test]
+fn datagrams_from_other_addresses_are_ignored() {
+    let peer = FakeRobot::start(Robot::Go1);
+    let mut hal = open(Robot::Go1, &peer);
+    let intruder = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let mut tx = [0u8; 807];
+    let n = encode_low_state(
+        Robot::Go1,
+        &LowState {
+            tick: 5,
+            ..LowState::default()
+        },
+        &mut tx,
+    )
+    .unwrap();
+    intruder
+        .send_to(&tx[..n], hal.local_addr().unwrap())
+        .unwrap();
+    assert!(hal.wait_readable(Duration::from_secs(2)).unwrap());
+    let mut out = RobotState::default();
+    assert_eq!(
+        hal.read_state(&mut out).unwrap_err().kind(),
+        ErrorKind::Timeout
+    );
+    assert_eq!(hal.foreign_datagrams(), 1);
+}
+
+#[test]
+fn non_finite_command_is_not_sent() {
+    let peer = FakeRobot::start(Robot::Go1);
+    let mut hal = open(Robot::Go1, &peer);
+    let mut c = command(0);
+    c.motors[11].q = f32::NAN;
+    assert_eq!(
+        hal.write_command(&c).unwrap_err().kind(),
+        ErrorKind::OutOfRange
+    );
+    assert_eq!(hal.sent(), 0);
+    assert!(!hal.wait_readable(Duration::from_millis(50)).unwrap());
+    assert_eq!(peer.stop(), 0);
+}
+
+#[test]
+fn read_write_cycle_does_not_allocate() {
+    let peer = FakeRobot::start(Robot::Go1);
+    let mut hal = open(Robot::Go1, &peer);
+    let mut out = RobotState::default();
+    let cmd = command(3);
+    cycle(&mut hal, &cmd, &mut out).unwrap(); // warm-up
+    for _ in 0..20 {
+        let (r, allocations) = count_allocations(|| hal.write_command(&cmd));
+        r.unwrap();
+        assert_eq!(allocations, 0, "write_command allocated");
+        assert!(hal.wait_readable(Duration::from_secs(2)).unwrap());
+        let (r, allocations) = count_allocations(|| hal.read_state(&mut out));
+        r.unwrap();
+        assert_eq!(allocations, 0, "read_state allocated");
+        let (r, allocations) = count_allocations(|| hal.read_state(&mut out)); // the empty-queue path
+        assert_eq!(r.unwrap_err().kind(), ErrorKind::Timeout);
+        assert_eq!(allocations, 0, "read_state (no datagram) allocated");
+    }
+}
+
+struct UdpHarness<'a>(&'a FakeRobot);
+
+impl Harness<UnitreeUdp> for UdpHarness<'_> {
+    fn provide_sample(&mut self, hal: &mut UnitreeUdp) {
+        // The robot answers each command: send one, wait for its LowState.
+        hal.write_command(&RobotCommand::damping(1.0)).unwrap();
+        assert!(hal.wait_readable(Duration::from_secs(2)).unwrap());
+    }
+    fn last_delivered_command(&mut self, _hal: &mut UnitreeUdp) -> Option<RobotCommand> {
+        // Wait until the peer has the latest datagram: its answer comes after recording.
+        std::thread::sleep(Duration::from_millis(20));
+        self.0.last_command()
+    }
+}
+
+#[test]
+fn udp_backend_passes_the_conformance_suite() {
+    for robot in [Robot::Go1, Robot::A1] {
+        let peer = FakeRobot::start(robot);
+        let mut hal = open(robot, &peer);
+        let report = conformance::run(&mut hal, &mut UdpHarness(&peer), 20).unwrap();
+        assert_eq!(report.samples_checked, 20);
+        assert!(report.delivery_checked);
+    }
+}
+
+#[test]
+fn opening_an_address_in_use_is_a_clear_error() {
+    let taken = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let config = UdpConfig::new(Robot::Go1).with_local_addr(taken.local_addr().unwrap());
+    let e = UnitreeUdp::open(config).unwrap_err();
+    assert_eq!(e.kind(), ErrorKind::InvalidConfig);
+    assert!(e.to_string().contains("socket"));
+}
+
+#[test]
+fn defaults_are_the_sdk_addresses() {
+    let c = UdpConfig::new(Robot::Go1);
+    assert_eq!(c.robot_addr, "192.168.123.10:8007".parse().unwrap());
+    assert_eq!(c.local_addr.port(), 8090);
+}
