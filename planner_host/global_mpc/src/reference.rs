@@ -1,0 +1,284 @@
+//! The reference trajectory `x_b^ref` from the user's target and the terrain's height map
+//! (paper §III-A): a straight line in x-y at a limited speed, each point at the nominal carrying
+//! height above the highest terrain under the payload and both robots, the yaw turning to the
+//! target's yaw at a limited rate, roll and pitch level.
+//!
+//! The line ignores obstacles on purpose: going around, under or over them is the MPC's job, and a
+//! reference that already bends would hide whether the barriers work.
+
+use nalgebra::{UnitQuaternion, Vector2, Vector3};
+
+use crate::team::{N_ROBOTS, PayloadState, TeamGeometry};
+
+/// Terrain height `z = h(x, y)` in the world, m.
+pub trait TerrainHeight {
+    /// Height of the ground at `(x, y)`, m.
+    fn height_at(&self, x_m: f64, y_m: f64) -> f64;
+}
+
+impl<F: Fn(f64, f64) -> f64> TerrainHeight for F {
+    fn height_at(&self, x_m: f64, y_m: f64) -> f64 {
+        self(x_m, y_m)
+    }
+}
+
+/// Flat ground at a fixed height, m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlatGround(pub f64);
+
+impl TerrainHeight for FlatGround {
+    fn height_at(&self, _x_m: f64, _y_m: f64) -> f64 {
+        self.0
+    }
+}
+
+/// A row-major height grid: cell `(ix, iy)` covers `origin + [ix, iy]·resolution` to one
+/// resolution further; points outside the grid take the nearest cell's height.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HeightGrid {
+    /// World x-y of the grid's corner (cell (0, 0)'s lower corner), m.
+    pub origin_xy: Vector2<f64>,
+    /// Cell size, m.
+    pub resolution_m: f64,
+    /// Cells along x.
+    pub nx: usize,
+    /// Cells along y.
+    pub ny: usize,
+    /// Heights, `heights[iy * nx + ix]`, m.
+    pub heights: Vec<f64>,
+}
+
+/// Why a height grid was refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HeightGridError {
+    /// `heights.len() != nx·ny` or an empty grid.
+    WrongSize,
+    /// Resolution not positive or a height not finite.
+    NotFinite,
+}
+
+impl HeightGrid {
+    /// Checks the sizes and values once, so lookups need no checks.
+    pub fn new(
+        origin_xy: Vector2<f64>,
+        resolution_m: f64,
+        nx: usize,
+        ny: usize,
+        heights: Vec<f64>,
+    ) -> Result<Self, HeightGridError> {
+        if nx == 0 || ny == 0 || heights.len() != nx * ny {
+            return Err(HeightGridError::WrongSize);
+        }
+        let valid = resolution_m > 0.0
+            && resolution_m.is_finite()
+            && origin_xy.iter().all(|v| v.is_finite())
+            && heights.iter().all(|h| h.is_finite());
+        if !valid {
+            return Err(HeightGridError::NotFinite);
+        }
+        Ok(Self {
+            origin_xy,
+            resolution_m,
+            nx,
+            ny,
+            heights,
+        })
+    }
+}
+
+impl TerrainHeight for HeightGrid {
+    fn height_at(&self, x_m: f64, y_m: f64) -> f64 {
+        let cell = |v: f64, o: f64, n: usize| {
+            let i = ((v - o) / self.resolution_m).floor();
+            if i.is_nan() {
+                0
+            } else {
+                (i.max(0.0) as usize).min(n - 1)
+            }
+        };
+        let ix = cell(x_m, self.origin_xy.x, self.nx);
+        let iy = cell(y_m, self.origin_xy.y, self.ny);
+        self.heights[iy * self.nx + ix]
+    }
+}
+
+/// The user's target: where the payload's middle should end up and facing which way.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Target {
+    /// Target x-y of the payload, m.
+    pub position_xy: Vector2<f64>,
+    /// Target yaw of the payload frame, rad.
+    pub yaw_rad: f64,
+}
+
+/// Shape of the reference.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReferenceSettings {
+    /// Payload height above the terrain while carrying, m.
+    pub nominal_height_m: f64,
+    /// Speed limit along the line, m/s (the authors use about 0.3 m/s).
+    pub max_speed_mps: f64,
+    /// Yaw rate limit, rad/s.
+    pub max_yaw_rate_radps: f64,
+}
+
+impl Default for ReferenceSettings {
+    fn default() -> Self {
+        Self {
+            nominal_height_m: 0.30,
+            max_speed_mps: 0.3,
+            max_yaw_rate_radps: 0.3,
+        }
+    }
+}
+
+/// Wraps an angle to `(−π, π]`.
+fn wrap_angle(a: f64) -> f64 {
+    let two_pi = std::f64::consts::TAU;
+    let w = (a + std::f64::consts::PI).rem_euclid(two_pi) - std::f64::consts::PI;
+    if w <= -std::f64::consts::PI {
+        w + two_pi
+    } else {
+        w
+    }
+}
+
+/// Yaw of `q` (rotation of the payload's x axis about world z), rad.
+pub fn yaw_of(q: &UnitQuaternion<f64>) -> f64 {
+    let x = q * Vector3::x();
+    if x.x.abs() + x.y.abs() < 1e-9 {
+        // x axis vertical: the y axis is [−sin ψ, cos ψ] in the horizontal plane.
+        let y = q * Vector3::y();
+        return (-y.x).atan2(y.y);
+    }
+    x.y.atan2(x.x)
+}
+
+/// Fills `out[k]` (node `k` at `k·dt_s` after the start) with the reference from `start` to
+/// `target`. Velocities are the finite differences of the positions (zero at the last node), so
+/// the reference is consistent with `ṗ = v`.
+pub fn build_reference(
+    start: &PayloadState,
+    target: &Target,
+    terrain: &dyn TerrainHeight,
+    geometry: &TeamGeometry,
+    settings: &ReferenceSettings,
+    dt_s: f64,
+    out: &mut [PayloadState],
+) {
+    let start_xy = start.p.xy();
+    let delta = target.position_xy - start_xy;
+    let distance = delta.norm();
+    let direction = if distance > 1e-9 {
+        delta / distance
+    } else {
+        Vector2::zeros()
+    };
+    let yaw0 = yaw_of(&start.q);
+    let yaw_error = wrap_angle(target.yaw_rad - yaw0);
+    let n = out.len();
+    for (k, node) in out.iter_mut().enumerate() {
+        let t = k as f64 * dt_s;
+        let travelled = (settings.max_speed_mps * t).min(distance);
+        let xy = start_xy + direction * travelled;
+        let turned = (settings.max_yaw_rate_radps * t).min(yaw_error.abs()) * yaw_error.signum();
+        let q = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw0 + turned);
+        // The team stands on the terrain under all three: the payload and both robots.
+        let mut ground = terrain.height_at(xy.x, xy.y);
+        for robot in 0..N_ROBOTS {
+            let r = q * geometry.rod_end_in_payload(robot) + geometry.base_offset[robot];
+            ground = ground.max(terrain.height_at(xy.x + r.x, xy.y + r.y));
+        }
+        *node = PayloadState::at_rest(
+            Vector3::new(xy.x, xy.y, ground + settings.nominal_height_m),
+            q,
+        );
+    }
+    for k in 0..n.saturating_sub(1) {
+        let v = (out[k + 1].p - out[k].p) / dt_s;
+        let yaw_rate = wrap_angle(yaw_of(&out[k + 1].q) - yaw_of(&out[k].q)) / dt_s;
+        out[k].v = v;
+        out[k].omega = Vector3::new(0.0, 0.0, yaw_rate);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reference_respects_speed_limit_and_terrain() {
+        let geometry = TeamGeometry::symmetric(1.0, 0.0);
+        // A 0.2 m step up for x > 1 m.
+        let terrain = |x: f64, _y: f64| if x > 1.0 { 0.2 } else { 0.0 };
+        let start = PayloadState::at_rest(Vector3::new(0.0, 0.0, 0.3), UnitQuaternion::identity());
+        let target = Target {
+            position_xy: Vector2::new(3.0, 0.0),
+            yaw_rad: 0.0,
+        };
+        let settings = ReferenceSettings::default();
+        let mut out = vec![start; 51];
+        build_reference(
+            &start, &target, &terrain, &geometry, &settings, 0.1, &mut out,
+        );
+        for w in out.windows(2) {
+            let speed = (w[1].p.xy() - w[0].p.xy()).norm() / 0.1;
+            assert!(speed <= settings.max_speed_mps + 1e-9);
+        }
+        for node in &out {
+            let ground = terrain(node.p.x, node.p.y);
+            assert!(node.p.z >= ground + settings.nominal_height_m - 1e-12);
+        }
+        assert!((out[50].p.x - 1.5).abs() < 1e-9, "5 s at 0.3 m/s");
+        assert!((out[50].p.z - 0.5).abs() < 1e-12);
+        assert!((out[10].v.x - 0.3).abs() < 1e-9);
+    }
+
+    #[test]
+    fn reference_stops_at_the_target_and_turns_at_the_rate_limit() {
+        let geometry = TeamGeometry::symmetric(1.0, 0.0);
+        let start = PayloadState::at_rest(Vector3::new(0.0, 0.0, 0.3), UnitQuaternion::identity());
+        let target = Target {
+            position_xy: Vector2::new(0.5, 0.0),
+            yaw_rad: 1.0,
+        };
+        let mut out = vec![start; 51];
+        build_reference(
+            &start,
+            &target,
+            &FlatGround(0.0),
+            &geometry,
+            &ReferenceSettings::default(),
+            0.1,
+            &mut out,
+        );
+        assert!((out[50].p.x - 0.5).abs() < 1e-12);
+        assert!(out[50].v.norm() < 1e-12);
+        assert!((yaw_of(&out[10].q) - 0.3).abs() < 1e-9);
+        assert!((yaw_of(&out[50].q) - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn height_grid_lookup_and_validation() {
+        let grid = HeightGrid::new(
+            Vector2::new(-1.0, -1.0),
+            0.5,
+            4,
+            4,
+            (0..16).map(f64::from).collect(),
+        )
+        .unwrap();
+        assert_eq!(grid.height_at(-0.9, -0.9), 0.0);
+        assert_eq!(grid.height_at(0.1, -0.9), 2.0);
+        assert_eq!(grid.height_at(0.1, 0.6), 14.0);
+        assert_eq!(grid.height_at(50.0, 50.0), 15.0);
+        assert_eq!(
+            HeightGrid::new(Vector2::zeros(), 0.5, 2, 2, vec![0.0; 3]),
+            Err(HeightGridError::WrongSize)
+        );
+        assert_eq!(
+            HeightGrid::new(Vector2::zeros(), 0.0, 1, 1, vec![0.0]),
+            Err(HeightGridError::NotFinite)
+        );
+    }
+}
