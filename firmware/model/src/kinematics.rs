@@ -1,0 +1,144 @@
+//! Forward kinematics, foot Jacobians and foot bias accelerations.
+//!
+//! Kinematics are computed in the *base* frame first (`b_r_body`, `b_p_body`), then rotated into
+//! the world once: the mass matrix, CoM and Jacobians of a floating-base robot only depend on the
+//! joint angles in base coordinates, and the base pose enters as a single rotation at the end.
+
+use nalgebra::{SMatrix, Vector3};
+
+use crate::data::Data;
+use crate::model::{Leg, Model};
+use crate::spatial::{axis_rotation, quaternion_to_matrix};
+use crate::{ConfigVector, NV, TangentVector};
+
+/// Parent ← child rotation of every leg joint at `q`, and the world ← base rotation.
+#[inline]
+pub(crate) fn joint_rotations(model: &Model, data: &mut Data, q: &ConfigVector) {
+    data.r_wb = quaternion_to_matrix(q[3], q[4], q[5], q[6]);
+    for k in 0..crate::NJ {
+        let joint = model.joint(k);
+        let (s, c) = libm::sincos(q[7 + k]);
+        let r = axis_rotation(&joint.axis, s, c);
+        data.li_r[k] = if model.placement_is_identity[k] {
+            r
+        } else {
+            joint.rotation * r
+        };
+    }
+}
+
+/// Base-frame pose of every body from the joint rotations.
+#[inline]
+pub(crate) fn base_frame_kinematics(model: &Model, data: &mut Data) {
+    for leg in 0..crate::N_LEGS {
+        let k0 = 3 * leg;
+        // Hip: its parent is the base, whose base-frame pose is the identity.
+        data.b_r_body[k0 + 1] = data.li_r[k0];
+        data.b_p_body[k0 + 1] = model.joint(k0).translation;
+        for k in k0 + 1..k0 + 3 {
+            let (rp, pp) = (data.b_r_body[k], data.b_p_body[k]);
+            data.b_r_body[k + 1] = rp * data.li_r[k];
+            data.b_p_body[k + 1] = rp * model.joint(k).translation + pp;
+        }
+    }
+}
+
+/// Foot points in the base frame.
+#[inline]
+fn foot_in_base(model: &Model, data: &Data, leg: Leg) -> Vector3<f64> {
+    let calf = 3 * leg.index() + 3;
+    data.b_r_body[calf] * model.foot_in_calf(leg) + data.b_p_body[calf]
+}
+
+/// Forward kinematics: world and base-frame pose of every body, and the foot points.
+///
+/// Fills `o_r_body`, `o_p_body`, `b_r_body`, `b_p_body`, `foot_position`.
+pub fn forward_kinematics(model: &Model, data: &mut Data, q: &ConfigVector) {
+    joint_rotations(model, data, q);
+    base_frame_kinematics(model, data);
+    let p = Vector3::new(q[0], q[1], q[2]);
+    let r_wb = data.r_wb;
+    data.o_r_body[0] = r_wb;
+    data.o_p_body[0] = p;
+    for b in 1..crate::model::N_BODIES {
+        data.o_r_body[b] = r_wb * data.b_r_body[b];
+        data.o_p_body[b] = r_wb * data.b_p_body[b] + p;
+    }
+    for leg in Leg::ALL {
+        data.foot_position[leg.index()] = r_wb * foot_in_base(model, data, leg) + p;
+    }
+}
+
+/// Foot Jacobians (world-aligned, 3 × 18 each) and foot positions.
+///
+/// Column blocks: base linear velocity (base frame) → `R_wb`; base angular velocity →
+/// `R_wb·[−r]×` with `r` the foot in the base frame; the leg's three joints → `R_wb·(a × (r − p))`
+/// with axis `a` through point `p` (base frame). Other legs' joint columns are zero.
+pub fn compute_foot_jacobians(model: &Model, data: &mut Data, q: &ConfigVector) {
+    joint_rotations(model, data, q);
+    base_frame_kinematics(model, data);
+    let p = Vector3::new(q[0], q[1], q[2]);
+    let r_wb = data.r_wb;
+    for leg in Leg::ALL {
+        let r = foot_in_base(model, data, leg);
+        data.foot_position[leg.index()] = r_wb * r + p;
+        let j: &mut SMatrix<f64, 3, NV> = &mut data.foot_jacobian[leg.index()];
+        j.fill(0.0);
+        j.fixed_view_mut::<3, 3>(0, 0).copy_from(&r_wb);
+        // R·[−r]× column by column: R·(e_i × r).
+        for i in 0..3 {
+            let mut e = Vector3::zeros();
+            e[i] = 1.0;
+            j.fixed_view_mut::<3, 1>(0, 3 + i)
+                .copy_from(&(r_wb * e.cross(&r)));
+        }
+        for k in leg.first_joint()..leg.first_joint() + 3 {
+            let b = k + 1;
+            let axis = data.b_r_body[b] * model.joint(k).axis;
+            let col = r_wb * axis.cross(&(r - data.b_p_body[b]));
+            j.fixed_view_mut::<3, 1>(0, 6 + k).copy_from(&col);
+        }
+    }
+}
+
+/// Foot velocities `J·v` and bias accelerations `J̇·v` (classical accelerations of the foot
+/// points at zero generalized acceleration), world-aligned; also the foot positions.
+///
+/// Computed by the forward velocity/acceleration recursion in body frames (no Jacobian
+/// derivative is formed): the foot point's classical acceleration is
+/// `a + α × r + ω × (v + ω × r)` from the calf's spatial acceleration `(a, α)` and velocity `(v, ω)`.
+pub fn compute_foot_bias_accelerations(
+    model: &Model,
+    data: &mut Data,
+    q: &ConfigVector,
+    v: &TangentVector,
+) {
+    joint_rotations(model, data, q);
+    base_frame_kinematics(model, data);
+    let p = Vector3::new(q[0], q[1], q[2]);
+    let r_wb = data.r_wb;
+    let v0 = Vector3::new(v[0], v[1], v[2]);
+    let w0 = Vector3::new(v[3], v[4], v[5]);
+    for leg in Leg::ALL {
+        let (mut vp, mut wp) = (v0, w0);
+        let (mut ap, mut alp) = (Vector3::zeros(), Vector3::zeros());
+        for k in leg.first_joint()..leg.first_joint() + 3 {
+            let joint = model.joint(k);
+            let rt = data.li_r[k].transpose();
+            let s_qd = joint.axis * v[6 + k];
+            let vc = rt * (vp + wp.cross(&joint.translation));
+            let wc = rt * wp + s_qd;
+            ap = rt * (ap + alp.cross(&joint.translation)) + vc.cross(&s_qd);
+            alp = rt * alp + wc.cross(&s_qd);
+            vp = vc;
+            wp = wc;
+        }
+        let r = model.foot_in_calf(leg);
+        let v_point = vp + wp.cross(&r);
+        let a_point = ap + alp.cross(&r) + wp.cross(&v_point);
+        let o_r_calf = r_wb * data.b_r_body[3 * leg.index() + 3];
+        data.foot_velocity[leg.index()] = o_r_calf * v_point;
+        data.foot_bias_acceleration[leg.index()] = o_r_calf * a_point;
+        data.foot_position[leg.index()] = r_wb * foot_in_base(model, data, leg) + p;
+    }
+}
