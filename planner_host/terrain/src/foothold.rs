@@ -9,10 +9,11 @@
 //!   one with the least optimum. Regions are few (tens), so all in reach are tried.
 //! * `f_kin(p) = w·max(0, ‖p − p_hip‖ − r_nom)²` is zero in the comfortable workspace, so the
 //!   projection is the plain nearest point of the region whenever that is comfortable — the common
-//!   case, computed exactly. Otherwise the optimum is searched (golden section) on the chord from
-//!   the point nearest to `p_nom` to the point nearest to the hip; both are in the convex region,
-//!   so every candidate is too. This is exact when either term is inactive and a close upper bound
-//!   otherwise.
+//!   case, computed exactly. Otherwise the minimum of the convex objective is either interior (on
+//!   the chord from the hip's foot on the plane to `p_nom`; exactly so for horizontal regions, a
+//!   close approximation on slopes) or on an edge, each found by a 1-D golden-section search.
+//!   Regions and edges whose distance to `p_nom` already exceeds the best cost are skipped
+//!   (`f_kin ≥ 0` makes that distance a lower bound).
 //! * `‖p − p_hip‖ ≤ r_max` and a foot at least `min_hip_clearance_m` below the hip are hard: a
 //!   region that violates them everywhere is out of reach. With no region in reach the status is
 //!   [`FootholdError::NoRegionInReach`]; a point outside every region (a gap) is never returned.
@@ -116,7 +117,7 @@ impl FootholdSettings {
     }
 }
 
-/// Why no foothold was returned.
+/// Why no foothold was returned. (Hard limits hold to 1e-6 m: the searches converge onto them.)
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum FootholdError {
     /// No safe region lies within the leg's kinematic limits.
@@ -159,11 +160,17 @@ pub struct Foothold {
 impl Foothold {
     /// An empty foothold to be filled by [`FootholdPlanner::project_into`].
     pub fn empty() -> Self {
+        Self::with_capacity(0)
+    }
+
+    /// An empty foothold whose constraint buffer holds `half_planes` without reallocating
+    /// (see [`FootholdPlanner::max_half_planes`]).
+    pub fn with_capacity(half_planes: usize) -> Self {
         Self {
             leg: 0,
             p_proj: Vector3::zeros(),
             region: usize::MAX,
-            constraint: Vec::new(),
+            constraint: Vec::with_capacity(half_planes),
             normal: Vector3::z(),
             offset: 0.0,
             cost: f64::INFINITY,
@@ -217,6 +224,17 @@ impl FootholdPlanner {
         self.regions = regions;
     }
 
+    /// Most half-planes of any region: a [`Foothold::with_capacity`] of this size never
+    /// reallocates in [`Self::project_into`].
+    pub fn max_half_planes(&self) -> usize {
+        self.regions
+            .regions()
+            .iter()
+            .map(|r| r.half_planes.len())
+            .max()
+            .unwrap_or(0)
+    }
+
     /// The settings.
     pub fn settings(&self) -> &FootholdSettings {
         &self.settings
@@ -255,13 +273,11 @@ impl FootholdPlanner {
             if region.signed_distance(&hip_xy) > limits.max_reach_m {
                 continue;
             }
-            let Some((q, cost)) = best_in_region(
-                region,
-                &p_nom_xy,
-                p_hip,
-                limits,
-                self.settings.search_iterations,
-            ) else {
+            let bound = best.map_or(f64::INFINITY, |(_, _, c)| c);
+            let iterations = self.settings.search_iterations;
+            let Some((q, cost)) =
+                best_in_region(region, &p_nom_xy, p_hip, limits, iterations, bound)
+            else {
                 continue;
             };
             if best.is_none_or(|(_, _, c)| cost < c) {
@@ -281,7 +297,7 @@ impl FootholdPlanner {
         Ok(())
     }
 
-    /// Projects the footholds of every touchdown of every leg in `(t0_s, t0_s + horizon_s]`.
+    /// Projects the footholds of every touchdown of every leg in the open window `(t0_s, t0_s + horizon_s)`.
     ///
     /// `hip_at(leg, t)` is the hip position (m, world) the base plan predicts at time `t`; the
     /// nominal foothold is taken at mid-stance (`raibert_nominal_foothold` with `v`, `v_des`,
@@ -303,11 +319,12 @@ impl FootholdPlanner {
         let mut count = 0;
         let t1 = t0_s + horizon_s;
         let mut stances = std::mem::take(&mut self.stances);
+        let capacity = self.max_half_planes();
         for leg in 0..N_LEGS {
             schedule.stance_phases(leg, t0_s, t1, &mut stances);
             for st in stances
                 .iter()
-                .filter(|s| s.touchdown_s > t0_s && s.touchdown_s <= t1)
+                .filter(|s| s.touchdown_s > t0_s && s.touchdown_s < t1)
             {
                 let t_nom = st.mid_s().unwrap_or(st.touchdown_s);
                 let p_hip = hip_at(leg, t_nom);
@@ -318,7 +335,7 @@ impl FootholdPlanner {
                         touchdown_s: 0.0,
                         nominal_time_s: 0.0,
                         p_nom,
-                        foothold: Foothold::empty(),
+                        foothold: Foothold::with_capacity(capacity),
                         status: Err(FootholdError::NoRegionInReach),
                     });
                 }
@@ -337,79 +354,121 @@ impl FootholdPlanner {
     }
 }
 
-/// Best point of one region and its cost, or `None` when the region is out of reach.
-fn best_in_region(
-    region: &ConvexRegion,
-    p_nom_xy: &Vector2<f64>,
-    p_hip: &Vector3<f64>,
-    limits: &KinematicLimits,
-    iterations: usize,
-) -> Option<(Vector2<f64>, f64)> {
-    let reach = |q: &Vector2<f64>| (region.lift(q) - p_hip).norm();
-    let f_kin = |d: f64| {
-        let excess = (d - limits.nominal_reach_m).max(0.0);
-        limits.weight * excess * excess
-    };
-    let cost = |q: &Vector2<f64>| (p_nom_xy - q).norm() + f_kin(reach(q));
-    let below_hip = |q: &Vector2<f64>| region.height_at(q) <= p_hip.z - limits.min_hip_clearance_m;
-
-    let q_nom = region.closest_point(p_nom_xy);
-    let d_nom = reach(&q_nom);
-    if d_nom <= limits.nominal_reach_m {
-        return below_hip(&q_nom).then(|| (q_nom, cost(&q_nom)));
-    }
-    let q_hip = region.closest_point(&p_hip.xy());
-    if reach(&q_hip) > limits.max_reach_m {
-        return None;
-    }
-    let at = |lambda: f64| q_nom + (q_hip - q_nom) * lambda;
-    // Reach is convex along the chord and feasible at its hip end: the feasible part is [lo, 1].
-    let mut lo = 0.0;
-    if d_nom > limits.max_reach_m {
-        let (mut a, mut b) = (0.0, 1.0);
-        for _ in 0..48 {
-            let m = 0.5 * (a + b);
-            if reach(&at(m)) > limits.max_reach_m {
-                a = m
-            } else {
-                b = m
-            }
-        }
-        lo = b;
-    }
-    // Golden section on the convex cost over [lo, 1].
+/// Golden-section minimum of a convex function on `[0, 1]`: `(argmin, min)`.
+fn golden_section(mut f: impl FnMut(f64) -> f64, iterations: usize) -> (f64, f64) {
     const INV_PHI: f64 = 0.618_033_988_749_894_8;
-    let (mut a, mut b) = (lo, 1.0);
+    let (mut a, mut b) = (0.0, 1.0);
     let mut c = b - (b - a) * INV_PHI;
     let mut d = a + (b - a) * INV_PHI;
-    let (mut fc, mut fd) = (cost(&at(c)), cost(&at(d)));
+    let (mut fc, mut fd) = (f(c), f(d));
     for _ in 0..iterations {
         if fc <= fd {
             b = d;
             d = c;
             fd = fc;
             c = b - (b - a) * INV_PHI;
-            fc = cost(&at(c));
+            fc = f(c);
         } else {
             a = c;
             c = d;
             fc = fd;
             d = a + (b - a) * INV_PHI;
-            fd = cost(&at(d));
+            fd = f(d);
         }
     }
-    // Compare with the chord's ends so the answer is never worse than the feasible endpoint.
-    let mut best = (at(0.5 * (a + b)), f64::INFINITY);
-    for lambda in [0.5 * (a + b), lo, 1.0] {
-        let q = at(lambda);
-        let cq = cost(&q);
-        if reach(&q) <= limits.max_reach_m && cq < best.1 {
-            best = (q, cq);
-        }
+    // The ends too: the minimum of a convex function may sit exactly on one.
+    let mid = 0.5 * (a + b);
+    [(mid, f(mid)), (0.0, f(0.0)), (1.0, f(1.0))]
+        .into_iter()
+        .fold(
+            (mid, f64::INFINITY),
+            |best, c| if c.1 < best.1 { c } else { best },
+        )
+}
+
+/// Best point of one region and its cost, or `None` when the region is out of reach or cannot
+/// beat `bound` (the best cost found so far in other regions).
+///
+/// The objective is convex on the region, so its minimum is either the unconstrained minimum
+/// (on the chord from the hip's foot on the plane to `p_nom`, exactly so on horizontal planes)
+/// when that lies inside, or on an edge; each is a 1-D convex search. Hard limits enter the
+/// searches as steep convex penalties and are checked exactly on the result.
+fn best_in_region(
+    region: &ConvexRegion,
+    p_nom_xy: &Vector2<f64>,
+    p_hip: &Vector3<f64>,
+    limits: &KinematicLimits,
+    iterations: usize,
+    bound: f64,
+) -> Option<(Vector2<f64>, f64)> {
+    let reach = |q: &Vector2<f64>| (region.lift(q) - p_hip).norm();
+    let z_max = p_hip.z - limits.min_hip_clearance_m;
+    let cost = |q: &Vector2<f64>| {
+        let excess = (reach(q) - limits.nominal_reach_m).max(0.0);
+        (p_nom_xy - q).norm() + limits.weight * excess * excess
+    };
+    // The penalised searches converge onto the kink at a hard limit from either side; a
+    // micrometre of slack keeps such a minimiser instead of discarding the region.
+    const LIMIT_TOL: f64 = 1e-6;
+    let feasible = |q: &Vector2<f64>| {
+        reach(q) <= limits.max_reach_m + LIMIT_TOL && region.height_at(q) <= z_max + LIMIT_TOL
+    };
+    const PENALTY: f64 = 1e3;
+    let penalised = |q: &Vector2<f64>| {
+        cost(q)
+            + PENALTY
+                * ((reach(q) - limits.max_reach_m).max(0.0)
+                    + (region.height_at(q) - z_max).max(0.0))
+    };
+
+    let q_nom = region.closest_point(p_nom_xy);
+    let lower_bound = (p_nom_xy - q_nom).norm();
+    if lower_bound >= bound {
+        return None;
     }
-    // The chord lies in the region; guard against rounding at its border anyway.
-    let q = region.closest_point(&best.0);
-    (below_hip(&q) && reach(&q) <= limits.max_reach_m + 1e-9).then(|| (q, cost(&q)))
+    if reach(&q_nom) <= limits.nominal_reach_m {
+        // f_kin vanishes at the nearest point, which minimises the distance term: optimal.
+        return (region.height_at(&q_nom) <= z_max).then_some((q_nom, lower_bound));
+    }
+    let mut best: Option<(Vector2<f64>, f64)> = None;
+    let offer = |q: Vector2<f64>, best: &mut Option<(Vector2<f64>, f64)>| {
+        if feasible(&q) {
+            let c = cost(&q);
+            if best.is_none_or(|(_, b)| c < b) {
+                *best = Some((q, c));
+            }
+        }
+    };
+    // Interior candidate: between the point of the plane nearest the hip and p_nom.
+    let signed = region.normal.dot(p_hip) - region.offset;
+    let hip_foot = (p_hip - region.normal * signed).xy();
+    let (lambda, _) = golden_section(
+        |l| penalised(&(hip_foot + (p_nom_xy - hip_foot) * l)),
+        iterations,
+    );
+    let q_int = hip_foot + (p_nom_xy - hip_foot) * lambda;
+    if region.contains(&q_int, 0.0) {
+        offer(q_int, &mut best);
+    }
+    // Edge candidates, skipping edges that cannot beat what is known (f_kin ≥ 0).
+    let n = region.boundary.len();
+    for i in 0..n {
+        let (a, b) = (region.boundary[i], region.boundary[(i + 1) % n]);
+        let edge_bound = (crate::geometry::closest_on_segment(p_nom_xy, &a, &b) - p_nom_xy).norm();
+        let known = best.map_or(bound, |(_, c)| c.min(bound));
+        if edge_bound >= known {
+            continue;
+        }
+        // The whole edge is farther from the hip than the hard reach in x-y: skip.
+        if (crate::geometry::closest_on_segment(&p_hip.xy(), &a, &b) - p_hip.xy()).norm()
+            > limits.max_reach_m
+        {
+            continue;
+        }
+        let (lambda, _) = golden_section(|l| penalised(&(a + (b - a) * l)), iterations);
+        offer(a + (b - a) * lambda, &mut best);
+    }
+    best.filter(|(_, c)| *c < bound)
 }
 
 #[cfg(test)]

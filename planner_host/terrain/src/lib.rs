@@ -26,6 +26,7 @@ mod gait;
 pub mod geometry;
 mod height_map;
 mod regions;
+pub mod scenarios;
 mod swing;
 
 pub use error::TerrainError;

@@ -1,0 +1,238 @@
+//! Foothold projection on the paper's stepping-stone bars: every projected foothold lies on a bar
+//! with the margin, the projection is the optimum of ‖p_nom − p‖ + f_kin(p) (checked against a
+//! brute-force search), and with no region in reach the status says so.
+
+mod common;
+
+use common::*;
+use nalgebra::{Vector2, Vector3};
+use proptest::prelude::*;
+use terrain::scenarios::SteppingBars;
+use terrain::{
+    FootholdError, FootholdPlanner, FootholdSettings, GaitParams, GaitSchedule, KinematicLimits,
+    SafeRegions, TerrainBox,
+};
+
+const HIP_Z: f64 = 0.38;
+
+fn planner_on_map() -> FootholdPlanner {
+    FootholdPlanner::new(
+        regions_of_map(&bar_boxes(true)),
+        FootholdSettings::default(),
+    )
+    .unwrap()
+}
+
+fn planner_on_boxes() -> FootholdPlanner {
+    let regions = SafeRegions::from_boxes(&bar_boxes(true), 0.05).unwrap();
+    FootholdPlanner::new(regions, FootholdSettings::default()).unwrap()
+}
+
+fn check_on_bar(
+    b: &SteppingBars,
+    planner: &FootholdPlanner,
+    hip: Vector3<f64>,
+    p_nom: Vector3<f64>,
+) {
+    let f = planner
+        .project(0, &p_nom, &hip)
+        .expect("a bar is always in reach over the field");
+    let k = in_bar_with_margin(b, &f.p_proj.xy(), 0.05, 1e-9);
+    assert!(
+        k.is_some(),
+        "foothold {:?} not on a bar with margin (nominal {:?})",
+        f.p_proj,
+        p_nom
+    );
+    assert!(f.p_proj.z.abs() < 1e-9, "foothold height {}", f.p_proj.z);
+    assert!(
+        f.constraint
+            .iter()
+            .all(|h| h.signed_distance(&f.p_proj.xy()) <= 1e-9)
+    );
+    assert!((f.normal.dot(&f.p_proj) - f.offset).abs() < 1e-9);
+    assert!((f.p_proj - hip).norm() <= KinematicLimits::default().max_reach_m + 1e-6);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+    #[test]
+    fn footholds_on_bars_have_the_margin(
+        hx in -1.9f64..1.5, hy in -1.3f64..1.3, dx in -0.25f64..0.25, dy in -0.25f64..0.25,
+    ) {
+        let b = bars(true);
+        let hip = Vector3::new(hx, hy, HIP_Z);
+        let p_nom = Vector3::new(hx + dx, hy + dy, 0.0);
+        check_on_bar(&b, &planner_on_map(), hip, p_nom);
+        check_on_bar(&b, &planner_on_boxes(), hip, p_nom);
+    }
+
+    #[test]
+    fn projection_is_optimal(
+        hx in -1.9f64..1.5, hy in -1.3f64..1.3, dx in -0.45f64..0.45, dy in -0.45f64..0.45,
+        hz in 0.3f64..0.47,
+    ) {
+        let planner = planner_on_map();
+        let limits = planner.settings().limits;
+        let hip = Vector3::new(hx, hy, hz);
+        let p_nom = Vector3::new(hx + dx, hy + dy, 0.0);
+        let cost = |p: &Vector3<f64>| {
+            let d = (p - hip).norm();
+            let e = (d - limits.nominal_reach_m).max(0.0);
+            (p.xy() - p_nom.xy()).norm() + limits.weight * e * e
+        };
+        // Brute force: a 5 mm grid over every region, hard limits applied.
+        let mut brute = f64::INFINITY;
+        for r in planner.regions().regions() {
+            let (x0, x1) = r.boundary.iter().fold((f64::MAX, f64::MIN), |a, v| (a.0.min(v.x), a.1.max(v.x)));
+            let (y0, y1) = r.boundary.iter().fold((f64::MAX, f64::MIN), |a, v| (a.0.min(v.y), a.1.max(v.y)));
+            let (nx, ny) = (((x1 - x0) / 0.005).ceil() as usize, ((y1 - y0) / 0.005).ceil() as usize);
+            for i in 0..=nx {
+                for j in 0..=ny {
+                    let q = Vector2::new(x0 + (x1 - x0) * i as f64 / nx as f64, y0 + (y1 - y0) * j as f64 / ny as f64);
+                    let p = r.lift(&q);
+                    if r.contains(&q, 0.0)
+                        && (p - hip).norm() <= limits.max_reach_m
+                        && p.z <= hip.z - limits.min_hip_clearance_m
+                    {
+                        brute = brute.min(cost(&p));
+                    }
+                }
+            }
+        }
+        match planner.project(1, &p_nom, &hip) {
+            Ok(f) => {
+                prop_assert!((cost(&f.p_proj) - f.cost).abs() < 1e-9);
+                // The grid is 5 mm; the projection must be at least as good up to that spacing.
+                prop_assert!(f.cost <= brute + 0.005, "cost {} vs brute force {}", f.cost, brute);
+            }
+            Err(e) => {
+                prop_assert_eq!(e, FootholdError::NoRegionInReach);
+                prop_assert!(brute.is_infinite(), "reported out of reach, brute force found {}", brute);
+            }
+        }
+    }
+}
+
+#[test]
+fn comfortable_nominal_inside_a_region_is_kept() {
+    let planner = planner_on_map();
+    let b = bars(true);
+    let (x0, x1, _, _) = b.bar_rect(3);
+    let p_nom = Vector3::new(0.5 * (x0 + x1) + 0.03, 0.2, 0.0);
+    let hip = Vector3::new(p_nom.x, p_nom.y, HIP_Z);
+    let f = planner.project(2, &p_nom, &hip).unwrap();
+    assert!((f.p_proj.xy() - p_nom.xy()).norm() < 1e-12 && f.cost.abs() < 1e-12);
+    assert_eq!(f.leg, 2);
+}
+
+#[test]
+fn nominal_in_a_gap_moves_to_the_nearer_bar() {
+    let planner = planner_on_map();
+    let b = bars(true);
+    let gap_x0 = b.bar_rect(2).1;
+    // 0.03 m into the 0.15 m gap: the near bar (k = 2) wins.
+    let p_nom = Vector3::new(gap_x0 + 0.03, 0.0, 0.0);
+    let f = planner
+        .project(0, &p_nom, &Vector3::new(p_nom.x, 0.0, HIP_Z))
+        .unwrap();
+    assert_eq!(in_bar_with_margin(&b, &f.p_proj.xy(), 0.05, 1e-9), Some(2));
+}
+
+#[test]
+fn no_region_in_reach_is_a_status() {
+    let planner = planner_on_map();
+    // Far above the bars.
+    let hip = Vector3::new(0.0, 0.0, 1.5);
+    assert_eq!(
+        planner.project(0, &Vector3::new(0.0, 0.0, 0.0), &hip),
+        Err(FootholdError::NoRegionInReach)
+    );
+    // Beyond the map.
+    let hip = Vector3::new(6.0, 0.0, HIP_Z);
+    assert_eq!(
+        planner.project(0, &Vector3::new(6.0, 0.0, 0.0), &hip),
+        Err(FootholdError::NoRegionInReach)
+    );
+    // Only the floor of a gap, 0.6 m down: out of the leg's reach.
+    let floor = [TerrainBox::from_bounds(-2.5, 2.5, -2.5, 2.5, -0.7, -0.6)];
+    let p = FootholdPlanner::new(regions_of_map(&floor), FootholdSettings::default()).unwrap();
+    assert_eq!(
+        p.project(0, &Vector3::zeros(), &Vector3::new(0.0, 0.0, HIP_Z)),
+        Err(FootholdError::NoRegionInReach)
+    );
+    // No regions at all.
+    let empty = SafeRegions::from_boxes(&[], 0.05).unwrap();
+    let p = FootholdPlanner::new(empty, FootholdSettings::default()).unwrap();
+    assert_eq!(
+        p.project(0, &Vector3::zeros(), &Vector3::new(0.0, 0.0, HIP_Z)),
+        Err(FootholdError::NoRegionInReach)
+    );
+}
+
+#[test]
+fn bad_input_is_a_status() {
+    let planner = planner_on_map();
+    let hip = Vector3::new(0.0, 0.0, HIP_Z);
+    assert_eq!(
+        planner.project(0, &Vector3::new(f64::NAN, 0.0, 0.0), &hip),
+        Err(FootholdError::InvalidInput)
+    );
+    assert_eq!(
+        planner.project(4, &Vector3::zeros(), &hip),
+        Err(FootholdError::InvalidInput)
+    );
+    let bad = FootholdSettings {
+        limits: KinematicLimits {
+            max_reach_m: 0.1,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    assert!(FootholdPlanner::new(regions_of_map(&bar_boxes(true)), bad).is_err());
+}
+
+#[test]
+fn horizon_plan_lands_every_touchdown_on_a_bar() {
+    let mut planner = planner_on_map();
+    let b = bars(true);
+    let schedule = GaitSchedule::new(0.0, GaitParams::trot(0.5, 0.5)).unwrap();
+    let v = Vector3::new(0.4, 0.0, 0.0);
+    // Base walks at 0.4 m/s from x = −1.2; hips at ±0.24 m, ±0.1 m.
+    let hip_offsets = [(0.24, -0.1), (0.24, 0.1), (-0.24, -0.1), (-0.24, 0.1)];
+    let hip_at = |leg: usize, t: f64| {
+        let (ox, oy) = hip_offsets[leg];
+        Vector3::new(-1.2 + 0.4 * t + ox, oy, HIP_Z)
+    };
+    let mut out = Vec::new();
+    let n = planner.plan_horizon(
+        &schedule,
+        0.1,
+        3.0,
+        hip_at,
+        &v,
+        &Vector3::new(0.35, 0.0, 0.0),
+        0.38,
+        9.81,
+        &mut out,
+    );
+    assert_eq!(n, out.len());
+    // 3 s of a 0.5 s trot: 6 touchdowns per leg (one leg may have a seventh at the window's end).
+    for leg in 0..4 {
+        let count = out.iter().filter(|p| p.leg == leg).count();
+        assert!((6..=7).contains(&count), "leg {leg}: {count} touchdowns");
+    }
+    for p in &out {
+        assert!(
+            p.status.is_ok(),
+            "touchdown at {} s: {:?}",
+            p.touchdown_s,
+            p.status
+        );
+        assert!(p.touchdown_s > 0.1 && p.touchdown_s <= 3.1);
+        assert!(in_bar_with_margin(&b, &p.foothold.p_proj.xy(), 0.05, 1e-9).is_some());
+        // The nominal foothold is taken at mid-stance: 0.125 s after touchdown.
+        assert!((p.nominal_time_s - p.touchdown_s - 0.125).abs() < 1e-9);
+    }
+}
