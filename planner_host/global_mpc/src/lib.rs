@@ -2,6 +2,9 @@
 //! robot's local MPC follows, keeping the payload and both robots clear of obstacles.
 #![warn(missing_docs)]
 
+/// The linear-algebra crate of the public API, so users need not pin a matching version.
+pub use nalgebra;
+
 pub mod dynamics;
 pub mod mpc;
 pub mod obstacles;

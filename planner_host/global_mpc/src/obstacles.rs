@@ -155,7 +155,7 @@ impl Obstacle {
             return (d - radius_m, g);
         };
         let axis = (face / 2).min(2);
-        let side = if face % 2 == 0 { -1.0 } else { 1.0 };
+        let side = if face.is_multiple_of(2) { -1.0 } else { 1.0 };
         let mut normal = Vector3::zeros();
         normal[axis] = side;
         (
