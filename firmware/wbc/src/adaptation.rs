@@ -45,7 +45,12 @@ impl ProjectionBound {
 
     /// ‖S θ‖² (≤ 1 inside the bound set).
     pub fn normalized_norm_squared(&self, theta: &Vector6) -> f64 {
-        (0..6).map(|k| (theta[k] / self.max[k]).powi(2)).sum()
+        (0..6)
+            .map(|k| {
+                let r = theta[k] / self.max[k];
+                r * r
+            })
+            .sum()
     }
 
     /// The convex function f(θ) and its gradient.
@@ -99,7 +104,7 @@ pub fn projected_step(
     *theta = next;
     let n2 = bound.normalized_norm_squared(theta);
     if n2 > 1.0 {
-        *theta /= n2.sqrt();
+        *theta /= libm::sqrt(n2);
         // Rounding of the division may leave it a hair outside; shrink by one ulp-scale factor.
         if bound.normalized_norm_squared(theta) > 1.0 {
             *theta *= 1.0 - 4.0 * f64::EPSILON;

@@ -304,7 +304,7 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
             if s.is_nan() || s <= floor {
                 return false;
             }
-            let ljj = s.sqrt();
+            let ljj = libm::sqrt(s);
             l[(jc, jc)] = ljj;
             for i in (jc + 1)..N {
                 let mut s = h[(i, jc)];
@@ -369,7 +369,7 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
             if b == 0.0 {
                 continue;
             }
-            let h = a.hypot(b);
+            let h = libm::hypot(a, b);
             let (c, s) = (a / h, b / h);
             self.d[jc - 1] = h;
             self.d[jc] = 0.0;
@@ -423,7 +423,7 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
             if b == 0.0 {
                 continue;
             }
-            let h = a.hypot(b);
+            let h = libm::hypot(a, b);
             let (c, s) = (a / h, b / h);
             self.r_mat[(jr, jr)] = h;
             self.r_mat[(jr + 1, jr)] = 0.0;

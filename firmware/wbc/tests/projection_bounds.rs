@@ -1,5 +1,6 @@
 //! Property: the discretized projected adaptation law keeps every estimate inside its bound set,
 //! for any adaptation signal, any SPD Γ, any step and any starting point inside the set.
+#![allow(clippy::needless_range_loop, clippy::field_reassign_with_default)]
 
 use mra_wbc::adaptation::{Matrix6, ProjectionBound, Vector6, projected_step};
 use proptest::prelude::*;

@@ -1,5 +1,6 @@
 //! Our Goldfarb–Idnani solver against Clarabel on random strictly convex QPs, feasible and
 //! infeasible ones, of the WBC's shape (equalities plus many inequalities).
+#![allow(clippy::needless_range_loop, clippy::field_reassign_with_default)]
 
 mod common;
 

@@ -1,6 +1,9 @@
 //! Shared helpers of the integration tests: Clarabel as the oracle for our QP solver.
 #![allow(dead_code)]
 
+pub mod plant;
+pub mod scenario;
+
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, SupportedConeT,

@@ -1,0 +1,279 @@
+//! Closed loop on the pinned-feet plant (Go1, 10 kg payload, controller assumes 7 kg):
+//! adaptation lowers the settled tracking error; every solved QP respects the torque limits and
+//! the friction pyramid; the CLF slack keeps the QP feasible and a hard CLF that cannot be met
+//! yields the safe command.
+#![allow(clippy::needless_range_loop, clippy::field_reassign_with_default)]
+
+mod common;
+
+use common::scenario::{DT, Scenario};
+use mra_wbc::{ClfMode, ClfRate, MraWbc, WbcOutput, WbcSettings, WbcStatus};
+
+/// Mean base position error over the last 2 s of an 8 s stand under a ±15 N random push.
+fn settled_error(adaptation: bool) -> f64 {
+    let mut s = Scenario::new(adaptation, WbcSettings::default(), 11);
+    s.disturbance_n = 15.0;
+    let (mut sum, mut n) = (0.0, 0);
+    while s.time() < 8.0 {
+        let out = s.step();
+        assert!(
+            matches!(
+                out.diagnostics.status,
+                WbcStatus::Ok | WbcStatus::ClfRelaxed
+            ),
+            "{:?}",
+            out.diagnostics
+        );
+        if s.time() > 6.0 {
+            sum += s.base_position_error();
+            n += 1;
+        }
+    }
+    sum / n as f64
+}
+
+#[test]
+fn adaptation_lowers_the_settled_tracking_error() {
+    let off = settled_error(false);
+    let on = settled_error(true);
+    eprintln!("mean base position error over 6..8 s: adaptation off {off:.5} m, on {on:.5} m");
+    // Without adaptation the 3 kg the model misses leaves a sag of about 2 cm.
+    assert!(
+        off > 0.01,
+        "the payload error should be visible without adaptation ({off})"
+    );
+    assert!(on < 0.5 * off, "adaptive {on} vs non-adaptive {off}");
+}
+
+/// Checks the physical limits on an output whose QP was solved.
+fn assert_within_limits(wbc: &MraWbc, out: &WbcOutput, contact: &[bool; 4], tick: usize) {
+    let s = wbc.settings();
+    let bounds = wbc.torque_bounds();
+    for j in 0..12 {
+        assert!(
+            out.tau[j].abs() <= bounds[j] + 1e-6,
+            "tick {tick}: joint {j} torque {} > {}",
+            out.tau[j],
+            bounds[j]
+        );
+        assert!(
+            (out.command.motors[j].tau as f64 - out.tau[j]).abs()
+                <= 1e-4 * (1.0 + out.tau[j].abs())
+        );
+    }
+    let mu_p = s.friction / 2f64.sqrt();
+    for (i, f) in out.diagnostics.forces.iter().enumerate() {
+        if contact[i] {
+            let tol = 1e-6 * (1.0 + f.z.abs());
+            assert!(
+                f.x.abs() <= mu_p * f.z + tol && f.y.abs() <= mu_p * f.z + tol,
+                "tick {tick}: leg {i} force {f:?} outside the pyramid"
+            );
+            // The pyramid is inscribed: the force is inside the true cone too.
+            assert!((f.x * f.x + f.y * f.y).sqrt() <= s.friction * f.z + tol);
+            assert!(
+                f.z >= s.f_normal_min - tol && f.z <= s.f_normal_max + tol,
+                "tick {tick}: leg {i} normal force {}",
+                f.z
+            );
+        } else {
+            assert!(f.norm() <= 1e-9, "tick {tick}: swing leg {i} force {f:?}");
+        }
+    }
+}
+
+#[test]
+fn every_solved_qp_respects_torque_limits_and_friction() {
+    // A push, a lifted leg (3 stance feet) and a tight friction coefficient, so limits bind.
+    let mut settings = WbcSettings::default();
+    settings.friction = 0.3;
+    let mut s = Scenario::new(true, settings, 5);
+    s.disturbance_n = 40.0;
+    s.plan_front_right_swing((1.0, 1.6));
+    let (mut solved, mut friction_active, mut swing_ticks) = (0, 0, 0);
+    while s.time() < 3.0 {
+        let contact = {
+            // The plan for this tick is set inside step(); read it back afterwards.
+            let out = s.step();
+            (out, s.reference.contact)
+        };
+        let (out, contact) = contact;
+        assert!(out.tau.iter().all(|t| t.is_finite()));
+        match out.diagnostics.status {
+            WbcStatus::Ok | WbcStatus::ClfRelaxed => {
+                assert_within_limits(&s.wbc, &out, &contact, s.ticks);
+                solved += 1;
+                friction_active += (out.diagnostics.friction_active != 0) as usize;
+                swing_ticks += (!contact[0]) as usize;
+            }
+            other => panic!("tick {}: {other:?}", s.ticks),
+        }
+    }
+    eprintln!(
+        "solved {solved}, friction rows active in {friction_active}, swing ticks {swing_ticks}"
+    );
+    assert!(
+        swing_ticks > 400,
+        "the swing phase must have been exercised"
+    );
+}
+
+#[test]
+fn swing_foot_tracks_its_trajectory() {
+    let mut s = Scenario::new(true, WbcSettings::default(), 3);
+    s.plan_front_right_swing((1.0, 2.0));
+    let mut worst: f64 = 0.0;
+    let mut peak: f64 = 0.0;
+    while s.time() < 2.0 {
+        s.step();
+        if s.time() > 1.2 && s.time() < 1.9 {
+            let p = s.plant.foot_positions()[0];
+            worst = worst.max((p - s.reference.p_foot_d[0]).norm());
+            peak = peak.max(p.z - s.reference.p_proj[0].z);
+        }
+    }
+    eprintln!("swing foot: worst tracking error {worst:.4} m, peak lift {peak:.4} m");
+    assert!(
+        peak > 0.04,
+        "the foot should lift close to the 6 cm apex ({peak})"
+    );
+    assert!(worst < 0.02, "swing tracking error {worst}");
+}
+
+/// A stand 4 cm below the plan's height, so the CLF has work to do.
+fn offset_scenario(settings: WbcSettings) -> Scenario {
+    let mut s = Scenario::new(false, settings, 2);
+    s.reference.q_opt[2] += 0.04;
+    s
+}
+
+#[test]
+fn unattainable_clf_is_relaxed_by_the_slack() {
+    let mut settings = WbcSettings::default();
+    settings.clf_rate = ClfRate::Absolute(2000.0);
+    let mut s = offset_scenario(settings);
+    let mut relaxed = 0;
+    for _ in 0..200 {
+        let out = s.step();
+        let d = &out.diagnostics;
+        assert!(
+            matches!(d.status, WbcStatus::Ok | WbcStatus::ClfRelaxed),
+            "{d:?}"
+        );
+        if d.status == WbcStatus::ClfRelaxed {
+            relaxed += 1;
+            assert!(d.clf_slack > 0.0);
+            assert!(
+                d.torque_limits_active != 0 || d.friction_active != 0,
+                "only limits can make the CLF unattainable"
+            );
+        }
+        assert_within_limits(&s.wbc, &out, &s.reference.contact, s.ticks);
+    }
+    assert!(relaxed > 0, "the CLF at λ = 2000/s should need its slack");
+}
+
+#[test]
+fn hard_clf_that_cannot_be_met_yields_the_safe_command() {
+    let mut settings = WbcSettings::default();
+    settings.clf_rate = ClfRate::Absolute(2000.0);
+    settings.clf_mode = ClfMode::Hard;
+    let mut s = offset_scenario(settings.clone());
+    let out = s.step();
+    assert_eq!(out.diagnostics.status, WbcStatus::QpFailed);
+    assert_eq!(out.diagnostics.qp.status, mra_wbc::qp::QpStatus::Infeasible);
+    assert_eq!(out.tau, [0.0; 12]);
+    for (j, m) in out.command.motors.iter().enumerate() {
+        assert!(m.is_finite());
+        assert_eq!(m.tau, 0.0);
+        assert_eq!(m.kp as f64, settings.safe_kp);
+        assert!((m.q as f64 - s.reference.q_opt[7 + j]).abs() < 1e-6);
+    }
+}
+
+#[test]
+fn bad_input_yields_a_status_and_a_safe_command() {
+    let mut s = Scenario::new(true, WbcSettings::default(), 9);
+    for _ in 0..50 {
+        s.step();
+    }
+    let (q, v, r) = (s.plant.q, s.plant.v, s.reference);
+    let theta_before = s.wbc.adaptation_state().beta_hat;
+    type Case = Box<dyn Fn(&mut MraWbc) -> WbcOutput>;
+    let mut cases: Vec<(&str, Case)> = vec![];
+    cases.push((
+        "nan q",
+        Box::new(move |w| {
+            let mut q = q;
+            q[8] = f64::NAN;
+            *w.tick(&q, &v, &r, DT)
+        }),
+    ));
+    cases.push((
+        "inf v",
+        Box::new(move |w| {
+            let mut v = v;
+            v[2] = f64::INFINITY;
+            *w.tick(&q, &v, &r, DT)
+        }),
+    ));
+    cases.push((
+        "zero quaternion",
+        Box::new(move |w| {
+            let mut q = q;
+            for k in 3..7 {
+                q[k] = 0.0;
+            }
+            *w.tick(&q, &v, &r, DT)
+        }),
+    ));
+    cases.push((
+        "nan reference force",
+        Box::new(move |w| {
+            let mut r = r;
+            r.f_opt[1].z = f64::NAN;
+            *w.tick(&q, &v, &r, DT)
+        }),
+    ));
+    cases.push(("zero dt", Box::new(move |w| *w.tick(&q, &v, &r, 0.0))));
+    cases.push(("nan dt", Box::new(move |w| *w.tick(&q, &v, &r, f64::NAN))));
+    for (name, case) in &cases {
+        let out = case(&mut s.wbc);
+        assert_eq!(out.diagnostics.status, WbcStatus::InvalidInput, "{name}");
+        assert!(out.command.is_finite(), "{name}");
+        assert!(out.tau.iter().all(|t| *t == 0.0), "{name}");
+        assert_eq!(
+            s.wbc.adaptation_state().beta_hat,
+            theta_before,
+            "{name}: state must not change"
+        );
+    }
+    // Good input again: the controller carries on.
+    let out = *s.wbc.tick(&q, &v, &r, DT);
+    assert!(matches!(
+        out.diagnostics.status,
+        WbcStatus::Ok | WbcStatus::ClfRelaxed
+    ));
+    // A wildly wrong but finite state still never produces NaN.
+    let mut q_far = q;
+    q_far[0] = 1e6;
+    q_far[9] = 40.0;
+    let mut v_far = v;
+    v_far[7] = 1e5;
+    let out = *s.wbc.tick(&q_far, &v_far, &r, DT);
+    assert!(
+        out.tau.iter().all(|t| t.is_finite()) && out.command.is_finite(),
+        "{:?}",
+        out.diagnostics.status
+    );
+    let d = out.diagnostics;
+    for x in [
+        d.v_clf,
+        d.psi_clf,
+        d.clf_slack,
+        d.eta_norm,
+        d.eta_tilde_norm,
+    ] {
+        assert!(x.is_finite());
+    }
+}
