@@ -13,6 +13,7 @@
 
 pub mod contact;
 pub mod dynamics;
+pub mod footsteps;
 pub mod kinematics;
 pub mod layout;
 pub mod mpc;

@@ -386,6 +386,12 @@ impl LocalMpc {
         &self.dims
     }
 
+    /// Changes the divergence limit [`LocalMpcSettings::max_step`] (the only setting that can
+    /// change without reallocating).
+    pub fn set_divergence_limit(&mut self, max_step: f64) {
+        self.settings.max_step = max_step;
+    }
+
     /// Forgets the previous plan: the next update starts from the target.
     pub fn reset(&mut self) {
         self.plan = None;
@@ -487,7 +493,11 @@ impl LocalMpc {
         let mut step_norm: f64 = 0.0;
         for k in 0..=n {
             for v in self.solution.x[k].iter() {
-                step_norm = if v.is_finite() { step_norm.max(v.abs()) } else { f64::INFINITY };
+                step_norm = if v.is_finite() {
+                    step_norm.max(v.abs())
+                } else {
+                    f64::INFINITY
+                };
             }
             // Inputs are bounded by the QP itself (force box and cones, joint speed limits);
             // only their finiteness is checked.

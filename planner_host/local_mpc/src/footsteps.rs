@@ -1,0 +1,208 @@
+//! From the gait schedule and the safe terrain to the [`ContactPlan`] the MPC honours: the
+//! footholds of every touchdown in the horizon (Raibert heuristic at mid-stance, projected onto
+//! the safe regions by the terrain crate) and the swing paths between them.
+//!
+//! The planner remembers where each foot last stood, so a swing in progress keeps its lift-off
+//! point from one update to the next and only its landing point is re-projected (the velocity
+//! feedback of the Raibert heuristic moves it). Later swings start where the previous one lands.
+
+use std::sync::Arc;
+
+use nalgebra::Vector3;
+use terrain::{
+    FootholdPlanner, FootholdSettings, GaitSchedule, PlannedFoothold, SafeRegions, SwingPhase,
+    SwingSettings, SwingTrajectory, TerrainError,
+};
+
+use crate::contact::{ContactPlan, Swing, SwingPath, Touchdown};
+use crate::dynamics::GRAVITY;
+
+impl SwingPath for SwingTrajectory {
+    fn position(&self, t_s: f64) -> Vector3<f64> {
+        SwingTrajectory::position(self, t_s)
+    }
+    fn velocity(&self, t_s: f64) -> Vector3<f64> {
+        SwingTrajectory::velocity(self, t_s)
+    }
+    fn acceleration(&self, t_s: f64) -> Vector3<f64> {
+        SwingTrajectory::acceleration(self, t_s)
+    }
+}
+
+/// Why no contact plan could be made.
+#[derive(Clone, Debug, PartialEq)]
+pub enum FootstepError {
+    /// No safe region within reach for a touchdown of `leg` at `touchdown_s`.
+    NoFoothold {
+        /// Leg index.
+        leg: usize,
+        /// Touchdown time, s.
+        touchdown_s: f64,
+    },
+    /// The swing of `leg` could not be planned over the terrain.
+    Swing {
+        /// Leg index.
+        leg: usize,
+        /// The terrain crate's reason.
+        error: terrain::SwingError,
+    },
+    /// A measured foot position or the base velocity is not finite.
+    NonFinite,
+}
+
+impl core::fmt::Display for FootstepError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            FootstepError::NoFoothold { leg, touchdown_s } => {
+                write!(
+                    f,
+                    "no safe foothold in reach for leg {leg} at t = {touchdown_s:.3} s"
+                )
+            }
+            FootstepError::Swing { leg, error } => write!(f, "swing of leg {leg}: {error}"),
+            FootstepError::NonFinite => write!(f, "non-finite foot position or velocity"),
+        }
+    }
+}
+
+impl std::error::Error for FootstepError {}
+
+/// What the footstep planner needs to know about the robot's motion at the update.
+#[derive(Clone, Copy, Debug)]
+pub struct FootstepInput<'a> {
+    /// Update time, s.
+    pub t_now_s: f64,
+    /// Planning window, s (the MPC horizon).
+    pub horizon_s: f64,
+    /// Measured foot positions (world), m.
+    pub feet: &'a [Vector3<f64>; 4],
+    /// Measured base velocity (world), m/s.
+    pub v: Vector3<f64>,
+    /// Desired base velocity now (world), m/s.
+    pub v_des: Vector3<f64>,
+    /// Desired base height above the feet, m (the Raibert gain `√(z/g)`).
+    pub z_des_m: f64,
+}
+
+/// Builds contact plans on a terrain (see the module docs).
+#[derive(Clone, Debug)]
+pub struct FootstepPlanner {
+    footholds: FootholdPlanner,
+    swing_settings: SwingSettings,
+    last_stance: [Option<Vector3<f64>>; 4],
+    planned: Vec<PlannedFoothold>,
+    phases: Vec<SwingPhase>,
+}
+
+impl FootstepPlanner {
+    /// A planner on `regions`.
+    pub fn new(
+        regions: SafeRegions,
+        foothold_settings: FootholdSettings,
+        swing_settings: SwingSettings,
+    ) -> Result<Self, TerrainError> {
+        Ok(Self {
+            footholds: FootholdPlanner::new(regions, foothold_settings)?,
+            swing_settings,
+            last_stance: [None; 4],
+            planned: Vec::new(),
+            phases: Vec::new(),
+        })
+    }
+
+    /// The safe regions.
+    pub fn regions(&self) -> &SafeRegions {
+        self.footholds.regions()
+    }
+
+    /// Contact plan over `[t_now, t_now + horizon]`; `hip_at(leg, t)` is the hip position (world)
+    /// the target trajectory predicts.
+    pub fn plan(
+        &mut self,
+        schedule: &GaitSchedule,
+        input: &FootstepInput<'_>,
+        hip_at: impl FnMut(usize, f64) -> Vector3<f64>,
+    ) -> Result<ContactPlan, FootstepError> {
+        let finite = input.feet.iter().all(|p| p.iter().all(|v| v.is_finite()))
+            && input
+                .v
+                .iter()
+                .chain(input.v_des.iter())
+                .all(|v| v.is_finite());
+        if !finite {
+            return Err(FootstepError::NonFinite);
+        }
+        let t0 = input.t_now_s;
+        let t1 = t0 + input.horizon_s;
+        for leg in 0..4 {
+            if schedule.in_contact(leg, t0) || self.last_stance[leg].is_none() {
+                self.last_stance[leg] = Some(input.feet[leg]);
+            }
+        }
+        // Footholds for every touchdown up to one gait period past the horizon, so a swing that
+        // starts inside the horizon always knows where it lands.
+        let extra = schedule.params_at(t1).period_s;
+        self.footholds.plan_horizon(
+            schedule,
+            t0 - 1e-9,
+            input.horizon_s + extra,
+            hip_at,
+            &input.v,
+            &input.v_des,
+            input.z_des_m,
+            -GRAVITY[2],
+            &mut self.planned,
+        );
+        let mut plan = ContactPlan::default();
+        for leg in 0..4 {
+            schedule.swing_phases(leg, t0, t1, &mut self.phases);
+            let mut p_lift = self.last_stance[leg].unwrap_or(input.feet[leg]);
+            for phase in &self.phases {
+                let planned = self
+                    .planned
+                    .iter()
+                    .filter(|p| p.leg == leg)
+                    .min_by(|a, b| {
+                        let da = (a.touchdown_s - phase.touchdown_s).abs();
+                        let db = (b.touchdown_s - phase.touchdown_s).abs();
+                        da.partial_cmp(&db).unwrap_or(core::cmp::Ordering::Equal)
+                    })
+                    .filter(|p| (p.touchdown_s - phase.touchdown_s).abs() < 1e-6);
+                let Some(planned) = planned else {
+                    return Err(FootstepError::NoFoothold {
+                        leg,
+                        touchdown_s: phase.touchdown_s,
+                    });
+                };
+                if planned.status.is_err() {
+                    return Err(FootstepError::NoFoothold {
+                        leg,
+                        touchdown_s: phase.touchdown_s,
+                    });
+                }
+                let fh = &planned.foothold;
+                let path = SwingTrajectory::plan(
+                    p_lift,
+                    fh.p_proj,
+                    phase.liftoff_s,
+                    phase.touchdown_s,
+                    self.footholds.regions(),
+                    &self.swing_settings,
+                )
+                .map_err(|error| FootstepError::Swing { leg, error })?;
+                plan.swings[leg].push(Swing {
+                    liftoff_s: phase.liftoff_s,
+                    touchdown_s: phase.touchdown_s,
+                    path: Arc::new(path),
+                    touchdown: Touchdown {
+                        p_proj: fh.p_proj,
+                        region: fh.region,
+                        half_planes: fh.constraint.iter().map(|h| (h.a, h.b)).collect(),
+                    },
+                });
+                p_lift = fh.p_proj;
+            }
+        }
+        Ok(plan)
+    }
+}
