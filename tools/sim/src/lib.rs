@@ -19,6 +19,7 @@
 pub mod mjcf;
 pub mod robot;
 pub mod scenario;
+pub mod stand;
 pub mod udp;
 pub mod world;
 

@@ -217,9 +217,9 @@ fn robot_xml(
         "      <site name=\"{pre}anchor\" pos=\"{}\"/>",
         v3(&spec.rod_anchor_in_base)
     );
-    for leg in 0..4 {
+    for (leg, leg_name) in LEG_NAMES.iter().enumerate() {
         let mut indent = String::from("      ");
-        for j in 0..3 {
+        for (j, joint_short) in JOINT_NAMES.iter().enumerate() {
             let idx = 3 * leg + j;
             let joint = &desc.joints[idx];
             let (p, r) = compose(joint.chain);
@@ -227,8 +227,8 @@ fn robot_xml(
             let _ = writeln!(
                 out,
                 "{indent}<body name=\"{pre}{}_{}\" pos=\"{}\" quat=\"{}\">",
-                LEG_NAMES[leg],
-                JOINT_NAMES[j],
+                leg_name,
+                joint_short,
                 v3(&[p.x, p.y, p.z]),
                 q4(&r)
             );
@@ -263,10 +263,8 @@ fn robot_xml(
             let _ = writeln!(out, "{indent}</body>");
         }
     }
-    if i == 0 {
-        if let Some(team) = &scn.team {
-            rod_xml(out, scn, team);
-        }
+    if let (0, Some(team)) = (i, &scn.team) {
+        rod_xml(out, scn, team);
     }
     let _ = writeln!(out, "    </body>");
 }

@@ -362,7 +362,7 @@ impl Scenario {
                 }
             };
             let qn: f64 = o.quat_wxyz.iter().map(|x| x * x).sum();
-            if !ok || !o.center.iter().all(|x| x.is_finite()) || !(qn.is_finite() && qn > 1e-12) {
+            if !(ok && o.center.iter().all(|x| x.is_finite()) && qn.is_finite() && qn > 1e-12) {
                 return Err(ScenarioError::BadValue("obstacle"));
             }
         }
@@ -417,11 +417,10 @@ impl Scenario {
                 return Err(ScenarioError::BadValue("payload geometry"));
             }
             let f = &t.force;
-            if !(f.resample_period_s.is_finite() && f.resample_period_s > 0.0)
-                || !(0..3).all(|k| {
-                    f.min_n[k].is_finite() && f.max_n[k].is_finite() && f.min_n[k] <= f.max_n[k]
-                })
-            {
+            let bounds_ok = (0..3).all(|k| {
+                f.min_n[k].is_finite() && f.max_n[k].is_finite() && f.min_n[k] <= f.max_n[k]
+            });
+            if !(f.resample_period_s.is_finite() && f.resample_period_s > 0.0 && bounds_ok) {
                 return Err(ScenarioError::BadValue("force"));
             }
             // The rod is built along −y from robot 0's anchor; robot 1's anchor must sit at its end.

@@ -353,7 +353,7 @@ impl World {
         }
         self.tick += 1;
         self.update_contacts();
-        if self.tick % self.force_period_ticks == 0 {
+        if self.tick.is_multiple_of(self.force_period_ticks) {
             self.resample_force();
         }
         let latency = self.scenario.sensors.latency_ticks;

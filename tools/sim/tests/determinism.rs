@@ -1,4 +1,6 @@
 //! Same seed, same run: bit-identical state hashes within one process and across processes.
+// Joint/leg/robot indices address several parallel arrays at once.
+#![allow(clippy::needless_range_loop)]
 
 use hal::{Hal, MotorCommand, RobotCommand};
 use sim::{ForceSpec, PayloadSpec, RobotKind, RodSpec, Scenario, TeamSpec, World};

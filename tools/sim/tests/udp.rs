@@ -1,5 +1,7 @@
 //! The unchanged Unitree UDP backend (hal_unitree's host side) drives a simulated robot served
 //! over loopback with the same wire codec.
+// Joint/leg/robot indices address several parallel arrays at once.
+#![allow(clippy::needless_range_loop)]
 
 use hal::{Hal, MotorCommand, RobotCommand, RobotState};
 use hal_unitree::Robot;
@@ -20,7 +22,9 @@ fn the_unitree_udp_backend_stands_a_simulated_go1_over_loopback() {
     let server_addr = server.local_addr().unwrap();
     let sim = std::thread::spawn(move || {
         let mut world = World::new(scn).unwrap();
-        let served = server.serve(&mut world, TICKS, Duration::from_secs(5)).unwrap();
+        let served = server
+            .serve(&mut world, TICKS, Duration::from_secs(5))
+            .unwrap();
         (world, served, server.counters().rejected())
     });
 
@@ -37,7 +41,10 @@ fn the_unitree_udp_backend_stands_a_simulated_go1_over_loopback() {
     let mut received = 0;
     for _ in 0..TICKS {
         host.write_command(&cmd).unwrap();
-        assert!(host.wait_readable(Duration::from_secs(5)).unwrap(), "simulator did not answer");
+        assert!(
+            host.wait_readable(Duration::from_secs(5)).unwrap(),
+            "simulator did not answer"
+        );
         host.read_state(&mut state).unwrap();
         assert!(state.tick > last_tick || received == 0);
         last_tick = state.tick;

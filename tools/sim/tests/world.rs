@@ -1,5 +1,7 @@
 //! World behaviour: the robot model MuJoCo simulates equals the firmware's, a dropped robot
 //! settles, a joint-PD stand holds, the rod's loop stays closed, sensors tell the truth.
+// Joint/leg/robot indices address several parallel arrays at once.
+#![allow(clippy::needless_range_loop)]
 
 use hal::{ErrorKind, Hal, MotorCommand, RobotCommand, RobotState};
 use mujoco_rs::wrappers::mj_model::MjtObjBase;
