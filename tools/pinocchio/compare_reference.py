@@ -1,0 +1,66 @@
+#!/usr/bin/env python3
+"""Compares committed reference data with freshly generated data (see check_reference.sh).
+
+Metadata and inputs (q, v, a) must be identical; every output number must agree within
+1e-9 · max(1, max |fresh|) per quantity. Exits non-zero with the first mismatches listed.
+
+Usage: compare_reference.py COMMITTED_DIR FRESH_DIR
+"""
+import json
+import os
+import sys
+
+TOLERANCE = 1e-9
+INPUTS = {"q", "v", "a", "case"}
+
+
+def main():
+    committed_dir, fresh_dir = sys.argv[1], sys.argv[2]
+    problems = []
+    for robot in ("a1", "go1"):
+        with open(os.path.join(committed_dir, f"{robot}.json")) as f:
+            old = json.load(f)
+        with open(os.path.join(fresh_dir, f"{robot}.json")) as f:
+            new = json.load(f)
+        for key in new:
+            if key in ("cases", "full"):
+                continue
+            if old.get(key) != new[key]:
+                problems.append(f"{robot}: metadata {key!r}: committed {old.get(key)!r}, fresh {new[key]!r}")
+        worst = 0.0
+        for section in ("cases", "full"):
+            if len(old.get(section, [])) != len(new[section]):
+                problems.append(f"{robot}: {section}: {len(old.get(section, []))} committed vs {len(new[section])} fresh")
+                continue
+            for i, (o, n) in enumerate(zip(old[section], new[section])):
+                if set(o) != set(n):
+                    problems.append(f"{robot} {section}[{i}]: keys differ: {sorted(set(o) ^ set(n))}")
+                    continue
+                for key, fresh in n.items():
+                    ref = o[key]
+                    if key in INPUTS:
+                        if ref != fresh:
+                            problems.append(f"{robot} {section}[{i}].{key}: inputs differ")
+                        continue
+                    if len(ref) != len(fresh):
+                        problems.append(f"{robot} {section}[{i}].{key}: length {len(ref)} vs {len(fresh)}")
+                        continue
+                    scale = max([1.0] + [abs(x) for x in fresh])
+                    err = max(abs(a - b) for a, b in zip(ref, fresh)) / scale
+                    worst = max(worst, err)
+                    if err > TOLERANCE:
+                        problems.append(f"{robot} {section}[{i}].{key}: scaled error {err:.3e} > {TOLERANCE:g}")
+        print(f"check_reference: {robot}: {len(new['cases'])} cases, {len(new['full'])} full, worst scaled difference {worst:.3e}")
+    if problems:
+        print("check_reference: committed reference data does NOT match Pinocchio:", file=sys.stderr)
+        for p in problems[:40]:
+            print("  " + p, file=sys.stderr)
+        if len(problems) > 40:
+            print(f"  ... and {len(problems) - 40} more", file=sys.stderr)
+        print("Regenerate with tools/pinocchio/generate_reference.py firmware/model/tests/data and review.", file=sys.stderr)
+        sys.exit(1)
+    print("check_reference: committed data reproduces from Pinocchio")
+
+
+if __name__ == "__main__":
+    main()
