@@ -314,8 +314,11 @@ impl GaitSchedule {
             while n <= (phi_hi + off).ceil() {
                 for (event, touchdown) in [(0.0, true), (seg.params.duty_factor, false)] {
                     let t = seg.time_of(n + event - off);
-                    // Half-open [start, end): an event at a switch instant belongs to the new one.
-                    if t >= lo && t <= hi && t >= start && t < end {
+                    // At a switch instant the old gait still lands its swinging feet (a
+                    // touchdown ends a swing that began under it), while liftoffs belong to the
+                    // new gait; a duplicate touchdown from the new gait is harmless.
+                    let in_segment = t >= start && (t < end || (touchdown && t <= end));
+                    if t >= lo && t <= hi && in_segment {
                         f(t, touchdown);
                     }
                 }

@@ -1,7 +1,8 @@
 //! Swing-foot trajectories from liftoff to touchdown that clear the terrain in between.
 //!
 //! Why this design: the x-y path is the straight segment from liftoff to touchdown timed by a
-//! quintic smoothstep, and the height rises to an apex at mid-swing and descends, each half a
+//! quintic smoothstep (after a short vertical lift and before a short vertical landing, the
+//! `xy_hold`), and the height rises to an apex at mid-swing and descends, each half a
 //! quintic — position, velocity and acceleration are continuous and zero-velocity at both ends,
 //! which the WBC's swing task tracks without kicks. Clearance is *verified*, not hoped for: the
 //! path is cut into intervals on which the height is monotone, and over each interval the foot
@@ -29,6 +30,10 @@ pub struct SwingSettings {
     pub foot_radius_m: f64,
     /// x-y distance (m) from an endpoint over which the clearance fades in. Default 0.05.
     pub ramp_distance_m: f64,
+    /// Fraction of the swing at each end during which the foot moves only vertically, in
+    /// [0, 0.45). Default 0.1. The planner tries larger holds (up to 0.35) when raising the apex
+    /// alone cannot clear an edge next to an endpoint.
+    pub xy_hold: f64,
     /// Monotone intervals checked per half swing. Default 32.
     pub intervals_per_half: usize,
 }
@@ -41,6 +46,7 @@ impl Default for SwingSettings {
             clearance_m: 0.03,
             foot_radius_m: 0.02,
             ramp_distance_m: 0.05,
+            xy_hold: 0.1,
             intervals_per_half: 32,
         }
     }
@@ -100,6 +106,9 @@ pub struct SwingTrajectory {
     pub t_touchdown_s: f64,
     /// Apex height (m, world z) reached at mid-swing.
     pub z_apex: f64,
+    /// Fraction of the swing at each end with no x-y motion (lift straight up, land straight
+    /// down), in [0, 0.45).
+    pub xy_hold: f64,
 }
 
 impl SwingTrajectory {
@@ -128,6 +137,7 @@ impl SwingTrajectory {
             t_liftoff_s,
             t_touchdown_s,
             z_apex,
+            xy_hold: 0.0,
         })
     }
 
@@ -151,7 +161,8 @@ impl SwingTrajectory {
             && s.foot_radius_m.is_finite()
             && s.ramp_distance_m > 0.0
             && s.ramp_distance_m.is_finite()
-            && s.intervals_per_half >= 1;
+            && s.intervals_per_half >= 1
+            && (0.0..0.45).contains(&s.xy_hold);
         if !valid {
             return Err(SwingError::InvalidInput);
         }
@@ -171,21 +182,31 @@ impl SwingTrajectory {
                 .map_or(0.0, |h| (h - p.z).max(0.0))
         };
         let (e0, e1) = (excess(&p_liftoff), excess(&p_touchdown));
-        for _ in 0..64 {
-            let deficit = traj.worst_deficit(terrain, s, e0, e1);
-            if deficit <= 0.0 {
-                return Ok(traj);
+        let mut worst = f64::INFINITY;
+        // Raising the apex first keeps the motion smooth; a longer vertical hold at the ends is
+        // for edges right next to liftoff or touchdown, which no apex clears while moving.
+        for hold in [s.xy_hold, 0.2, 0.3, 0.35] {
+            if hold < s.xy_hold {
+                continue;
             }
-            if traj.z_apex >= z_top + s.max_apex_height_m {
-                return Err(SwingError::CannotClear { deficit_m: deficit });
+            traj.xy_hold = hold;
+            traj.z_apex = z_top + s.apex_height_m;
+            for _ in 0..64 {
+                let deficit = traj.worst_deficit(terrain, s, e0, e1);
+                // A nanometre of slack absorbs the rounding of box tops and plane heights.
+                if deficit <= 1e-9 {
+                    return Ok(traj);
+                }
+                worst = worst.min(deficit);
+                if traj.z_apex >= z_top + s.max_apex_height_m {
+                    break;
+                }
+                // The apex lifts the profile by at most its own change, so raising it by the
+                // deficit (plus a little) is the smallest step that can fix the worst interval.
+                traj.z_apex = (traj.z_apex + deficit + 1e-3).min(z_top + s.max_apex_height_m);
             }
-            // The apex lifts the profile by at most its own change, so raising it by the deficit
-            // (plus a little) is the smallest step that can fix the worst interval.
-            traj.z_apex = (traj.z_apex + deficit + 1e-3).min(z_top + s.max_apex_height_m);
         }
-        Err(SwingError::CannotClear {
-            deficit_m: traj.worst_deficit(terrain, s, e0, e1),
-        })
+        Err(SwingError::CannotClear { deficit_m: worst })
     }
 
     /// Swing duration (s).
@@ -220,10 +241,18 @@ impl SwingTrajectory {
         }
     }
 
+    /// x-y progress (q, dq/dτ, d²q/dτ²): a quintic over `[hold, 1 − hold]`.
+    #[inline]
+    fn xy_progress(&self, tau: f64) -> (f64, f64, f64) {
+        let span = 1.0 - 2.0 * self.xy_hold;
+        let (q, dq, ddq) = quintic((tau - self.xy_hold) / span);
+        (q, dq / span, ddq / (span * span))
+    }
+
     /// x-y at normalised time τ.
     #[inline]
     fn xy(&self, tau: f64) -> Vector2<f64> {
-        let (q, _, _) = quintic(tau);
+        let (q, _, _) = self.xy_progress(tau);
         self.p_liftoff.xy() + (self.p_touchdown.xy() - self.p_liftoff.xy()) * q
     }
 
@@ -241,7 +270,7 @@ impl SwingTrajectory {
         }
         let tau = self.tau(t);
         let d = self.duration_s();
-        let (_, dq, _) = quintic(tau);
+        let (_, dq, _) = self.xy_progress(tau);
         let dxy = (self.p_touchdown.xy() - self.p_liftoff.xy()) * (dq / d);
         Vector3::new(dxy.x, dxy.y, self.height(tau).1 / d)
     }
@@ -253,7 +282,7 @@ impl SwingTrajectory {
         }
         let tau = self.tau(t);
         let d2 = self.duration_s() * self.duration_s();
-        let (_, _, ddq) = quintic(tau);
+        let (_, _, ddq) = self.xy_progress(tau);
         let axy = (self.p_touchdown.xy() - self.p_liftoff.xy()) * (ddq / d2);
         Vector3::new(axy.x, axy.y, self.height(tau).2 / d2)
     }
@@ -299,11 +328,17 @@ mod tests {
         assert!((s.position(1.15).z - 0.28).abs() < 1e-12);
         assert!(s.velocity(1.0).norm() < 1e-12 && s.velocity(1.3).norm() < 1e-12);
         // Finite differences of position and velocity.
-        let (t, h) = (1.07, 1e-6);
-        let v_fd = (s.position(t + h) - s.position(t - h)) / (2.0 * h);
-        let a_fd = (s.velocity(t + h) - s.velocity(t - h)) / (2.0 * h);
-        assert!((v_fd - s.velocity(t)).norm() < 1e-6);
-        assert!((a_fd - s.acceleration(t)).norm() < 1e-4);
+        let held = SwingTrajectory { xy_hold: 0.2, ..s };
+        for (traj, t) in [(s, 1.07), (s, 1.21), (held, 1.07), (held, 1.25)] {
+            let h = 1e-6;
+            let v_fd = (traj.position(t + h) - traj.position(t - h)) / (2.0 * h);
+            let a_fd = (traj.velocity(t + h) - traj.velocity(t - h)) / (2.0 * h);
+            assert!((v_fd - traj.velocity(t)).norm() < 1e-6);
+            assert!((a_fd - traj.acceleration(t)).norm() < 1e-4);
+        }
+        // During the hold the foot only rises.
+        assert_eq!(held.position(1.03).xy(), a.xy());
+        assert!(held.position(1.03).z > a.z);
         assert!(SwingTrajectory::new(a, b, 1.0, 1.0, 0.08).is_err());
     }
 }

@@ -85,6 +85,10 @@ proptest! {
         // Brute force: a 5 mm grid over every region, hard limits applied.
         let mut brute = f64::INFINITY;
         for r in planner.regions().regions() {
+            // Farther than the hard reach in x-y alone: no feasible point (keeps the oracle fast).
+            if r.signed_distance(&hip.xy()) > limits.max_reach_m {
+                continue;
+            }
             let (x0, x1) = r.boundary.iter().fold((f64::MAX, f64::MIN), |a, v| (a.0.min(v.x), a.1.max(v.x)));
             let (y0, y1) = r.boundary.iter().fold((f64::MAX, f64::MIN), |a, v| (a.0.min(v.y), a.1.max(v.y)));
             let (nx, ny) = (((x1 - x0) / 0.005).ceil() as usize, ((y1 - y0) / 0.005).ceil() as usize);
