@@ -671,10 +671,16 @@ impl GlobalMpc {
                 let top_ok = o.top_z() + r - ground <= self.settings.robot_height_max_m;
                 let mut best = None;
                 if inside {
-                    for (f, &d) in worst.iter().enumerate() {
+                    // Plus how far the measured start is on the wrong side of the face: a team
+                    // already under a box must not be told to leave it through the back face
+                    // within one node.
+                    let c0 = self.sphere_center(s, &self.x_bar[0]);
+                    for (f, &worst_depth) in worst.iter().enumerate() {
                         if (f == 4 && !bottom_ok) || (f == 5 && !top_ok) {
                             continue;
                         }
+                        // Weighted above the reference's depth: the start cannot move fast.
+                        let d = worst_depth + 2.0 * (-o.face_barrier(f, &c0, r).0).max(0.0);
                         if best.is_none_or(|(_, bd)| d < bd) {
                             best = Some((f, d));
                         }

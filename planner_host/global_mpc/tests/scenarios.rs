@@ -240,7 +240,8 @@ fn hanging_box_lowers_the_team_under_it_and_recovers() {
         assert_eq!(
             r.status,
             MpcStatus::Solved,
-            "update {i}: {}",
+            "update {i} at {:?}: {}",
+            visited[i].p.as_slice(),
             print_violations(r)
         );
     }
