@@ -343,3 +343,149 @@ fn obstacle_clearance_and_touchdowns_are_measured() {
         );
     }
 }
+
+#[test]
+fn a_robot_stands_on_stepping_stones_across_a_gap() {
+    // Two bars 0.1 m high, front feet on one, rear feet on the other, a gap down to the ground
+    // between them under the trunk.
+    let kind = RobotKind::Go1;
+    let stone_h = 0.1;
+    let mut scn = Scenario::single(kind, 0.3);
+    let q0 = scn.robots[0].joint_positions;
+    let model = kind.model();
+    let hip_x = model.hip_position(quad_model::Leg::FR).x;
+    scn.terrain.push(sim::TerrainBox::from_top(
+        hip_x - 0.1,
+        hip_x + 0.1,
+        -0.5,
+        0.5,
+        stone_h,
+    ));
+    scn.terrain.push(sim::TerrainBox::from_top(
+        -hip_x - 0.1,
+        -hip_x + 0.1,
+        -0.5,
+        0.5,
+        stone_h,
+    ));
+    scn.robots[0].base_position[2] += stone_h;
+    let h0 = scn.robots[0].base_position[2];
+    let mut world = World::new(scn).unwrap();
+    let cmd = pd_hold(&q0, 200.0, 4.0);
+    for _ in 0..1600 {
+        world.robot(0).write_command(&cmd).unwrap();
+        world.step();
+    }
+    let (p, _) = world.base_pose(0);
+    assert!((p[2] - h0).abs() < 0.03, "height {} vs {h0}", p[2]);
+    assert!(world.foot_contacts(0).iter().all(|&c| c));
+    for leg in 0..4 {
+        // Feet rest on the stones' tops, not in the gap.
+        let f = world.foot_position(0, leg);
+        assert!(
+            (f[2] - model.foot_radius() - stone_h).abs() < 0.005,
+            "leg {leg} foot {f:?}"
+        );
+    }
+    // Every touchdown happened on a stone top.
+    assert!(
+        world
+            .touchdowns()
+            .iter()
+            .all(|t| (t.position[2] - stone_h).abs() < 0.005)
+    );
+}
+
+#[test]
+fn box_and_bar_obstacles_are_measured_and_hit() {
+    let mut scn = Scenario::single(RobotKind::A1, 0.3);
+    let h0 = scn.robots[0].base_position[2];
+    // A horizontal bar along y, 0.3 m in front of the base origin at base height.
+    scn.obstacles.push(Obstacle {
+        shape: ObstacleShape::Bar {
+            radius: 0.02,
+            half_length: 1.0,
+        },
+        center: [0.3, 0.0, h0],
+        quat_wxyz: [
+            std::f64::consts::FRAC_1_SQRT_2,
+            std::f64::consts::FRAC_1_SQRT_2,
+            0.0,
+            0.0,
+        ],
+    });
+    // A box far away.
+    scn.obstacles.push(Obstacle {
+        shape: ObstacleShape::Box {
+            half_extents: [0.1, 0.1, 0.1],
+        },
+        center: [3.0, 0.0, 0.1],
+        quat_wxyz: [1.0, 0.0, 0.0, 0.0],
+    });
+    let mut world = World::new(scn).unwrap();
+    let c = world.min_obstacle_distance(5.0).unwrap();
+    assert_eq!(c.obstacle, 0);
+    // The A1 trunk box reaches 0.1335 m forward; the hips' cylinders stick out further forward.
+    assert!(
+        c.distance_m > 0.0 && c.distance_m < 0.3 - 0.02 - 0.1335 + 1e-9,
+        "{c:?}"
+    );
+    // A robot with its motors off collapses onto a box obstacle under its trunk and rests on it:
+    // clearance ≈ 0 (MuJoCo's soft contact lets it sink by at most millimetres).
+    let mut scn = Scenario::single(RobotKind::A1, 0.3);
+    scn.obstacles.push(Obstacle {
+        shape: ObstacleShape::Box {
+            half_extents: [0.05, 0.05, 0.075],
+        },
+        center: [0.0, 0.0, 0.075],
+        quat_wxyz: [1.0, 0.0, 0.0, 0.0],
+    });
+    let mut world = World::new(scn).unwrap();
+    let before = world.min_obstacle_distance(1.0).unwrap().distance_m;
+    assert!(before > 0.05, "starts clear: {before}");
+    world
+        .robot(0)
+        .write_command(&RobotCommand::damping(0.5))
+        .unwrap();
+    for _ in 0..1600 {
+        world.step();
+    }
+    let c = world.min_obstacle_distance(1.0).unwrap();
+    assert!(c.distance_m < 1e-3 && c.distance_m > -5e-3, "{c:?}");
+    assert!(c.mover.starts_with("r0_"), "{c:?}");
+    assert!(world.non_foot_contacts() > 0);
+}
+
+#[test]
+fn invalid_scenarios_are_refused_with_a_reason() {
+    let team = team_spec(ForceSpec::NONE);
+    let mut scn = Scenario::team([RobotKind::A1, RobotKind::A1], 0.3, team);
+    scn.robots[1].base_position[1] += 0.1;
+    assert!(matches!(
+        World::new(scn.clone()),
+        Err(sim::ScenarioError::RodDoesNotFit(_))
+    ));
+    scn.robots.pop();
+    assert!(matches!(
+        World::new(scn.clone()),
+        Err(sim::ScenarioError::TeamNeedsTwoRobots)
+    ));
+    let mut s = Scenario::single(RobotKind::Go1, 0.3);
+    s.physics.substeps = 0;
+    assert!(matches!(
+        World::new(s),
+        Err(sim::ScenarioError::BadValue(_))
+    ));
+    let mut s = Scenario::single(RobotKind::Go1, 0.3);
+    s.sensors.q_std = f64::NAN;
+    assert!(matches!(
+        World::new(s),
+        Err(sim::ScenarioError::BadValue(_))
+    ));
+    let mut s = Scenario::single(RobotKind::Go1, 0.3);
+    s.robots.clear();
+    assert!(matches!(
+        World::new(s),
+        Err(sim::ScenarioError::RobotCount(0))
+    ));
+}
