@@ -204,6 +204,8 @@ pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &ConfigVector) -> &'a SMat
     composite_inertias(model, data, q);
     let mut m = SMatrix::<f64, NV, NV>::zeros();
     let (mt, h, it) = (data.c_mass[0], data.c_h[0], data.c_i[0]);
+    // R·I·Rᵀ sums are symmetric only up to rounding; M is promised exactly symmetric.
+    let it = (it + it.transpose()) * 0.5;
     let hx = skew(&h);
     for i in 0..3 {
         m[(i, i)] = mt;

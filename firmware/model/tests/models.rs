@@ -1,0 +1,217 @@
+//! The robot models themselves: built-in parameter sets equal the URDF loader's result, masses
+//! and geometry match the URDF numbers, builder operations and error paths behave.
+
+use nalgebra::Vector3;
+use quad_model::{
+    Data, Leg, Model, ModelError, N_BODIES, NJ, TangentVector, center_of_mass,
+    compute_generalized_gravity, forward_kinematics, rnea,
+};
+
+const GO1_URDF: &str = include_str!("../urdf/go1.urdf");
+const A1_URDF: &str = include_str!("../urdf/a1.urdf");
+
+fn assert_same_model(a: &Model, b: &Model) {
+    for i in 0..N_BODIES {
+        let (x, y) = (a.body(i), b.body(i));
+        assert!((x.mass - y.mass).abs() < 1e-14, "body {i} mass");
+        assert!((x.com - y.com).norm() < 1e-14, "body {i} com");
+        assert!((x.inertia - y.inertia).norm() < 1e-14, "body {i} inertia");
+    }
+    for j in 0..NJ {
+        let (x, y) = (a.joint(j), b.joint(j));
+        assert!(
+            (x.rotation - y.rotation).norm() < 1e-14,
+            "joint {j} rotation"
+        );
+        assert!(
+            (x.translation - y.translation).norm() < 1e-14,
+            "joint {j} translation"
+        );
+        assert!((x.axis - y.axis).norm() < 1e-14, "joint {j} axis");
+        assert_eq!(a.limits().tau_max[j], b.limits().tau_max[j]);
+        assert_eq!(a.limits().dq_max[j], b.limits().dq_max[j]);
+    }
+    for leg in Leg::ALL {
+        assert_eq!(a.foot_in_calf(leg), b.foot_in_calf(leg));
+    }
+    assert_eq!(a.foot_radius(), b.foot_radius());
+    assert_eq!(a.collisions().count(), b.collisions().count());
+}
+
+#[test]
+fn built_in_go1_and_a1_equal_their_urdf() {
+    assert_same_model(&Model::go1(), &Model::from_urdf_str(GO1_URDF).unwrap());
+    assert_same_model(&Model::a1(), &Model::from_urdf_str(A1_URDF).unwrap());
+}
+
+#[test]
+fn urdf_numbers_arrive_where_expected() {
+    // Numbers read off the URDFs by hand (go1.urdf / a1.urdf / unitree_ros aliengo.urdf).
+    let go1 = Model::go1();
+    assert!((go1.total_mass() - 13.100529).abs() < 1e-9);
+    assert_eq!(
+        go1.hip_position(Leg::FR),
+        Vector3::new(0.1881, -0.04675, 0.0)
+    );
+    assert_eq!(
+        go1.hip_position(Leg::RL),
+        Vector3::new(-0.1881, 0.04675, 0.0)
+    );
+    assert_eq!(go1.foot_in_calf(Leg::FL), Vector3::new(0.0, 0.0, -0.213));
+    assert_eq!(go1.foot_radius(), 0.02);
+    assert_eq!(go1.limits().tau_max[2], 35.55);
+    assert_eq!(go1.limits().dq_max[0], 30.1);
+    assert_eq!(go1.limits().q_min[4], -0.663); // SDK thigh limit, not the URDF's −0.686
+    let a1 = Model::a1();
+    assert!((a1.total_mass() - 13.741).abs() < 1e-9);
+    assert_eq!(a1.hip_position(Leg::FL), Vector3::new(0.1805, 0.047, 0.0));
+    assert_eq!(a1.limits().tau_max[7], 33.5);
+    let aliengo = Model::aliengo();
+    assert_eq!(aliengo.name(), "aliengo");
+    assert_eq!(
+        aliengo.hip_position(Leg::FR),
+        Vector3::new(0.2407, -0.051, 0.0)
+    );
+    assert_eq!(aliengo.foot_in_calf(Leg::RR), Vector3::new(0.0, 0.0, -0.25));
+    assert_eq!(aliengo.limits().tau_max[2], 44.4);
+    assert_eq!(aliengo.limits().q_max[0], 1.047);
+    // trunk 11.644 + imu 0.001 + 4 × (hip 1.993 + thigh 0.639 + calf 0.207 + foot 0.06
+    // + rotors 0.146 + 0.146 + 0.132), all from the URDF's <mass> lines.
+    assert!(
+        (aliengo.total_mass() - 24.937).abs() < 1e-9,
+        "aliengo mass {}",
+        aliengo.total_mass()
+    );
+}
+
+#[test]
+fn urdf_position_limits_are_kept_when_loading_urdf() {
+    let go1 = Model::from_urdf_str(GO1_URDF).unwrap();
+    assert_eq!(go1.limits().q_min[1], -0.686);
+    assert_eq!(go1.limits().q_max[1], 4.501);
+}
+
+#[test]
+fn body_tree_and_legs() {
+    assert_eq!(Model::parent_body(0), None);
+    assert_eq!(Model::parent_body(1), Some(0));
+    assert_eq!(Model::parent_body(3), Some(2));
+    assert_eq!(Model::parent_body(4), Some(0));
+    assert_eq!(Model::parent_body(13), None);
+    for (i, leg) in Leg::ALL.iter().enumerate() {
+        assert_eq!(leg.index(), i);
+        assert_eq!(Leg::from_index(i), Some(*leg));
+        assert_eq!(leg.first_joint(), 3 * i);
+    }
+    assert_eq!(Leg::from_index(4), None);
+}
+
+#[test]
+fn standing_configuration_puts_feet_on_the_ground_under_the_thighs() {
+    for model in [Model::a1(), Model::go1(), Model::aliengo()] {
+        let q = model.standing_configuration(0.3);
+        let mut data = Data::new(&model);
+        forward_kinematics(&model, &mut data, &q);
+        for leg in Leg::ALL {
+            let foot = data.foot_position[leg.index()];
+            let thigh = data.o_p_body[2 + 3 * leg.index()];
+            assert!(
+                (foot.z - model.foot_radius()).abs() < 1e-9,
+                "{} foot height {}",
+                model.name(),
+                foot.z
+            );
+            assert!((foot.x - thigh.x).abs() < 1e-9, "{} foot x", model.name());
+            for j in leg.first_joint()..leg.first_joint() + 3 {
+                assert!(
+                    model.limits().contains(j, q[7 + j]),
+                    "{} joint {j} = {} outside limits",
+                    model.name(),
+                    q[7 + j]
+                );
+            }
+        }
+        // Held still, the base needs exactly the robot's weight, and nothing else.
+        let g = *compute_generalized_gravity(&model, &mut data, &q);
+        assert!((g[2] - 9.81 * model.total_mass()).abs() < 1e-9);
+        assert!(g[0].abs() < 1e-12 && g[1].abs() < 1e-12);
+    }
+    // Unreachable heights are clamped, never NaN.
+    let model = Model::go1();
+    for h in [-1.0, 0.0, 10.0, f64::NAN] {
+        let q = model.standing_configuration(h);
+        assert!(q.iter().all(|x| x.is_finite()));
+    }
+}
+
+#[test]
+fn base_point_mass_adds_weight_at_the_right_place() {
+    let mut model = Model::go1();
+    let before = model.clone();
+    let q = model.standing_configuration(0.3);
+    let mut data = Data::new(&model);
+    let com_before = center_of_mass(&before, &mut data, &q);
+    let (extra, at) = (3.0, Vector3::new(0.1, -0.05, 0.12));
+    model.add_base_point_mass(extra, at);
+    assert!((model.total_mass() - before.total_mass() - extra).abs() < 1e-12);
+    let com_after = center_of_mass(&model, &mut data, &q);
+    // Base frame = world frame at this q except for the height.
+    let at_world = at + Vector3::new(0.0, 0.0, q[2]);
+    let expected = (com_before * before.total_mass() + at_world * extra) / model.total_mass();
+    assert!((com_after - expected).norm() < 1e-12);
+    // Angular inertia about the base grows by m·(|r|² I − r rᵀ).
+    let zero = TangentVector::zeros();
+    let mut spin = TangentVector::zeros();
+    spin[5] = 1.0;
+    let tau_before = *rnea(&before, &mut data, &q, &zero, &spin);
+    let tau_after = *rnea(&model, &mut data, &q, &zero, &spin);
+    let added = extra * (at.x * at.x + at.y * at.y);
+    assert!((tau_after[5] - tau_before[5] - added).abs() < 1e-12);
+    assert_eq!(
+        model.try_add_base_point_mass(-1.0, at),
+        Err(ModelError::NonPositiveMass { body: 0 })
+    );
+    assert_eq!(
+        model.try_add_base_point_mass(1.0, Vector3::new(f64::NAN, 0.0, 0.0)),
+        Err(ModelError::NonFinite)
+    );
+}
+
+#[test]
+fn collision_hints_cover_trunk_and_feet() {
+    let model = Model::go1();
+    let feet: Vec<_> = model
+        .collisions()
+        .filter(|c| matches!(c.geometry, quad_model::description::Geometry::Sphere { .. }))
+        .collect();
+    assert_eq!(feet.len(), 4);
+    for (leg, c) in Leg::ALL.iter().zip(&feet) {
+        assert_eq!(c.body, 3 + 3 * leg.index());
+        assert_eq!(c.translation, model.foot_in_calf(*leg));
+    }
+    assert!(model.collisions().any(
+        |c| c.body == 0 && matches!(c.geometry, quad_model::description::Geometry::Box { .. })
+    ));
+}
+
+#[test]
+fn bad_urdf_is_a_clear_error() {
+    assert!(matches!(
+        Model::from_urdf_str("not xml"),
+        Err(ModelError::Urdf(_))
+    ));
+    let renamed = GO1_URDF.replace("FR_calf_joint", "FR_knee_joint");
+    match Model::from_urdf_str(&renamed) {
+        Err(ModelError::Missing(what)) => assert!(what.contains("FR_calf_joint"), "{what}"),
+        other => panic!("expected Missing, got {other:?}"),
+    }
+    let prismatic = GO1_URDF.replacen(
+        r#"name="FR_hip_joint" type="revolute""#,
+        r#"name="FR_hip_joint" type="prismatic""#,
+        1,
+    );
+    assert!(matches!(
+        Model::from_urdf_str(&prismatic),
+        Err(ModelError::NotAQuadruped(_))
+    ));
+}
