@@ -99,7 +99,7 @@ impl Default for LocalMpcSettings {
                 300.0, 300.0, 800.0, 100.0, 100.0, 100.0, 20.0, 20.0, 20.0, 5.0, 5.0, 5.0,
             ],
             w_joint: 1.0,
-            w_force: 1e-3,
+            w_force: 1e-2,
             w_joint_velocity: 0.05,
             w_swing_foot: 200.0,
             terminal_weight_s: 1.0,

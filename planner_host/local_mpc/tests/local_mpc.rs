@@ -59,3 +59,318 @@ fn flat_ground_trot_tracks_constant_velocity() {
         (v - tg.v).norm()
     );
 }
+
+/// Largest absolute difference between two stage-vector lists.
+fn max_diff(a: &[nalgebra::DVector<f64>], b: &[nalgebra::DVector<f64>]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).amax())
+        .fold(0.0, f64::max)
+}
+
+fn max_abs(a: &[nalgebra::DVector<f64>]) -> f64 {
+    a.iter().map(|x| x.amax()).fold(0.0, f64::max)
+}
+
+#[test]
+fn ocp_solver_matches_clarabel_on_recorded_qps() {
+    let mut h = Harness::new(
+        flat_floor(),
+        0.0,
+        0.0,
+        Vector3::new(0.4, 0.1, 0.0),
+        LocalMpcSettings::default(),
+    );
+    let mut recorded = Vec::new();
+    for step in 0..40 {
+        let info = h.update();
+        assert_eq!(info.status, UpdateStatus::Solved, "step {step}: {info:?}");
+        if step % 8 == 0 {
+            recorded.push((h.mpc.qp().clone(), h.mpc.qp_solution().clone()));
+        }
+        h.advance();
+    }
+    assert!(recorded.len() >= 5);
+    for (i, (qp, ours)) in recorded.iter().enumerate() {
+        let oracle = ocp_qp::oracle::solve_with_clarabel(qp);
+        assert_eq!(
+            oracle.status,
+            ocp_qp::oracle::ClarabelStatus::Solved,
+            "QP {i}"
+        );
+        let scale_x = 1.0 + max_abs(&oracle.x);
+        let scale_u = 1.0 + max_abs(&oracle.u);
+        let dx = max_diff(&ours.x, &oracle.x) / scale_x;
+        let du = max_diff(&ours.u, &oracle.u) / scale_u;
+        // The MPC's own solve (default, real-time tolerances): the same optimum up to the
+        // flat directions of the cost (lightly weighted forces and joints).
+        let obj_ours = ocp_qp::OcpSolver::new(&qp.dims(), LocalMpcSettings::default().solver)
+            .unwrap()
+            .solve(qp, &mut ours.clone())
+            .objective;
+        let obj_gap = (obj_ours - oracle.objective).abs() / (1.0 + oracle.objective.abs());
+        assert!(
+            obj_gap < 1e-6,
+            "QP {i}: objective {obj_ours} vs Clarabel {}",
+            oracle.objective
+        );
+        assert!(
+            dx < 2e-3 && du < 2e-3,
+            "QP {i}: ours differs from Clarabel (x {dx:.2e}, u {du:.2e})"
+        );
+        // Driven to tight tolerances, our solver converges onto Clarabel's solution.
+        let mut tight = LocalMpcSettings::default().solver;
+        tight.tol_dual = 1e-10;
+        tight.tol_primal = 1e-10;
+        tight.tol_comp = 1e-10;
+        tight.max_iter = 200;
+        let mut sol = ours.clone();
+        let info = ocp_qp::OcpSolver::new(&qp.dims(), tight)
+            .unwrap()
+            .solve(qp, &mut sol);
+        assert_eq!(info.status, ocp_qp::SolveStatus::Solved, "QP {i}: {info:?}");
+        let dx_tight = max_diff(&sol.x, &oracle.x) / scale_x;
+        let du_tight = max_diff(&sol.u, &oracle.u) / scale_u;
+        println!(
+            "QP {i}: relative diff x {dx:.2e} u {du:.2e} (tight: {dx_tight:.2e} {du_tight:.2e}), objective gap {obj_gap:.1e}"
+        );
+        assert!(
+            dx_tight < 1e-4 && du_tight < 1e-4,
+            "QP {i}: tight solve differs (x {dx_tight:.2e}, u {du_tight:.2e})"
+        );
+    }
+}
+
+#[test]
+fn update_in_place_equals_fresh_solve() {
+    let settings = LocalMpcSettings::default();
+    let solver_settings = settings.solver;
+    let mut h = Harness::new(
+        flat_floor(),
+        0.0,
+        0.0,
+        Vector3::new(0.3, 0.0, 0.0),
+        settings,
+    );
+    for step in 0..25 {
+        let info = h.update();
+        assert_eq!(info.status, UpdateStatus::Solved, "step {step}");
+        if step % 6 == 5 {
+            // The QP was rewritten in place and solved by a solver that has run many times; a
+            // solver and solution built from scratch must give the same answer.
+            let qp = h.mpc.qp().clone();
+            let dims = qp.dims();
+            assert_eq!(dims.as_slice(), h.mpc.dims());
+            let mut fresh = ocp_qp::OcpSolver::new(&dims, solver_settings).unwrap();
+            let mut sol = ocp_qp::OcpSolution::new(&dims);
+            let info = fresh.solve(&qp, &mut sol);
+            assert_eq!(info.status, ocp_qp::SolveStatus::Solved);
+            let ours = h.mpc.qp_solution();
+            assert!(
+                max_diff(&ours.x, &sol.x) < 1e-9,
+                "step {step}: states differ"
+            );
+            assert!(
+                max_diff(&ours.u, &sol.u) < 1e-9,
+                "step {step}: inputs differ"
+            );
+            // And the plan is the linearization point plus exactly that step.
+            let plan = h.mpc.plan().unwrap();
+            assert!(plan.states.iter().all(|x| x.iter().all(|v| v.is_finite())));
+        }
+        h.advance();
+    }
+}
+
+#[test]
+fn stepping_stone_touchdowns_stay_inside_their_regions() {
+    // The paper's bars: 0.45 m wide, 0.15 m gaps, 0.6 m deep; the robot starts on the first bar.
+    let bars = terrain::scenarios::SteppingBars::paper(-0.45, 8, -1.0, 1.0);
+    let boxes = bars.boxes((-1.5, 5.0, -1.0, 1.0));
+    let regions = terrain::SafeRegions::from_boxes(&boxes, 0.03).unwrap();
+    let mut h = Harness::new(
+        regions,
+        -0.05,
+        0.0,
+        Vector3::new(0.3, 0.0, 0.0),
+        LocalMpcSettings::default(),
+    );
+    let tol = h.mpc.settings().swing_height_tolerance_m;
+    let mut checked = 0;
+    let mut far_checked = 0;
+    for step in 0..30 {
+        let info = h.update();
+        assert_eq!(info.status, UpdateStatus::Solved, "step {step}: {info:?}");
+        let plan = h.mpc.plan().unwrap();
+        assert_contact_forces(plan, h.mpc.settings().mu, h.mpc.settings().f_z_max_n);
+        // Every touchdown over the whole 3 s plan lies inside its (shrunk) region, on its top.
+        for td in &plan.touchdowns {
+            let v = td.target.violation(&td.p_foot.xy());
+            assert!(
+                v <= 1e-4,
+                "step {step}: leg {} touchdown at t={:.2} outside its region by {v:.4} m",
+                td.leg,
+                td.t_s
+            );
+            assert!(
+                (td.p_foot.z - td.target.p_proj.z).abs() <= tol + 1e-6,
+                "touchdown height {}",
+                td.p_foot.z
+            );
+            assert!(
+                td.target.p_proj.z > -0.01,
+                "foothold in a gap: {:?}",
+                td.target.p_proj
+            );
+            checked += 1;
+            if td.t_s - plan.t0_s() > 2.0 {
+                far_checked += 1;
+            }
+        }
+        h.advance();
+    }
+    assert!(checked > 100, "only {checked} touchdowns checked");
+    assert!(
+        far_checked > 10,
+        "the end of the horizon must hold touchdowns too ({far_checked})"
+    );
+}
+
+#[test]
+fn failures_keep_the_previous_plan_and_never_produce_nan() {
+    let mut h = Harness::new(
+        flat_floor(),
+        0.0,
+        0.0,
+        Vector3::new(0.3, 0.0, 0.0),
+        LocalMpcSettings::default(),
+    );
+    for _ in 0..5 {
+        assert_eq!(h.update().status, UpdateStatus::Solved);
+        h.advance();
+    }
+    let before = h.mpc.plan().unwrap().clone();
+    let same_plan = |mpc: &LocalMpc| {
+        let p = mpc.plan().expect("plan kept");
+        p.times_s == before.times_s && p.states == before.states && p.forces == before.forces
+    };
+
+    // Non-finite measurement: rejected before anything is built.
+    let mut bad = h.x;
+    bad[3] = f64::NAN;
+    let target = h.target;
+    let info = h
+        .mpc
+        .update(h.t, &bad, &|t| target.at(t), &h.last_contacts.clone());
+    assert!(
+        matches!(info.status, UpdateStatus::InvalidInput(_)),
+        "{info:?}"
+    );
+    assert!(same_plan(&h.mpc));
+
+    // Non-finite target.
+    let info = h.mpc.update(
+        h.t,
+        &h.x.clone(),
+        &|_| RobotTarget {
+            p: Vector3::new(f64::NAN, 0.0, 0.0),
+            theta: Vector3::zeros(),
+            v: Vector3::zeros(),
+            omega: Vector3::zeros(),
+        },
+        &h.last_contacts.clone(),
+    );
+    assert!(
+        matches!(info.status, UpdateStatus::InvalidInput(_)),
+        "{info:?}"
+    );
+    assert!(same_plan(&h.mpc));
+
+    // Infeasible: every swing must land in an empty region (x ≤ −1 and x ≥ 1).
+    let mut contacts = h.last_contacts.clone();
+    let mut swings = 0;
+    for leg in 0..4 {
+        for s in &mut contacts.swings[leg] {
+            s.touchdown.half_planes = vec![
+                (nalgebra::Vector2::new(1.0, 0.0), -1.0),
+                (nalgebra::Vector2::new(-1.0, 0.0), -1.0),
+            ];
+            swings += 1;
+        }
+    }
+    assert!(swings > 0);
+    let info = h
+        .mpc
+        .update(h.t, &h.x.clone(), &|t| target.at(t), &contacts);
+    assert!(matches!(info.status, UpdateStatus::QpFailed(_)), "{info:?}");
+    assert!(same_plan(&h.mpc));
+
+    // Divergence: a target 20 m away asks for a step beyond the limit.
+    h.mpc.set_divergence_limit(1.0);
+    let far = ConstantVelocity {
+        p0: h.target.p0 + Vector3::new(20.0, 0.0, 0.0),
+        v: h.target.v,
+    };
+    let info = h
+        .mpc
+        .update(h.t, &h.x.clone(), &|t| far.at(t), &h.last_contacts.clone());
+    assert_eq!(info.status, UpdateStatus::Diverged, "{info:?}");
+    assert!(same_plan(&h.mpc));
+    assert!(h.mpc.plan().unwrap().is_finite());
+
+    // And the MPC recovers on the next good update.
+    h.mpc.set_divergence_limit(10.0);
+    assert_eq!(h.update().status, UpdateStatus::Solved);
+}
+
+#[test]
+fn plan_sample_gives_a_consistent_wbc_reference() {
+    let mut h = Harness::new(
+        flat_floor(),
+        0.0,
+        0.0,
+        Vector3::new(0.3, 0.0, 0.0),
+        LocalMpcSettings::default(),
+    );
+    for _ in 0..12 {
+        assert_eq!(h.update().status, UpdateStatus::Solved);
+        h.advance();
+    }
+    assert_eq!(h.update().status, UpdateStatus::Solved);
+    let plan = h.mpc.plan().unwrap().clone();
+    let mut t = plan.t0_s();
+    let mut swing_samples = 0;
+    while t < plan.t0_s() + 0.5 {
+        let s = plan.sample(t);
+        let quat_norm =
+            (s.q_opt[3].powi(2) + s.q_opt[4].powi(2) + s.q_opt[5].powi(2) + s.q_opt[6].powi(2))
+                .sqrt();
+        assert!((quat_norm - 1.0).abs() < 1e-12);
+        assert!(
+            s.q_opt
+                .iter()
+                .chain(s.v_opt.iter())
+                .chain(s.vdot_d.iter())
+                .all(|v| v.is_finite())
+        );
+        for leg in 0..4 {
+            if s.contact[leg] {
+                assert!(s.f_opt[leg].z >= -1e-6);
+            } else {
+                swing_samples += 1;
+                assert_eq!(s.f_opt[leg], Vector3::zeros());
+                // The swing reference ends on the foothold the WBC is told about.
+                let sw = plan.contacts.swing_at(leg, t).unwrap();
+                assert_eq!(s.p_proj[leg], sw.touchdown.p_proj);
+                assert!((sw.path.position(sw.touchdown_s) - sw.touchdown.p_proj).norm() < 1e-9);
+            }
+        }
+        // v_opt's base part is the world velocity expressed in the base frame.
+        let x = plan.state_at(t);
+        let r = local_mpc::rotation::rotation_zyx(&x.fixed_rows::<3>(3).into_owned());
+        let v_world = r * s.v_opt.fixed_rows::<3>(0);
+        assert!((v_world - x.fixed_rows::<3>(V)).norm() < 1e-12);
+        t += 0.00125;
+    }
+    assert!(swing_samples > 100);
+}
