@@ -29,6 +29,9 @@ mod regions;
 pub mod scenarios;
 mod swing;
 
+/// The linear-algebra crate of the public API, re-exported so users match its version.
+pub use nalgebra;
+
 pub use error::TerrainError;
 pub use foothold::{
     Foothold, FootholdError, FootholdPlanner, FootholdSettings, KinematicLimits, PlannedFoothold,
