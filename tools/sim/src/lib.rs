@@ -9,7 +9,23 @@
 //! protocol on loopback, for the unchanged Unitree backend.
 //!
 //! Layout: [`scenario`] (the description, validated once), [`robot`] (kinds and their numbers),
-//! [`mjcf`] (MJCF text generation), [`world`] (stepping, motor model, sensors, ground truth).
+//! [`mjcf`] (MJCF text generation), [`world`] (stepping, motor model, sensors, ground truth),
+//! [`udp`] (loopback Unitree wire serving), [`stand`] (the MRA-WBC team-stand comparison run by
+//! `src/bin/stand.rs` and its test).
+//!
+//! Timing: control (HAL) ticks at 800 Hz like the WBC, two MuJoCo steps of 0.625 ms per tick
+//! (`implicitfast` integrator, elliptic friction cones); the motor law runs at every physics step.
+//! [`World::step`] is lockstep: nothing depends on wall time, and a run is a pure function of its
+//! [`Scenario`] and seed (tested by hashing the state, in one process and across two).
+//!
+//! Ground truth for metrics ([`World`]): base poses and Pinocchio-convention `(q, v)`
+//! ([`World::robot_q_v`]), payload pose, rod length error, foot forces and contacts, every
+//! touchdown, contacts of non-foot geometry, and the minimum distance from any robot/rod/payload
+//! geom to any obstacle (MuJoCo's `mj_geomDistance`).
+//!
+//! Not modelled: robot–robot and robot–rod collisions (movers only collide with the static world),
+//! motor temperature (reported as 30 °C), and the teams start level with yaw 0 and the rod along
+//! world y (robot 0 on the +y side, as `global_mpc::TeamGeometry`).
 //!
 //! Build: mujoco-rs links against `libmujoco.so` found through `MUJOCO_DYNAMIC_LINK_DIR`
 //! (`export MUJOCO_DYNAMIC_LINK_DIR=$(bash tools/setup/mujoco.sh)`); `build.rs` bakes that folder
@@ -28,4 +44,5 @@ pub use scenario::{
     ForceSpec, Obstacle, ObstacleShape, PayloadSpec, PhysicsSpec, RobotSpec, RodSpec, Scenario,
     ScenarioError, SensorSpec, TeamSpec, TerrainBox,
 };
+pub use stand::{StandConfig, StandReport, run_stand};
 pub use world::{Clearance, SimRobot, Touchdown, World};

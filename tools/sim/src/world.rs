@@ -652,6 +652,19 @@ pub struct SimRobot<'w> {
     robot: usize,
 }
 
+impl SimRobot<'_> {
+    /// Advances the whole world one control tick (as [`World::step`]); for code that holds only
+    /// this handle, such as a HAL test harness.
+    pub fn step_world(&mut self) {
+        self.world.step();
+    }
+
+    /// The command this robot's motors are executing (the last one accepted).
+    pub fn applied_command(&self) -> RobotCommand {
+        self.world.commands[self.robot]
+    }
+}
+
 impl hal::ErrorType for SimRobot<'_> {
     type Error = ErrorKind;
 }
