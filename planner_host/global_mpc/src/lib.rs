@@ -18,6 +18,6 @@ pub use mpc::{
     RobotSphere, UpdateReport, Violation,
 };
 pub use obstacles::{Body, CollisionSphere, Obstacle};
-pub use qp::QpStatus;
+pub use qp::{QpBackend, QpStatus};
 pub use reference::{FlatGround, HeightGrid, ReferenceSettings, Target, TerrainHeight};
 pub use team::{N_ROBOTS, PayloadState, PayloadTrajectory, TeamGeometry};

@@ -26,7 +26,7 @@ use crate::dynamics::{
     self, ErrorState, Input, MatA, MatB, NU, NX, PayloadInertia, difference, retract, skew,
 };
 use crate::obstacles::{Body, CollisionSphere, Obstacle};
-use crate::qp::{INF, QpSolution, QpStatus, StagewiseQp, solve_clarabel};
+use crate::qp::{INF, QpBackend, QpStatus, QpWorkspace, stage_dims};
 use crate::reference::{ReferenceSettings, Target, TerrainHeight, build_reference};
 use crate::team::{N_ROBOTS, PayloadState, PayloadTrajectory, TeamGeometry};
 
@@ -116,6 +116,8 @@ pub struct UpdateReport {
     pub sqp_iterations: usize,
     /// Interior-point iterations summed over the QPs.
     pub qp_iterations: usize,
+    /// QPs that stopped at the solver's iteration cap (their iterate was used as the step).
+    pub qp_max_iterations: usize,
     /// Infinity norm of the last SQP step in the error state.
     pub step_norm: f64,
     /// Every violated constraint of the resulting plan (and of the start), none hidden.
@@ -197,6 +199,8 @@ pub struct GlobalMpcSettings {
     pub reference: ReferenceSettings,
     /// Constraint values below `−violation_tolerance` are reported.
     pub violation_tolerance: f64,
+    /// QP solver.
+    pub backend: QpBackend,
 }
 
 impl Default for GlobalMpcSettings {
@@ -232,6 +236,7 @@ impl Default for GlobalMpcSettings {
             step_tolerance: 1e-4,
             reference: ReferenceSettings::default(),
             violation_tolerance: 1e-3,
+            backend: QpBackend::default(),
         }
     }
 }
@@ -323,8 +328,7 @@ pub struct GlobalMpc {
     x_ref: Vec<PayloadState>,
     plan: PayloadTrajectory,
     has_plan: bool,
-    qp: StagewiseQp,
-    solution: QpSolution,
+    ws: QpWorkspace,
     a_k: Vec<MatA>,
     b_k: Vec<MatB>,
     defect: Vec<ErrorState>,
@@ -394,8 +398,8 @@ impl GlobalMpc {
             x_ref: vec![rest; n + 1],
             plan: PayloadTrajectory::constant(0.0, settings.dt_s, n, rest),
             has_plan: false,
-            qp: StagewiseQp::new(n, NX, NU, N_HEIGHT_ROWS),
-            solution: QpSolution::zeros_like(&StagewiseQp::new(n, NX, NU, N_HEIGHT_ROWS)),
+            ws: QpWorkspace::new(&stage_dims(n, NX, NU, N_HEIGHT_ROWS), settings.backend)
+                .map_err(|_| GlobalMpcError::InvalidSetting("backend (QP solver settings)"))?,
             a_k: vec![MatA::zeros(); n],
             b_k: vec![MatB::zeros(); n],
             defect: vec![ErrorState::zeros(); n],
@@ -416,8 +420,11 @@ impl GlobalMpc {
         if obstacles.len() != self.obstacles.len() || self.h_val.is_empty() {
             let n = self.settings.horizon_nodes;
             let rows = obstacles.len() * self.spheres.len();
-            self.qp = StagewiseQp::new(n, NX, NU, rows + N_HEIGHT_ROWS);
-            self.solution = QpSolution::zeros_like(&self.qp);
+            self.ws = QpWorkspace::new(
+                &stage_dims(n, NX, NU, rows + N_HEIGHT_ROWS),
+                self.settings.backend,
+            )
+            .map_err(|_| GlobalMpcError::InvalidSetting("backend (QP solver settings)"))?;
             self.h_val = vec![vec![0.0; rows]; n + 1];
             self.h_grad = vec![vec![SMatrix::zeros(); rows]; n + 1];
         }
@@ -434,6 +441,12 @@ impl GlobalMpc {
     /// The settings.
     pub fn settings(&self) -> &GlobalMpcSettings {
         &self.settings
+    }
+
+    /// The QP of the last SQP iteration (error-state form, `ocp_qp` layout), e.g. to check it
+    /// against another solver.
+    pub fn last_qp(&self) -> &ocp_qp::OcpQp {
+        &self.ws.qp
     }
 
     /// The team geometry.
@@ -489,6 +502,7 @@ impl GlobalMpc {
             status: MpcStatus::Solved,
             sqp_iterations: 0,
             qp_iterations: 0,
+            qp_max_iterations: 0,
             step_norm: 0.0,
             violations: Vec::new(),
         };
@@ -528,22 +542,27 @@ impl GlobalMpc {
         for _ in 0..self.settings.sqp_iterations {
             self.linearize(terrain);
             self.fill_qp(terrain);
-            let status = solve_clarabel(&self.qp, &mut self.solution);
+            let (status, iterations) = self.ws.solve();
             report.sqp_iterations += 1;
-            report.qp_iterations += self.solution.iterations;
-            if status != QpStatus::Solved {
-                report.status = MpcStatus::QpFailed(status);
-                break;
+            report.qp_iterations += iterations;
+            match status {
+                QpStatus::Solved => {}
+                // Real-time iteration: a capped interior-point iterate is still a step; counted.
+                QpStatus::MaxIterations => report.qp_max_iterations += 1,
+                _ => {
+                    report.status = MpcStatus::QpFailed(status);
+                    break;
+                }
             }
             let mut step = 0.0f64;
             let mut dx = ErrorState::zeros();
             for k in 0..=n {
-                dx.copy_from(&self.solution.x[k]);
+                dx.copy_from(&self.ws.solution.x[k]);
                 step = step.max(dx.amax());
                 self.x_bar[k] = retract(&self.x_bar[k], &dx);
             }
             for k in 0..n {
-                let du = &self.solution.u[k];
+                let du = &self.ws.solution.u[k];
                 step = step.max(du.amax());
                 for i in 0..NU {
                     self.u_bar[k][i] += du[i];
@@ -728,10 +747,10 @@ impl GlobalMpc {
         let act = self.settings.activation_distance_m;
         let margin = self.settings.barrier_margin_m;
         let s = &self.settings;
-        self.qp.x0.fill(0.0);
+        self.ws.qp.x0.fill(0.0);
         for k in 0..=n {
             let terminal = k == n;
-            let st = &mut self.qp.stages[k];
+            let st = &mut self.ws.qp.stages[k];
             let w = if terminal { &s.qf_weight } else { &s.q_weight };
             let err = difference(&self.x_bar[k], &self.x_ref[k]);
             st.Q.copy_from(w);

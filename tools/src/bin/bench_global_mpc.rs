@@ -67,7 +67,7 @@ fn main() {
     }
     let stats = LatencyStats::from_samples_us(&mut latencies);
     println!("{}", stats.describe("global_mpc update (1 SQP it)"));
-    println!("horizon {nodes} nodes, 4 obstacles, {failures} non-solved updates, backend clarabel");
+    println!("horizon {nodes} nodes, 4 obstacles, {failures} non-solved updates, backend ocp_qp");
     println!(
         "{}",
         json_line(
@@ -76,7 +76,7 @@ fn main() {
                 ("update", format!("{{{}}}", stats.json_fields())),
                 ("nodes", nodes.to_string()),
                 ("failures", failures.to_string()),
-                ("backend", "\"clarabel\"".into()),
+                ("backend", "\"ocp_qp\"".into()),
                 ("target_p99_us", "2000".into()),
             ],
         )
