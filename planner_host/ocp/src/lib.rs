@@ -45,6 +45,7 @@ mod kernels;
 pub mod oracle;
 mod qp;
 mod solver;
+pub mod testing;
 
 /// The nalgebra version of the data types, re-exported so that consumers match it.
 pub use nalgebra;

@@ -53,8 +53,8 @@ pub enum WarmStart {
 ///
 /// Tuning hints: for SQP-RTI use `warm_start: WarmStart::Primal` (or `PrimalDual`) and a small
 /// `max_iter` (10–15): the status is then `MaxIterations` when the cap is hit, with a usable but
-/// less accurate iterate. Lower `mu0` (e.g. 1e-2) when warm starting close to the solution;
-/// raise it (10–100) when the cost is badly scaled (large weights). Tolerances are relative to
+/// less accurate iterate. Lower `mu0` (e.g. 1) for problems scaled to O(1) multipliers or when
+/// warm starting close to the solution; raise it (1e3) when the weights are very large. Tolerances are relative to
 /// `1 + ‖data‖∞` of the respective residual's data (see the field docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OcpSettings {
@@ -66,8 +66,9 @@ pub struct OcpSettings {
     pub tol_primal: f64,
     /// Mean complementarity `tᵀλ/m` tolerance (default 1e-8).
     pub tol_comp: f64,
-    /// Initial barrier parameter: cold slacks are `max(slack, 1)` with multipliers `mu0/t`
-    /// (default 1.0).
+    /// Initial barrier parameter: slacks start at `max(slack, √mu0)` with multipliers `mu0/t`
+    /// (default 100, i.e. slacks ≥ 10 and multipliers ≤ 10: a start far inside the bounds that
+    /// suits multipliers of the size of the MPCs' force and tracking costs).
     pub mu0: f64,
     /// Initialisation (default [`WarmStart::Cold`]).
     pub warm_start: WarmStart,
@@ -76,6 +77,9 @@ pub struct OcpSettings {
     /// Regularisation added to each Cholesky pivot of `R + BᵀPB` (default 1e-10); keeps
     /// semidefinite input costs factorable.
     pub reg: f64,
+    /// Primal-dual regularisation of equality rows (default 1e-9): their Newton step uses the
+    /// weight `1/eq_reg`; smaller is closer to an exact Newton step, larger is better conditioned.
+    pub eq_reg: f64,
     /// Fraction of the step to the boundary of `t, λ ≥ 0` (default 0.995).
     pub step_fraction: f64,
     /// Infeasibility certificate threshold (default 1e8): stop as infeasible once the
@@ -90,10 +94,11 @@ impl Default for OcpSettings {
             tol_dual: 1e-8,
             tol_primal: 1e-8,
             tol_comp: 1e-8,
-            mu0: 1.0,
+            mu0: 100.0,
             warm_start: WarmStart::Cold,
             warm_start_floor: 1e-4,
             reg: 1e-10,
+            eq_reg: 1e-9,
             step_fraction: 0.995,
             infeasibility_ratio: 1e8,
         }
@@ -118,6 +123,9 @@ impl OcpSettings {
             return Err(OcpError::InvalidSetting(
                 "warm_start_floor must be finite and > 0",
             ));
+        }
+        if !pos(self.eq_reg) {
+            return Err(OcpError::InvalidSetting("eq_reg must be finite and > 0"));
         }
         if !(self.reg.is_finite() && self.reg >= 0.0) {
             return Err(OcpError::InvalidSetting("reg must be finite and ≥ 0"));
@@ -243,6 +251,19 @@ struct StageWork {
     ub: Vec<f64>,
     has_l: Vec<bool>,
     has_u: Vec<bool>,
+    // Inputs with equal bounds (e.g. zero swing-leg forces): held fixed and eliminated from the
+    // Riccati factorisation instead of being squeezed between two barriers, which would make
+    // W = λ/t blow up and ruin the conditioning near the solution.
+    fixed: Vec<bool>,
+    // Equality rows (equal finite bounds on a state or a general row, e.g. stance feet that must
+    // not move): a free multiplier `nu_eq` and a primal-dual regularised Newton step
+    // (weight 1/eq_reg) instead of two barriers that would have to close a zero-width gap.
+    eq: Vec<bool>,
+    nu_eq: Vec<f64>,
+    r_e: Vec<f64>,
+    dnu: Vec<f64>,
+    // Raw stationarity of each fixed input (= its equality multiplier, sign per `lam_lb`).
+    fix_mult: Vec<f64>,
     // Sparse rows of [D C] (column index into z = [u; x]).
     g_ptr: Vec<usize>,
     g_idx: Vec<usize>,
@@ -296,6 +317,12 @@ impl StageWork {
             ub: z(nc),
             has_l: vec![false; nc],
             has_u: vec![false; nc],
+            fixed: vec![false; d.nu],
+            eq: vec![false; nc],
+            nu_eq: z(nc),
+            r_e: z(nc),
+            dnu: z(nc),
+            fix_mult: vec![0.0; d.nu],
             g_ptr: vec![0; d.ng + 1],
             g_idx: Vec::with_capacity(d.ng * nz),
             g_val: Vec::with_capacity(d.ng * nz),
@@ -385,6 +412,10 @@ struct Residuals {
     mu: f64,
     finite: bool,
     infeasible: bool,
+    /// Largest term summed into the stationarity residual (for the relative tolerance).
+    dual_scale: f64,
+    /// Largest term of the primal residuals.
+    primal_scale: f64,
 }
 
 impl OcpSolver {
@@ -432,19 +463,19 @@ impl OcpSolver {
     /// overwritten with the result when the status is `Solved` or `MaxIterations`. Never
     /// allocates; never panics on bad data (shape mismatches give `InvalidProblem`).
     pub fn solve(&mut self, qp: &OcpQp, sol: &mut OcpSolution) -> SolveInfo {
-        let fail = |status| SolveInfo {
+        let fail = |status, iterations| SolveInfo {
             status,
-            iterations: 0,
+            iterations,
             objective: f64::NAN,
             primal_residual: f64::NAN,
             dual_residual: f64::NAN,
             mu: f64::NAN,
         };
         if qp.check_shapes(&self.dims).is_err() || !self.solution_shapes_ok(sol) {
-            return fail(SolveStatus::InvalidProblem);
+            return fail(SolveStatus::InvalidProblem, 0);
         }
         if !self.gather_constraints(qp) {
-            return fail(SolveStatus::Infeasible);
+            return fail(SolveStatus::Infeasible, 0);
         }
         let (scale_dual, scale_primal) = data_scales(qp);
         self.initialize(qp, sol);
@@ -455,24 +486,32 @@ impl OcpSolver {
         loop {
             res = self.residuals(qp, s.infeasibility_ratio);
             if !res.finite {
-                return fail(SolveStatus::NumericalError);
+                return fail(SolveStatus::NumericalError, iterations);
             }
-            if res.stat <= s.tol_dual * scale_dual
-                && res.eq.max(res.ineq) <= s.tol_primal * scale_primal
+            // Tolerances relative to the data and to the terms that cancel in each residual, so
+            // that rounding in large multipliers or states cannot block convergence.
+            if res.stat <= s.tol_dual * scale_dual.max(1.0 + res.dual_scale)
+                && res.eq.max(res.ineq) <= s.tol_primal * scale_primal.max(1.0 + res.primal_scale)
                 && res.mu <= s.tol_comp
             {
                 status = SolveStatus::Solved;
                 break;
             }
             if res.infeasible {
-                return fail(SolveStatus::Infeasible);
+                return fail(SolveStatus::Infeasible, iterations);
             }
             if iterations >= s.max_iter {
                 break;
             }
             iterations += 1;
-            if !self.factorize(qp) {
-                return fail(SolveStatus::NumericalError);
+            // A pivot lost to rounding (slacks near 0 make W = λ/t huge) is retried with a
+            // stronger pivot regularisation: the step is then inexact, which the next residual
+            // evaluation corrects.
+            if !self.factorize(qp, s.reg)
+                && !self.factorize(qp, s.reg.max(1e-8))
+                && !self.factorize(qp, s.reg.max(1e-5))
+            {
+                return fail(SolveStatus::NumericalError, iterations);
             }
             // Predictor (affine scaling): target complementarity 0.
             self.set_comp_rhs(None);
@@ -485,12 +524,20 @@ impl OcpSolver {
                 self.set_comp_rhs(Some(sigma * res.mu));
                 self.solve_newton(qp);
             }
-            let alpha = (s.step_fraction * self.max_step()).min(1.0);
+            let mut alpha = (s.step_fraction * self.max_step()).min(1.0);
+            if m > 0 && self.mu_after(alpha) / m as f64 > res.mu {
+                // Safeguard: the second-order correction can overshoot on degenerate problems
+                // (the step then raises complementarity and the iteration cycles). Fall back to
+                // a plain centred Newton step towards 0.1·μ, which is a descent direction for it.
+                self.set_comp_rhs_centred(0.1 * res.mu);
+                self.solve_newton(qp);
+                alpha = (s.step_fraction * self.max_step()).min(1.0);
+            }
             self.take_step(alpha);
         }
         let objective = self.objective(qp);
         if !objective.is_finite() {
-            return fail(SolveStatus::NumericalError);
+            return fail(SolveStatus::NumericalError, iterations);
         }
         self.write_solution(sol);
         SolveInfo {
@@ -551,6 +598,16 @@ impl OcpSolver {
                 if w.has_l[i] && w.has_u[i] && w.lb[i] > w.ub[i] {
                     consistent = false;
                 }
+                let tight = 1e-12 * (1.0 + w.lb[i].abs());
+                let equal = w.has_l[i] && w.has_u[i] && (w.ub[i] - w.lb[i]).abs() <= tight;
+                if i < nu {
+                    w.fixed[i] = equal;
+                }
+                w.eq[i] = equal && i >= nu;
+                if equal {
+                    w.has_l[i] = false;
+                    w.has_u[i] = false;
+                }
             }
             w.g_idx.clear();
             w.g_val.clear();
@@ -605,15 +662,25 @@ impl OcpSolver {
             if k == 0 {
                 w.z[nu..].copy_from_slice(qp.x0.as_slice());
             }
+            for j in 0..nu {
+                if w.fixed[j] {
+                    w.z[j] = w.lb[j];
+                }
+            }
             let dual = s.warm_start == WarmStart::PrimalDual;
             for i in 0..w.nc {
+                w.nu_eq[i] = if dual && w.eq[i] {
+                    sol.lam_ub[k][i] - sol.lam_lb[k][i]
+                } else {
+                    0.0
+                };
                 if w.has_l[i] {
                     if dual {
                         w.t_l[i] = sol.t_lb[k][i].max(s.warm_start_floor);
                         w.lam_l[i] = sol.lam_lb[k][i].max(s.warm_start_floor);
                     } else {
                         let slack = w.g_row_dot(i, &w.z) - w.lb[i];
-                        w.t_l[i] = slack.max(1.0);
+                        w.t_l[i] = slack.max(s.mu0.sqrt());
                         w.lam_l[i] = s.mu0 / w.t_l[i];
                     }
                 } else {
@@ -626,7 +693,7 @@ impl OcpSolver {
                         w.lam_u[i] = sol.lam_ub[k][i].max(s.warm_start_floor);
                     } else {
                         let slack = w.ub[i] - w.g_row_dot(i, &w.z);
-                        w.t_u[i] = slack.max(1.0);
+                        w.t_u[i] = slack.max(s.mu0.sqrt());
                         w.lam_u[i] = s.mu0 / w.t_u[i];
                     }
                 } else {
@@ -674,6 +741,20 @@ impl OcpSolver {
                 }
             }
             for i in 0..w.nc {
+                if w.eq[i] {
+                    let gz = w.g_row_dot(i, &w.z);
+                    w.r_e[i] = gz - w.lb[i];
+                    r.ineq = r.ineq.max(w.r_e[i].abs());
+                    r.primal_scale = r.primal_scale.max(gz.abs());
+                    let d_eff = if k == 0 {
+                        w.lb[i] - w.g_x_part(i)
+                    } else {
+                        w.lb[i]
+                    };
+                    farkas -= w.nu_eq[i] * d_eff;
+                    g_row_axpy(nz, &w.g_ptr, &w.g_idx, &w.g_val, i, w.nu_eq[i], &mut w.cert);
+                    continue;
+                }
                 let dl = if w.has_l[i] { w.lam_l[i] } else { 0.0 };
                 let du = if w.has_u[i] { w.lam_u[i] } else { 0.0 };
                 if dl != 0.0 || du != 0.0 {
@@ -684,6 +765,7 @@ impl OcpSolver {
             for i in 0..w.nc {
                 if w.has_l[i] || w.has_u[i] {
                     let gz = w.g_row_dot(i, &w.z);
+                    r.primal_scale = r.primal_scale.max(gz.abs());
                     // At stage 0 the x part is data: the bound shifts by C x0, as in the oracle.
                     if w.has_l[i] {
                         w.r_pl[i] = gz - w.lb[i] - w.t_l[i];
@@ -724,8 +806,17 @@ impl OcpSolver {
                 }
                 farkas += ax0;
             }
+            // A fixed input's equality multiplier ν cancels its certificate entry and adds
+            // ν·value to the Farkas sum.
+            for j in 0..nu {
+                if w.fixed[j] {
+                    farkas += w.cert[j] * w.lb[j];
+                }
+            }
             for j in 0..nz {
-                cert_l1 += w.cert[j].abs();
+                if j >= nu || !w.fixed[j] {
+                    cert_l1 += w.cert[j].abs();
+                }
             }
             // Stationarity: cert + H z + g.
             w.r_d.copy_from_slice(&w.cert);
@@ -747,12 +838,27 @@ impl OcpSolver {
                 w.r_d[j] += st.r[j];
             }
             for j in 0..nz {
+                r.dual_scale = r
+                    .dual_scale
+                    .max(w.cert[j].abs())
+                    .max((w.r_d[j] - w.cert[j]).abs());
+            }
+            for j in 0..nu {
+                if w.fixed[j] {
+                    w.fix_mult[j] = w.r_d[j];
+                    w.r_d[j] = 0.0;
+                }
+            }
+            for j in 0..nz {
                 r.stat = r.stat.max(w.r_d[j].abs());
             }
             // Dynamics residual A x + B u + b − x_{k+1} (needs the next stage's state).
             if nx1 > 0 {
                 w.r_dyn.copy_from_slice(st.b.as_slice());
                 kern.gemv_n(nx1, nz, &w.ba, nx1, &w.z, &mut w.r_dyn);
+                for &v in &w.r_dyn {
+                    r.primal_scale = r.primal_scale.max(v.abs());
+                }
             }
         }
         for k in 0..n - 1 {
@@ -771,10 +877,10 @@ impl OcpSolver {
     }
 
     /// Builds the barrier-augmented Hessians and runs the matrix Riccati recursion.
-    fn factorize(&mut self, qp: &OcpQp) -> bool {
+    fn factorize(&mut self, qp: &OcpQp, reg: f64) -> bool {
         let kern = self.kernels;
-        let reg = self.settings.reg;
         let n = self.work.len();
+        let w_eq = 1.0 / self.settings.eq_reg;
         for k in (0..n).rev() {
             let (head, tail) = self.work.split_at_mut(k + 1);
             let w = &mut head[k];
@@ -813,6 +919,9 @@ impl OcpSolver {
                 if w.has_u[i] {
                     wt += w.lam_u[i] / w.t_u[i];
                 }
+                if w.eq[i] {
+                    wt = w_eq;
+                }
                 if wt == 0.0 {
                     continue;
                 }
@@ -843,6 +952,17 @@ impl OcpSolver {
                 w.pba[..nx1 * nf].fill(0.0);
                 kern.gemm_nn(nx1, nf, nx1, &next.p_mat, &w.ba, &mut w.pba);
                 kern.gemm_tn_lower(nf, nx1, &w.ba, &w.pba, m, nz);
+            }
+            for j in 0..nu {
+                if w.fixed[j] {
+                    for p in 0..j {
+                        m[p * nz + j] = 0.0;
+                    }
+                    for i in j + 1..nf {
+                        m[j * nz + i] = 0.0;
+                    }
+                    m[j * nz + j] = 1.0;
+                }
             }
             if !kern.partial_cholesky(nf, nu, m, nz, reg) {
                 return false;
@@ -880,10 +1000,21 @@ impl OcpSolver {
         }
     }
 
+    /// Complementarity right-hand side `t∘λ − target` (no second-order term).
+    fn set_comp_rhs_centred(&mut self, target: f64) {
+        for w in &mut self.work {
+            for i in 0..w.nc {
+                w.rc_l[i] = w.t_l[i] * w.lam_l[i] - target;
+                w.rc_u[i] = w.t_u[i] * w.lam_u[i] - target;
+            }
+        }
+    }
+
     /// Solves the Newton system for the current right-hand sides (factorisation reused).
     fn solve_newton(&mut self, _qp: &OcpQp) {
         let kern = self.kernels;
         let n = self.work.len();
+        let w_eq = 1.0 / self.settings.eq_reg;
         // Gradient of the condensed LQ problem.
         for w in &mut self.work {
             w.gt.copy_from_slice(&w.r_d);
@@ -894,6 +1025,9 @@ impl OcpSolver {
                 }
                 if w.has_u[i] {
                     c -= (w.rc_u[i] + w.lam_u[i] * w.r_pu[i]) / w.t_u[i];
+                }
+                if w.eq[i] {
+                    c = w.r_e[i] * w_eq;
                 }
                 if c != 0.0 {
                     g_row_axpy(w.nz, &w.g_ptr, &w.g_idx, &w.g_val, i, c, &mut w.gt);
@@ -908,13 +1042,19 @@ impl OcpSolver {
             let nf = if k == 0 { nu } else { nz };
             if nx1 > 0 {
                 let next = &tail[0];
-                // pb = P_{k+1} b̃ + p_{k+1}, b̃ = −r_dyn.
+                // pb = P_{k+1} b̃ + p_{k+1}, with the linearised dynamics
+                // Δx_{k+1} = [B A] Δz + b̃ and b̃ = r_dyn (the Newton step closes the gap).
                 w.pb.copy_from_slice(&next.p_vec);
                 for i in 0..nx1 {
-                    w.tmp[i] = -w.r_dyn[i];
+                    w.tmp[i] = w.r_dyn[i];
                 }
                 kern.gemv_n(nx1, nx1, &next.p_mat, nx1, &w.tmp[..nx1], &mut w.pb);
                 kern.gemv_t(nx1, nf, &w.ba, nx1, &w.pb, &mut w.gt[..nf]);
+            }
+            for j in 0..nu {
+                if w.fixed[j] {
+                    w.gt[j] = 0.0;
+                }
             }
             kern.trsv_ln(nu, &w.m, nz, &mut w.gt[..nu]);
             if k > 0 {
@@ -954,9 +1094,7 @@ impl OcpSolver {
                 let next = &mut tail[0];
                 let nnu = next.nu;
                 let dxn = &mut next.dz[nnu..];
-                for i in 0..nx1 {
-                    dxn[i] = -w.r_dyn[i];
-                }
+                dxn[..nx1].copy_from_slice(&w.r_dyn[..nx1]);
                 kern.gemv_n(nx1, nz, &w.ba, nx1, &w.dz, dxn);
                 w.dpi.copy_from_slice(&next.p_vec);
                 kern.gemv_n(nx1, nx1, &next.p_mat, nx1, dxn, &mut w.dpi);
@@ -965,6 +1103,9 @@ impl OcpSolver {
         // Slack and multiplier steps.
         for w in &mut self.work {
             for i in 0..w.nc {
+                if w.eq[i] {
+                    w.dnu[i] = (w.g_row_dot(i, &w.dz) + w.r_e[i]) * w_eq;
+                }
                 if w.has_l[i] || w.has_u[i] {
                     let gdz = w.g_row_dot(i, &w.dz);
                     if w.has_l[i] {
@@ -1029,6 +1170,9 @@ impl OcpSolver {
                 w.pi[i] += alpha * w.dpi[i];
             }
             for i in 0..w.nc {
+                if w.eq[i] {
+                    w.nu_eq[i] += alpha * w.dnu[i];
+                }
                 if w.has_l[i] {
                     w.t_l[i] += alpha * w.dt_l[i];
                     w.lam_l[i] += alpha * w.dlam_l[i];
@@ -1077,6 +1221,14 @@ impl OcpSolver {
                 sol.t_lb[k][i] = if l { w.t_l[i] } else { 0.0 };
                 sol.lam_ub[k][i] = if u { w.lam_u[i] } else { 0.0 };
                 sol.t_ub[k][i] = if u { w.t_u[i] } else { 0.0 };
+                if w.eq[i] {
+                    sol.lam_lb[k][i] = (-w.nu_eq[i]).max(0.0);
+                    sol.lam_ub[k][i] = w.nu_eq[i].max(0.0);
+                }
+                if i < nu && w.fixed[i] {
+                    sol.lam_lb[k][i] = w.fix_mult[i].max(0.0);
+                    sol.lam_ub[k][i] = (-w.fix_mult[i]).max(0.0);
+                }
             }
         }
     }
