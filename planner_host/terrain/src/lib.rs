@@ -16,6 +16,38 @@
 //! 5. [`SwingTrajectory`] joins liftoff and touchdown with an apex raised until the path clears the
 //!    terrain in between.
 //!
+//! ```
+//! use terrain::nalgebra::{Vector2, Vector3};
+//! use terrain::scenarios::SteppingBars;
+//! use terrain::*;
+//!
+//! // The paper's bars, rasterised to a 0.05 m map and segmented.
+//! let bars = SteppingBars::paper(-0.93, 3, -0.8, 0.8);
+//! let boxes = bars.boxes((-1.0, 1.0, -1.0, 1.0));
+//! let map = HeightMap::from_boxes(&boxes, Vector2::new(-0.975, -0.975), 0.05, 40, 40, None)?;
+//! let regions = SafeRegions::from_height_map(&map, &SegmentationSettings::default())?;
+//!
+//! // A nominal foothold in a gap is moved onto a bar, with the margin.
+//! let planner = FootholdPlanner::new(regions, FootholdSettings::default())?;
+//! let gap_x = bars.bar_rect(0).1 + 0.05;
+//! let hip = Vector3::new(gap_x, 0.0, 0.38);
+//! let p_nom = raibert_nominal_foothold(hip, Vector3::zeros(), Vector3::zeros(), 0.38, 9.81);
+//! let foothold = planner.project(0, &p_nom, &hip).expect("a bar in reach");
+//! assert!(foothold.constraint.iter().all(|h| h.signed_distance(&foothold.p_proj.xy()) <= 1e-9));
+//!
+//! // The trot schedule says when that foot swings; the swing clears the bar edges.
+//! let gait = GaitSchedule::new(0.0, GaitParams::trot(0.5, 0.5))?;
+//! let mut swings = Vec::new();
+//! gait.swing_phases(0, 0.0, 1.0, &mut swings);
+//! let s = swings[0];
+//! let lift = Vector3::new(bars.bar_rect(0).0 + 0.2, 0.0, 0.0);
+//! let swing = SwingTrajectory::plan(lift, foothold.p_proj, s.liftoff_s, s.touchdown_s,
+//!                                   planner.regions(), &SwingSettings::default())
+//!     .expect("clears");
+//! assert!(swing.z_apex > 0.0);
+//! # Ok::<(), TerrainError>(())
+//! ```
+//!
 //! Everything is in SI units in the world frame (z up). Segmentation allocates (it runs when the
 //! map changes); projection and swing evaluation have in-place variants that reuse buffers.
 #![warn(missing_docs)]

@@ -7,6 +7,7 @@ mod common;
 use common::*;
 use nalgebra::{Vector2, Vector3};
 use proptest::prelude::*;
+use std::sync::OnceLock;
 use terrain::scenarios::SteppingBars;
 use terrain::{
     FootholdError, FootholdPlanner, FootholdSettings, GaitParams, GaitSchedule, KinematicLimits,
@@ -15,17 +16,24 @@ use terrain::{
 
 const HIP_Z: f64 = 0.38;
 
-fn planner_on_map() -> FootholdPlanner {
-    FootholdPlanner::new(
-        regions_of_map(&bar_boxes(true)),
-        FootholdSettings::default(),
-    )
-    .unwrap()
+/// Segmented once per test binary: the property tests project hundreds of cases onto it.
+fn planner_on_map() -> &'static FootholdPlanner {
+    static PLANNER: OnceLock<FootholdPlanner> = OnceLock::new();
+    PLANNER.get_or_init(|| {
+        FootholdPlanner::new(
+            regions_of_map(&bar_boxes(true)),
+            FootholdSettings::default(),
+        )
+        .unwrap()
+    })
 }
 
-fn planner_on_boxes() -> FootholdPlanner {
-    let regions = SafeRegions::from_boxes(&bar_boxes(true), 0.05).unwrap();
-    FootholdPlanner::new(regions, FootholdSettings::default()).unwrap()
+fn planner_on_boxes() -> &'static FootholdPlanner {
+    static PLANNER: OnceLock<FootholdPlanner> = OnceLock::new();
+    PLANNER.get_or_init(|| {
+        let regions = SafeRegions::from_boxes(&bar_boxes(true), 0.05).unwrap();
+        FootholdPlanner::new(regions, FootholdSettings::default()).unwrap()
+    })
 }
 
 fn check_on_bar(
@@ -64,8 +72,8 @@ proptest! {
         let b = bars(true);
         let hip = Vector3::new(hx, hy, HIP_Z);
         let p_nom = Vector3::new(hx + dx, hy + dy, 0.0);
-        check_on_bar(&b, &planner_on_map(), hip, p_nom);
-        check_on_bar(&b, &planner_on_boxes(), hip, p_nom);
+        check_on_bar(&b, planner_on_map(), hip, p_nom);
+        check_on_bar(&b, planner_on_boxes(), hip, p_nom);
     }
 
     #[test]
@@ -199,7 +207,7 @@ fn bad_input_is_a_status() {
 
 #[test]
 fn horizon_plan_lands_every_touchdown_on_a_bar() {
-    let mut planner = planner_on_map();
+    let mut planner = planner_on_map().clone();
     let b = bars(true);
     let schedule = GaitSchedule::new(0.0, GaitParams::trot(0.5, 0.5)).unwrap();
     let v = Vector3::new(0.4, 0.0, 0.0);

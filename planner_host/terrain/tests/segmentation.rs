@@ -90,6 +90,35 @@ fn bottomless_bars_recovered() {
 }
 
 #[test]
+fn noisy_bars_are_still_recovered_inside_their_edges() {
+    // ±5 mm of deterministic pseudo-noise, as an elevation map of real stones would have.
+    let b = bars(false);
+    let clean = map_of(&bar_boxes(false));
+    let noisy: Vec<f64> = clean
+        .heights()
+        .iter()
+        .enumerate()
+        .map(|(i, h)| {
+            h + 0.005 * (((i as u64).wrapping_mul(2_654_435_761) % 1000) as f64 / 500.0 - 1.0)
+        })
+        .collect();
+    let map = HeightMap::new(clean.origin(), RES, N, N, noisy).unwrap();
+    let regions = SafeRegions::from_height_map(&map, &SegmentationSettings::default()).unwrap();
+    assert_eq!(regions.len(), b.count);
+    for r in regions.regions() {
+        assert!(r.normal.z > 0.999 && r.height_at(&Vector2::zeros()).abs() < 0.005);
+        let k = in_bar_with_margin(&b, &r.centroid(), 0.05, 0.0).expect("region on a bar");
+        for v in &r.boundary {
+            assert!(
+                in_bar_with_margin(&b, v, 0.05, 1e-9) == Some(k),
+                "vertex {v:?} beyond bar {k}'s margin"
+            );
+        }
+        assert!(r.area() > 0.9 * (0.45 - 0.1 - 2.0 * RES) * (3.2 - 0.1 - 2.0 * RES));
+    }
+}
+
+#[test]
 fn regions_from_boxes_are_exact_shrunk_tops() {
     let b = bars(true);
     let regions = SafeRegions::from_boxes(&bar_boxes(true), 0.05).unwrap();
