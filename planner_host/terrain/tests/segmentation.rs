@@ -287,3 +287,34 @@ fn rejects_bad_settings() {
     assert!(SafeRegions::from_height_map(&map, &bad).is_err());
     assert!(SafeRegions::from_boxes(&bar_boxes(true), f64::NAN).is_err());
 }
+
+#[test]
+fn rotated_stone_is_one_convex_region_inside_its_edges() {
+    // A 0.6 m square stone turned by 30°, 0.3 m above a bottomless void.
+    let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+    let local = |x: f64, y: f64| (c * x + s * y, -s * x + c * y);
+    let map = HeightMap::from_fn(origin(), RES, N, N, |x, y| {
+        let (u, v) = local(x - 0.2, y + 0.1);
+        if u.abs() <= 0.3 && v.abs() <= 0.3 {
+            0.3
+        } else {
+            f64::NAN
+        }
+    })
+    .unwrap();
+    let regions = SafeRegions::from_height_map(&map, &SegmentationSettings::default()).unwrap();
+    assert_eq!(regions.len(), 1, "a convex stone is one region");
+    let r = &regions.regions()[0];
+    assert!((r.height_at(&Vector2::zeros()) - 0.3).abs() < 1e-9);
+    for p in &r.boundary {
+        let (u, v) = local(p.x - 0.2, p.y + 0.1);
+        // Inside the stone by the margin (the hull of on-stone centres is inside a convex stone).
+        assert!(
+            u.abs() <= 0.3 - 0.05 + 1e-9 && v.abs() <= 0.3 - 0.05 + 1e-9,
+            "vertex {p:?} at ({u}, {v})"
+        );
+    }
+    // Not much smaller than the stone shrunk by the margin and a cell's diagonal.
+    let inner = 0.6 - 2.0 * (0.05 + RES * std::f64::consts::SQRT_2);
+    assert!(r.area() >= inner * inner, "area {}", r.area());
+}
