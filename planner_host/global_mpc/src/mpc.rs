@@ -189,6 +189,9 @@ pub struct GlobalMpcSettings {
     /// Back-off added to every linearized barrier row, m: absorbs the linearization error of
     /// the rotation part so the nonlinear barrier stays ≥ 0 after a real-time iteration.
     pub barrier_margin_m: f64,
+    /// Speed at which the plan is assumed able to move to the side of a box face it chose (see
+    /// [`Obstacle::face_depths`]): nearer nodes keep the face they face now, m/s.
+    pub face_switch_speed_mps: f64,
     /// Barrier rows of points farther than this from an obstacle are dropped, m.
     pub activation_distance_m: f64,
     /// SQP iterations per update (1 = real-time iteration).
@@ -231,6 +234,7 @@ impl Default for GlobalMpcSettings {
             }],
             barrier: BarrierForm::Hard,
             barrier_margin_m: 0.005,
+            face_switch_speed_mps: 0.3,
             activation_distance_m: 1.0,
             sqp_iterations: 1,
             step_tolerance: 1e-4,
@@ -288,7 +292,7 @@ impl GlobalMpcSettings {
         {
             return Err(E("barrier gamma (0 < γ ≤ 1)"));
         }
-        if !(self.barrier_margin_m >= 0.0) {
+        if !(self.barrier_margin_m >= 0.0) || !(self.face_switch_speed_mps > 0.0) {
             return Err(E("barrier_margin_m"));
         }
         if !(self.activation_distance_m > 0.0)
@@ -718,8 +722,14 @@ impl GlobalMpc {
                 let c_ref = self.sphere_center(s, &self.x_ref[k]);
                 let r = self.spheres[s].radius_m;
                 for (j, o) in self.obstacles.iter().enumerate() {
-                    let face = self.face_choice[j * ns + s].filter(|_| {
-                        o.face_depths(&c_ref, r).is_some() && o.face_depths(&c, r).is_none()
+                    // The chosen face only where the plan can reach its side by then: a node
+                    // whose point is still on the wrong side by more than `face_switch_speed ·
+                    // t_k` keeps the signed distance at its own point (the face it faces now).
+                    let reach = self.settings.face_switch_speed_mps * k as f64 * dt;
+                    let face = self.face_choice[j * ns + s].filter(|&f| {
+                        o.face_depths(&c_ref, r).is_some()
+                            && o.face_depths(&c, r).is_none()
+                            && -o.face_barrier(f, &c, r).0 <= reach
                     });
                     let (h, g) = match face {
                         Some(f) => o.face_barrier(f, &c, r),

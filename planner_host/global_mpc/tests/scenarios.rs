@@ -399,3 +399,97 @@ fn bad_settings_are_refused_at_construction() {
     };
     assert!(GlobalMpc::new(GlobalMpcSettings::default(), no_mass, geometry, &[]).is_err());
 }
+
+#[test]
+fn block_over_half_the_path_is_passed_beside_it() {
+    // The course's 2 × 2 × 1.5 m block, standing on the ground across the left half of the
+    // path: too tall to pass over (h_max), no room under; the team moves right and back.
+    let (inertia, geometry) = team();
+    let mut settings = GlobalMpcSettings::default();
+    settings.reference.nominal_height_m = 0.35;
+    settings.sqp_iterations = 2;
+    let block =
+        Obstacle::box_from_corners(Vector3::new(1.2, -0.2, 0.0), Vector3::new(3.2, 1.8, 1.5));
+    let mut mpc = GlobalMpc::new(settings, inertia, geometry, &[block]).unwrap();
+    mpc.set_target(Target {
+        position_xy: Vector2::new(5.0, 0.0),
+        yaw_rad: 0.0,
+    });
+    let (visited, reports) = closed_loop(&mut mpc, start(0.35), &FlatGround(0.0), 200, 0.1);
+    for (i, r) in reports.iter().enumerate() {
+        assert_eq!(
+            r.status,
+            MpcStatus::Solved,
+            "update {i} at {:?}: {}",
+            visited[i].p.as_slice(),
+            print_violations(r)
+        );
+    }
+    // Every visited state clears the block with every collision sphere (nonlinear check), and
+    // the robots pass it on its right (y below its side) or turned, never through it.
+    let mut beside = 0;
+    for x in &visited {
+        for (i, sphere) in mpc.collision_spheres().iter().enumerate() {
+            let c = mpc.sphere_center(i, x);
+            let h = block.signed_distance(&c).0 - sphere.radius_m;
+            assert!(h >= -1e-3, "sphere {i} at {c} penetrates the block by {h}");
+        }
+        if x.p.x > 1.2 && x.p.x < 3.2 {
+            beside += 1;
+            assert!(
+                x.p.y < -0.2,
+                "the payload passes right of the block: y = {}",
+                x.p.y
+            );
+        }
+    }
+    assert!(beside >= 5, "the run passes the block");
+    let end = visited.last().unwrap();
+    assert!(
+        (end.p - Vector3::new(5.0, 0.0, 0.35)).norm() < 0.1,
+        "reached the target: {}",
+        end.p
+    );
+}
+
+#[test]
+fn horizontal_bar_lowers_the_payload_through_its_signed_distance() {
+    // A bar across the path at 0.45 m (axis), 0.03 m thick, with the payload carried at 0.35 m
+    // and 0.10 m clearance radii: the team must duck to 0.32 m under it. Round, so no face choice:
+    // the bar's own signed-distance gradient tilts down once the team is below its axis.
+    let (inertia, geometry) = team();
+    let mut settings = GlobalMpcSettings::default();
+    settings.reference.nominal_height_m = 0.35;
+    settings.sqp_iterations = 2;
+    let bar = Obstacle::Bar {
+        a: Vector3::new(1.0, -3.0, 0.45),
+        b: Vector3::new(1.0, 3.0, 0.45),
+        radius_m: 0.03,
+    };
+    let mut mpc = GlobalMpc::new(settings, inertia, geometry, &[bar]).unwrap();
+    mpc.set_target(Target {
+        position_xy: Vector2::new(2.5, 0.0),
+        yaw_rad: 0.0,
+    });
+    let (visited, reports) = closed_loop(&mut mpc, start(0.35), &FlatGround(0.0), 110, 0.1);
+    for (i, r) in reports.iter().enumerate() {
+        assert_eq!(
+            r.status,
+            MpcStatus::Solved,
+            "update {i} at {:?}: {}",
+            visited[i].p.as_slice(),
+            print_violations(r)
+        );
+    }
+    let lowest = visited.iter().map(|x| x.p.z).fold(f64::INFINITY, f64::min);
+    assert!(
+        lowest <= 0.32 + 1e-3,
+        "ducked under the bar: lowest payload {lowest}"
+    );
+    let end = visited.last().unwrap();
+    assert!(
+        end.p.x > 2.3 && (end.p.z - 0.35).abs() < 0.02,
+        "through and back up: {}",
+        end.p
+    );
+}

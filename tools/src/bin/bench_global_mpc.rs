@@ -49,6 +49,19 @@ fn main() {
     let (warmup, samples) = (20, 300);
     let mut latencies = Vec::with_capacity(samples);
     let mut failures = 0usize;
+    let mut ipm_iterations = 0usize;
+    // The QP alone, re-solved from the plan's last QP, to split the update's time into solver and
+    // linearization/assembly/checks.
+    let mut qp_latencies = Vec::with_capacity(samples);
+    let dims = mpc.last_qp().dims();
+    let mut solver = match ocp_qp::OcpSolver::new(&dims, ocp_qp::OcpSettings::default()) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("bench_global_mpc: {e}");
+            std::process::exit(1);
+        }
+    };
+    let mut solution = ocp_qp::OcpSolution::new(&dims);
     for i in 0..warmup + samples {
         let t = i as f64 * dt;
         let start = Instant::now();
@@ -62,11 +75,20 @@ fn main() {
         }
         if i >= warmup {
             latencies.push(elapsed_us);
+            ipm_iterations += report.qp_iterations;
+            let qp = mpc.last_qp();
+            let start = Instant::now();
+            let _ = solver.solve(qp, &mut solution);
+            qp_latencies.push(start.elapsed().as_secs_f64() * 1e6);
         }
         x = mpc.trajectory().sample(t + dt).unwrap_or(x);
     }
     let stats = LatencyStats::from_samples_us(&mut latencies);
+    let qp_stats = LatencyStats::from_samples_us(&mut qp_latencies);
+    let mean_ipm = ipm_iterations as f64 / samples as f64;
     println!("{}", stats.describe("global_mpc update (1 SQP it)"));
+    println!("{}", qp_stats.describe("  of which the QP solve"));
+    println!("mean interior-point iterations per update: {mean_ipm:.1}");
     println!("horizon {nodes} nodes, 4 obstacles, {failures} non-solved updates, backend ocp_qp");
     println!(
         "{}",
@@ -74,6 +96,8 @@ fn main() {
             "bench_global_mpc",
             &[
                 ("update", format!("{{{}}}", stats.json_fields())),
+                ("qp_solve", format!("{{{}}}", qp_stats.json_fields())),
+                ("mean_ipm_iterations", format!("{mean_ipm:.2}")),
                 ("nodes", nodes.to_string()),
                 ("failures", failures.to_string()),
                 ("backend", "\"ocp_qp\"".into()),
