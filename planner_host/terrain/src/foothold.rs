@@ -426,9 +426,9 @@ fn best_in_region(
     if lower_bound >= bound {
         return None;
     }
-    if reach(&q_nom) <= limits.nominal_reach_m {
+    if reach(&q_nom) <= limits.nominal_reach_m && region.height_at(&q_nom) <= z_max {
         // f_kin vanishes at the nearest point, which minimises the distance term: optimal.
-        return (region.height_at(&q_nom) <= z_max).then_some((q_nom, lower_bound));
+        return Some((q_nom, lower_bound));
     }
     let mut best: Option<(Vector2<f64>, f64)> = None;
     let offer = |q: Vector2<f64>, best: &mut Option<(Vector2<f64>, f64)>| {
@@ -439,34 +439,76 @@ fn best_in_region(
             }
         }
     };
-    // Interior candidate: between the point of the plane nearest the hip and p_nom.
+    // A 1-D convex search on the segment [a, b] (skipped when even its nearest point to p_nom
+    // cannot beat what is known, since f_kin ≥ 0).
+    let search_segment = |a: Vector2<f64>,
+                          b: Vector2<f64>,
+                          best: &mut Option<(Vector2<f64>, f64)>| {
+        let seg_bound = (crate::geometry::closest_on_segment(p_nom_xy, &a, &b) - p_nom_xy).norm();
+        let known = best.map_or(bound, |(_, c)| c.min(bound));
+        let hip_gap =
+            (crate::geometry::closest_on_segment(&p_hip.xy(), &a, &b) - p_hip.xy()).norm();
+        if seg_bound >= known || hip_gap > limits.max_reach_m {
+            return;
+        }
+        let (lambda, _) = golden_section(|l| penalised(&(a + (b - a) * l)), iterations);
+        offer(a + (b - a) * lambda, best);
+    };
+    // Interior candidate: between the point of the plane nearest the hip and p_nom (exact on a
+    // horizontal plane by symmetry); on a tilted plane refined by alternating line searches.
     let signed = region.normal.dot(p_hip) - region.offset;
     let hip_foot = (p_hip - region.normal * signed).xy();
-    let (lambda, _) = golden_section(
-        |l| penalised(&(hip_foot + (p_nom_xy - hip_foot) * l)),
-        iterations,
-    );
-    let q_int = hip_foot + (p_nom_xy - hip_foot) * lambda;
+    let chord = p_nom_xy - hip_foot;
+    let (lambda, _) = golden_section(|l| penalised(&(hip_foot + chord * l)), iterations);
+    let mut q_int = hip_foot + chord * lambda;
+    let tilted = region.normal.x.abs() + region.normal.y.abs() > 1e-9;
+    if tilted && chord.norm() > 1e-12 {
+        let along = chord / chord.norm();
+        let across = Vector2::new(-along.y, along.x);
+        let span = limits.max_reach_m;
+        for _ in 0..3 {
+            for dir in [across, along] {
+                let a = q_int - dir * span;
+                let (l, _) =
+                    golden_section(|l| penalised(&(a + dir * (2.0 * span * l))), iterations);
+                q_int = a + dir * (2.0 * span * l);
+            }
+        }
+    }
     if region.contains(&q_int, 0.0) {
         offer(q_int, &mut best);
     }
-    // Edge candidates, skipping edges that cannot beat what is known (f_kin ≥ 0).
+    // Edge candidates.
     let n = region.boundary.len();
     for i in 0..n {
-        let (a, b) = (region.boundary[i], region.boundary[(i + 1) % n]);
-        let edge_bound = (crate::geometry::closest_on_segment(p_nom_xy, &a, &b) - p_nom_xy).norm();
-        let known = best.map_or(bound, |(_, c)| c.min(bound));
-        if edge_bound >= known {
-            continue;
+        search_segment(region.boundary[i], region.boundary[(i + 1) % n], &mut best);
+    }
+    // The foot-below-hip limit is a line on a tilted plane; its chord across the polygon is one
+    // more place the minimum can sit.
+    let a_line = Vector2::new(-region.normal.x, -region.normal.y);
+    let norm = a_line.norm();
+    if norm > 1e-9 {
+        let (a_line, b_line) = (
+            a_line / norm,
+            (z_max * region.normal.z - region.offset) / norm,
+        );
+        let (q0, d) = (a_line * b_line, Vector2::new(-a_line.y, a_line.x));
+        let (mut t_lo, mut t_hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        for h in &region.half_planes {
+            let (slope, room) = (h.a.dot(&d), h.b - h.a.dot(&q0));
+            if slope.abs() < 1e-12 {
+                if room < 0.0 {
+                    t_hi = f64::NEG_INFINITY;
+                }
+            } else if slope > 0.0 {
+                t_hi = t_hi.min(room / slope);
+            } else {
+                t_lo = t_lo.max(room / slope);
+            }
         }
-        // The whole edge is farther from the hip than the hard reach in x-y: skip.
-        if (crate::geometry::closest_on_segment(&p_hip.xy(), &a, &b) - p_hip.xy()).norm()
-            > limits.max_reach_m
-        {
-            continue;
+        if t_lo < t_hi {
+            search_segment(q0 + d * t_lo, q0 + d * t_hi, &mut best);
         }
-        let (lambda, _) = golden_section(|l| penalised(&(a + (b - a) * l)), iterations);
-        offer(a + (b - a) * lambda, &mut best);
     }
     best.filter(|(_, c)| *c < bound)
 }
