@@ -11,6 +11,7 @@
 //! | [`adaptation`] | θ̂ = α̂‖η‖ + β̂ with the projected adaptation laws |
 //! | [`controller`] | [`MraWbc`]: reference model + reference WBC, adaptive WBC, hybrid motor command |
 //! | [`settings`] | [`WbcSettings`] with documented defaults and tuning hints |
+//! | [`testbed`] | a pinned-feet rigid-body plant and the payload stand scenario (tests, benchmarks) |
 //!
 //! ```no_run
 //! use mra_wbc::{MraWbc, WbcReference, WbcSettings};
@@ -35,6 +36,7 @@ pub mod formulation;
 pub mod lyapunov;
 pub mod qp;
 pub mod settings;
+pub mod testbed;
 
 pub use controller::{MraWbc, WbcDiagnostics, WbcError, WbcOutput, WbcReference, WbcStatus};
 pub use settings::{ClfMode, ClfRate, WbcSettings};

@@ -1,6 +1,110 @@
-//! Placeholder until the wbc stage lands: fails loudly so nobody mistakes it for a result.
+//! Latency of the MRA-WBC tick (kinematics and dynamics twice, the reference WBC QP, the WBC QP,
+//! adaptation, reference-model step, hybrid command) on recorded closed-loop states: a Go1 with
+//! a 10 kg payload the controller believes is 7 kg, pushed by ±15 N, lifting its front-right leg.
+//! Also the WBC QP solve alone (warm, as in the loop, and cold) on the same problems.
+//!
+//! Run: `cargo run --release -p tools --no-default-features --features wbc --bin bench_wbc`
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use alloc_counter::{CountingAllocator, count_allocations};
+use mra_wbc::formulation::{N_EQ, N_IN, N_X, WbcQp};
+use mra_wbc::qp::{QpSettings, QpSolver};
+use mra_wbc::testbed::{DT, Scenario, payload_models};
+use mra_wbc::{MraWbc, WbcSettings, WbcStatus};
+use tools::{LatencyStats, json_line};
+
+#[global_allocator]
+static ALLOCATOR: CountingAllocator = CountingAllocator;
+
+const RECORDED: usize = 4000;
+const ROUNDS: usize = 5;
 
 fn main() {
-    eprintln!("bench_wbc: not implemented yet");
-    std::process::exit(1);
+    // Record states from the closed loop (the plant's steps are not timed).
+    let mut scenario = Scenario::new(true, WbcSettings::default(), 42);
+    scenario.disturbance_n = 15.0;
+    scenario.plan_front_right_swing((1.5, 2.5));
+    let mut states = Vec::with_capacity(RECORDED);
+    let mut problems: Vec<WbcQp> = Vec::with_capacity(RECORDED);
+    for _ in 0..RECORDED {
+        states.push((scenario.plant.q, scenario.plant.v, scenario.reference));
+        scenario.step();
+        problems.push(scenario.wbc.last_qp().clone());
+    }
+
+    // The full tick, replayed in order (so warm starts and the reference model behave as in the
+    // loop), several rounds on a fresh controller each.
+    let (nominal, _) = payload_models();
+    let mut samples = Vec::with_capacity(RECORDED * ROUNDS);
+    let mut allocations = 0u64;
+    let mut iterations = 0usize;
+    let mut solved = 0usize;
+    for _ in 0..ROUNDS {
+        let mut wbc = MraWbc::new(&nominal, WbcSettings::default()).expect("default settings");
+        for (q, v, r) in &states {
+            let t0 = Instant::now();
+            let (out, n) = count_allocations(|| *wbc.tick(q, v, r, DT));
+            samples.push(t0.elapsed().as_secs_f64() * 1e6);
+            allocations += n;
+            iterations += out.diagnostics.qp.iterations + out.diagnostics.reference_qp.iterations;
+            solved += matches!(
+                out.diagnostics.status,
+                WbcStatus::Ok | WbcStatus::ClfRelaxed
+            ) as usize;
+            black_box(out);
+        }
+    }
+    let ticks = samples.len();
+    let tick = LatencyStats::from_samples_us(&mut samples);
+
+    // The WBC QP alone.
+    let mut warm = QpSolver::<N_X, N_EQ, N_IN>::new(QpSettings::default());
+    let mut cold = QpSolver::<N_X, N_EQ, N_IN>::new(QpSettings {
+        warm_start: false,
+        ..QpSettings::default()
+    });
+    let (mut warm_us, mut cold_us) = (Vec::new(), Vec::new());
+    for _ in 0..ROUNDS {
+        for qp in &problems {
+            let t0 = Instant::now();
+            black_box(warm.solve(black_box(qp)));
+            warm_us.push(t0.elapsed().as_secs_f64() * 1e6);
+            let t0 = Instant::now();
+            black_box(cold.solve(black_box(qp)));
+            cold_us.push(t0.elapsed().as_secs_f64() * 1e6);
+        }
+    }
+    let qp_warm = LatencyStats::from_samples_us(&mut warm_us);
+    let qp_cold = LatencyStats::from_samples_us(&mut cold_us);
+
+    let allocations_per_tick = allocations as f64 / ticks as f64;
+    let mean_iterations = iterations as f64 / ticks as f64;
+    println!(
+        "MRA-WBC tick on {RECORDED} recorded states x {ROUNDS} rounds ({solved}/{ticks} solved)"
+    );
+    println!("{}", tick.describe("full tick"));
+    println!("{}", qp_warm.describe("WBC QP alone (warm)"));
+    println!("{}", qp_cold.describe("WBC QP alone (cold)"));
+    println!(
+        "allocations per tick {allocations_per_tick}, QP iterations per tick (both QPs) {mean_iterations:.1}"
+    );
+    println!(
+        "{}",
+        json_line(
+            "wbc",
+            &[
+                ("tick", format!("{{{}}}", tick.json_fields())),
+                ("qp_warm", format!("{{{}}}", qp_warm.json_fields())),
+                ("qp_cold", format!("{{{}}}", qp_cold.json_fields())),
+                ("allocations_per_tick", format!("{allocations_per_tick}")),
+                ("qp_iterations_per_tick", format!("{mean_iterations:.2}")),
+                (
+                    "solved_fraction",
+                    format!("{:.4}", solved as f64 / ticks as f64)
+                ),
+            ],
+        )
+    );
 }

@@ -1,8 +1,8 @@
 //! Shared helpers of the integration tests: Clarabel as the oracle for our QP solver.
 #![allow(dead_code)]
 
-pub mod plant;
-pub mod scenario;
+#[allow(unused_imports)]
+pub use mra_wbc::testbed as scenario;
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
