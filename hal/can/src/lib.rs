@@ -1,2 +1,19 @@
-//! MIT-mode CAN motor protocol over embedded-can frames, and a SocketCAN backend.
+//! MIT-mode CAN motors (Ben Katz firmware, CubeMars AK series) behind [`hal::Hal`].
+//!
+//! - [`mit`]: the frame codec, generic over embedded-can's `Frame`, `no_std`, no allocation,
+//!   with per-motor value ranges (AK80-9 and friends).
+//! - [`bus`]: the two-method bus trait the backend drives, and an in-memory bus for tests.
+//! - [`backend`]: [`backend::CanHal`], 12 motors over up to `NB` buses.
+//! - [`socket`] (feature `socketcan`, Linux): SocketCAN buses via the socketcan crate.
+#![cfg_attr(not(feature = "socketcan"), no_std)]
 #![warn(missing_docs)]
+
+pub mod backend;
+pub mod bus;
+pub mod mit;
+#[cfg(feature = "socketcan")]
+pub mod socket;
+
+pub use backend::{CanConfig, CanConfigError, CanError, CanHal, MotorMap};
+pub use bus::{CanBus, MemFrame, MemoryBus};
+pub use mit::{MitError, MotorRanges};

@@ -1,0 +1,318 @@
+//! The [`hal::Hal`] backend for 12 MIT-mode motors spread over up to `NB` buses.
+//!
+//! One tick: `write_command` sends one command frame per motor (each motor answers every frame
+//! addressed to it); `read_state` drains the buses, routes each reply by (bus, data byte 0) to its
+//! joint, and returns a sample once every joint has answered since the last sample. A sample
+//! is never assembled from a mix of fresh and old replies: until all 12 are in, `read_state`
+//! reports [`hal::ErrorKind::Timeout`] and keeps what it has for the next call.
+//!
+//! Joint ↔ motor mapping: `q_joint = direction · q_motor + offset_rad`, `dq` and `τ` scale by
+//! `direction`. There is no IMU or foot sensor on these buses; the sample carries the identity
+//! quaternion and zero forces.
+
+use crate::bus::CanBus;
+use crate::mit::{self, MitError, MotorRanges};
+use hal::{ErrorKind, MotorCommand, MotorMode, NUM_MOTORS, RobotCommand, RobotState};
+
+/// Frames examined per bus per `read_state` call at most.
+pub const MAX_DRAIN_PER_BUS: usize = 64;
+
+/// Where one joint's motor is and how its units map to the joint's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotorMap {
+    /// Bus index (0..NB).
+    pub bus: usize,
+    /// Motor CAN ID (11 bits; replies carry it in data byte 0, so it must be ≤ 255).
+    pub id: u16,
+    /// The motor firmware's ranges.
+    pub ranges: MotorRanges,
+    /// +1 or −1: motor axis sign relative to the joint axis.
+    pub direction: f32,
+    /// Joint angle at motor zero, rad.
+    pub offset_rad: f32,
+}
+
+/// Configuration of all 12 joints.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CanConfig {
+    /// Motor of each joint, Unitree order (index 3·leg + joint).
+    pub motors: [MotorMap; NUM_MOTORS],
+}
+
+impl CanConfig {
+    /// The common layout: one bus per leg (needs `NB` ≥ 4), IDs 1, 2, 3 for hip, thigh, calf,
+    /// every motor with `ranges`, direction +1, no offset.
+    pub fn one_bus_per_leg(ranges: MotorRanges) -> Self {
+        let mut motors = [MotorMap {
+            bus: 0,
+            id: 1,
+            ranges,
+            direction: 1.0,
+            offset_rad: 0.0,
+        }; NUM_MOTORS];
+        for (i, m) in motors.iter_mut().enumerate() {
+            m.bus = i / 3;
+            m.id = (i % 3 + 1) as u16;
+        }
+        CanConfig { motors }
+    }
+}
+
+/// Why a configuration was refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CanConfigError {
+    /// Motor's bus index ≥ the number of buses.
+    NoSuchBus(usize),
+    /// Motor's ID is not a valid standard ID or does not fit the reply's ID byte.
+    BadId(usize),
+    /// Two joints use the same (bus, id).
+    DuplicateMotor(usize, usize),
+    /// Ranges not finite/non-empty, direction not ±1, or offset not finite.
+    BadRanges(usize),
+}
+
+/// Errors of the CAN backend.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CanError<E> {
+    /// A bus failed.
+    Bus {
+        /// Bus index.
+        bus: usize,
+        /// The bus's error.
+        error: E,
+    },
+    /// A bus's transmit queue was full; motors from `motor` on were not sent this tick.
+    WouldBlock {
+        /// Bus index.
+        bus: usize,
+        /// First joint not sent.
+        motor: usize,
+    },
+    /// Not every joint has replied since the last sample (bit i set = joint i missing).
+    MissingReplies(u16),
+    /// A command was refused (non-finite) and nothing was sent.
+    Encode(MitError),
+}
+
+impl<E: core::fmt::Debug> hal::Error for CanError<E> {
+    fn kind(&self) -> ErrorKind {
+        match self {
+            CanError::Bus { .. } => ErrorKind::Disconnected,
+            CanError::WouldBlock { .. } | CanError::MissingReplies(_) => ErrorKind::Timeout,
+            CanError::Encode(e) => hal::Error::kind(e),
+        }
+    }
+}
+
+/// Counters for diagnostics.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct CanCounters {
+    /// Replies routed to a joint.
+    pub replies: u64,
+    /// Frames dropped: malformed, extended/remote, or from an unknown motor.
+    pub rejected: u64,
+    /// Replies carrying a non-zero AK error code.
+    pub motor_errors: u64,
+}
+
+/// The backend. `B`: bus type; `NB`: number of buses.
+pub struct CanHal<B: CanBus, const NB: usize> {
+    buses: [B; NB],
+    config: CanConfig,
+    clock_ns: fn() -> u64,
+    latest: RobotState,
+    fresh: u16,
+    tick: u64,
+    last_timestamp_ns: u64,
+    counters: CanCounters,
+}
+
+const ALL_FRESH: u16 = (1 << NUM_MOTORS) - 1;
+
+impl<B: CanBus, const NB: usize> CanHal<B, NB> {
+    /// Validates `config` against the `NB` buses. `clock_ns` is a monotonic clock in ns (the
+    /// sample timestamps; on a target, the cycle counter or RTC). Sends nothing.
+    pub fn new(
+        buses: [B; NB],
+        config: CanConfig,
+        clock_ns: fn() -> u64,
+    ) -> Result<Self, CanConfigError> {
+        for (i, m) in config.motors.iter().enumerate() {
+            if m.bus >= NB {
+                return Err(CanConfigError::NoSuchBus(i));
+            }
+            if m.id > 0xFF || m.id == 0 {
+                return Err(CanConfigError::BadId(i));
+            }
+            if !m.ranges.is_valid()
+                || (m.direction != 1.0 && m.direction != -1.0)
+                || !m.offset_rad.is_finite()
+            {
+                return Err(CanConfigError::BadRanges(i));
+            }
+            if let Some(j) =
+                (0..i).find(|&j| config.motors[j].bus == m.bus && config.motors[j].id == m.id)
+            {
+                return Err(CanConfigError::DuplicateMotor(j, i));
+            }
+        }
+        Ok(CanHal {
+            buses,
+            config,
+            clock_ns,
+            latest: RobotState::default(),
+            fresh: 0,
+            tick: 0,
+            last_timestamp_ns: 0,
+            counters: CanCounters::default(),
+        })
+    }
+
+    /// The buses (e.g. the in-memory bus's motor side in tests).
+    pub fn buses_mut(&mut self) -> &mut [B; NB] {
+        &mut self.buses
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &CanConfig {
+        &self.config
+    }
+
+    /// Diagnostics counters.
+    pub fn counters(&self) -> &CanCounters {
+        &self.counters
+    }
+
+    fn send_all(
+        &mut self,
+        frame_for: impl Fn(usize, &MotorMap) -> Result<B::Frame, MitError>,
+    ) -> Result<(), CanError<B::Error>> {
+        // Build every frame first so a refused value sends nothing.
+        let mut frames: [Option<B::Frame>; NUM_MOTORS] = core::array::from_fn(|_| None);
+        for (i, m) in self.config.motors.iter().enumerate() {
+            frames[i] = Some(frame_for(i, m).map_err(CanError::Encode)?);
+        }
+        for (i, f) in frames.iter().enumerate() {
+            let bus = self.config.motors[i].bus;
+            let Some(f) = f else { continue };
+            match self.buses[bus].try_transmit(f) {
+                Ok(true) => {}
+                Ok(false) => return Err(CanError::WouldBlock { bus, motor: i }),
+                Err(error) => return Err(CanError::Bus { bus, error }),
+            }
+        }
+        Ok(())
+    }
+
+    /// Sends "enter motor mode" to every motor.
+    pub fn enter_motor_mode(&mut self) -> Result<(), CanError<B::Error>> {
+        self.send_all(|_, m| mit::enter_motor_mode(m.id))
+    }
+
+    /// Sends "exit motor mode" to every motor.
+    pub fn exit_motor_mode(&mut self) -> Result<(), CanError<B::Error>> {
+        self.send_all(|_, m| mit::exit_motor_mode(m.id))
+    }
+
+    /// Sends "set zero position" to joint `joint`'s motor (it stays silent ~1 s after).
+    pub fn set_zero_position(&mut self, joint: usize) -> Result<(), CanError<B::Error>> {
+        let m = self.config.motors[joint.min(NUM_MOTORS - 1)];
+        let f = mit::set_zero_position(m.id).map_err(CanError::Encode)?;
+        match self.buses[m.bus].try_transmit(&f) {
+            Ok(true) => Ok(()),
+            Ok(false) => Err(CanError::WouldBlock {
+                bus: m.bus,
+                motor: joint,
+            }),
+            Err(error) => Err(CanError::Bus { bus: m.bus, error }),
+        }
+    }
+
+    fn route(&mut self, bus: usize, frame: &B::Frame) {
+        let Some(id) = mit::reply_id(frame) else {
+            self.counters.rejected += 1;
+            return;
+        };
+        let Some(joint) = self
+            .config
+            .motors
+            .iter()
+            .position(|m| m.bus == bus && m.id == id as u16)
+        else {
+            self.counters.rejected += 1;
+            return;
+        };
+        let map = self.config.motors[joint];
+        let Ok(reply) = mit::decode_reply(frame, &map.ranges) else {
+            self.counters.rejected += 1;
+            return;
+        };
+        let m = &mut self.latest.motors[joint];
+        m.q = map.direction * reply.position + map.offset_rad;
+        m.dq = map.direction * reply.velocity;
+        m.tau_est = map.direction * reply.torque;
+        m.temperature_c = reply.temperature_c.map_or(0.0, f32::from);
+        m.fault = reply.error.unwrap_or(0);
+        m.mode = if m.fault != 0 {
+            MotorMode::Other(m.fault)
+        } else {
+            MotorMode::Servo
+        };
+        if m.fault != 0 {
+            self.counters.motor_errors += 1;
+        }
+        self.counters.replies += 1;
+        self.fresh |= 1 << joint;
+    }
+}
+
+impl<B: CanBus, const NB: usize> hal::ErrorType for CanHal<B, NB> {
+    type Error = CanError<B::Error>;
+}
+
+impl<B: CanBus, const NB: usize> hal::Hal for CanHal<B, NB> {
+    fn read_state(&mut self, out: &mut RobotState) -> Result<(), Self::Error> {
+        for bus in 0..NB {
+            for _ in 0..MAX_DRAIN_PER_BUS {
+                match self.buses[bus].try_receive() {
+                    Ok(Some(frame)) => self.route(bus, &frame),
+                    Ok(None) => break,
+                    Err(error) => return Err(CanError::Bus { bus, error }),
+                }
+            }
+        }
+        if self.fresh != ALL_FRESH {
+            return Err(CanError::MissingReplies(ALL_FRESH & !self.fresh));
+        }
+        self.fresh = 0;
+        self.tick += 1;
+        let now = (self.clock_ns)().max(self.last_timestamp_ns);
+        self.last_timestamp_ns = now;
+        self.latest.tick = self.tick;
+        self.latest.timestamp_ns = now;
+        *out = self.latest;
+        Ok(())
+    }
+
+    fn write_command(&mut self, command: &RobotCommand) -> Result<(), Self::Error> {
+        if !command.is_finite() {
+            return Err(CanError::Encode(MitError::NonFinite));
+        }
+        self.send_all(|i, m| {
+            let c = &command.motors[i];
+            // Joint → motor units.
+            let motor_cmd = MotorCommand {
+                q: m.direction * (c.q - m.offset_rad),
+                dq: m.direction * c.dq,
+                tau: m.direction * c.tau,
+                ..*c
+            };
+            mit::encode_command(m.id, &m.ranges, &motor_cmd)
+        })
+    }
+
+    fn max_blocking_ns(&self) -> u64 {
+        // Non-blocking bus calls only: at most NB · MAX_DRAIN_PER_BUS receives or 12 transmits.
+        100_000
+    }
+}

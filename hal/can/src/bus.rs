@@ -1,0 +1,144 @@
+//! The bus abstraction the backend drives, and an in-memory bus for tests.
+//!
+//! Why our own two-method trait rather than embedded-can's `nb::Can`: matching its "would block"
+//! needs the `nb` crate, and the backend needs only "try to send" and "try to receive". Adapting
+//! any embedded-can driver is a few lines; SocketCAN's adapter is in [`crate::socket`].
+
+use embedded_can::{Frame, Id};
+use heapless::Deque;
+
+/// A non-blocking CAN bus.
+pub trait CanBus {
+    /// Frame type.
+    type Frame: Frame;
+    /// Bus error.
+    type Error: core::fmt::Debug;
+
+    /// Queues `frame` for transmission. `Ok(false)` when the transmit queue is full (would block).
+    fn try_transmit(&mut self, frame: &Self::Frame) -> Result<bool, Self::Error>;
+
+    /// The next received frame, `Ok(None)` when none is queued.
+    fn try_receive(&mut self) -> Result<Option<Self::Frame>, Self::Error>;
+}
+
+/// A classic CAN frame held in memory (≤ 8 data bytes).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MemFrame {
+    id: Id,
+    remote: bool,
+    dlc: usize,
+    data: [u8; 8],
+}
+
+impl Frame for MemFrame {
+    fn new(id: impl Into<Id>, data: &[u8]) -> Option<Self> {
+        if data.len() > 8 {
+            return None;
+        }
+        let mut d = [0u8; 8];
+        d[..data.len()].copy_from_slice(data);
+        Some(MemFrame {
+            id: id.into(),
+            remote: false,
+            dlc: data.len(),
+            data: d,
+        })
+    }
+
+    fn new_remote(id: impl Into<Id>, dlc: usize) -> Option<Self> {
+        (dlc <= 8).then(|| MemFrame {
+            id: id.into(),
+            remote: true,
+            dlc,
+            data: [0; 8],
+        })
+    }
+
+    fn is_extended(&self) -> bool {
+        matches!(self.id, Id::Extended(_))
+    }
+
+    fn is_remote_frame(&self) -> bool {
+        self.remote
+    }
+
+    fn id(&self) -> Id {
+        self.id
+    }
+
+    fn dlc(&self) -> usize {
+        self.dlc
+    }
+
+    fn data(&self) -> &[u8] {
+        if self.remote {
+            &[]
+        } else {
+            &self.data[..self.dlc]
+        }
+    }
+}
+
+/// An in-memory bus: what the host transmits is queued for the "motors" side
+/// ([`MemoryBus::take_sent`]); what the motors side injects ([`MemoryBus::inject`]) is what the
+/// host receives. Capacity `N` frames each way; a full transmit queue reports "would block".
+#[derive(Debug)]
+pub struct MemoryBus<const N: usize> {
+    sent: Deque<MemFrame, N>,
+    inbox: Deque<MemFrame, N>,
+    /// Make the next `n` transmissions fail with [`BusFault`] (fault injection).
+    pub fail_transmits: u32,
+}
+
+/// The error the in-memory bus reports when told to fail.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BusFault;
+
+impl<const N: usize> Default for MemoryBus<N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const N: usize> MemoryBus<N> {
+    /// Empty queues.
+    pub fn new() -> Self {
+        MemoryBus {
+            sent: Deque::new(),
+            inbox: Deque::new(),
+            fail_transmits: 0,
+        }
+    }
+
+    /// Motors side: the oldest frame the host sent.
+    pub fn take_sent(&mut self) -> Option<MemFrame> {
+        self.sent.pop_front()
+    }
+
+    /// Frames the host sent and nobody took yet.
+    pub fn sent_len(&self) -> usize {
+        self.sent.len()
+    }
+
+    /// Motors side: queues a frame for the host. Returns it back when the inbox is full.
+    pub fn inject(&mut self, frame: MemFrame) -> Result<(), MemFrame> {
+        self.inbox.push_back(frame)
+    }
+}
+
+impl<const N: usize> CanBus for MemoryBus<N> {
+    type Frame = MemFrame;
+    type Error = BusFault;
+
+    fn try_transmit(&mut self, frame: &MemFrame) -> Result<bool, BusFault> {
+        if self.fail_transmits > 0 {
+            self.fail_transmits -= 1;
+            return Err(BusFault);
+        }
+        Ok(self.sent.push_back(*frame).is_ok())
+    }
+
+    fn try_receive(&mut self) -> Result<Option<MemFrame>, BusFault> {
+        Ok(self.inbox.pop_front())
+    }
+}
