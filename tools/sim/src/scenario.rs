@@ -30,6 +30,25 @@ impl TerrainBox {
     }
 }
 
+/// A row of stepping-stone bars along x: `count` bars of length `bar_length_m` (x) separated by
+/// gaps of `gap_m` that go down to the ground, starting at `x0_m`, spanning `±half_width_m` in y,
+/// tops at `top_z_m`.
+pub fn stepping_stone_row(
+    x0_m: f64,
+    bar_length_m: f64,
+    gap_m: f64,
+    count: usize,
+    half_width_m: f64,
+    top_z_m: f64,
+) -> Vec<TerrainBox> {
+    (0..count)
+        .map(|k| {
+            let x = x0_m + k as f64 * (bar_length_m + gap_m);
+            TerrainBox::from_top(x, x + bar_length_m, -half_width_m, half_width_m, top_z_m)
+        })
+        .collect()
+}
+
 /// Shape of an obstacle.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ObstacleShape {

@@ -86,6 +86,9 @@ pub struct StandReport {
     pub stayed_up: bool,
     /// Simulated seconds per wall-clock second, WBC included.
     pub sim_speed: f64,
+    /// Simulated seconds per CPU second of the running thread, WBC included (`None` when the
+    /// platform does not report thread CPU time).
+    pub sim_speed_cpu: Option<f64>,
 }
 
 /// Why a run could not start.
@@ -111,13 +114,20 @@ impl core::fmt::Display for StandError {
 
 impl std::error::Error for StandError {}
 
+/// CPU time this thread has run (s), from Linux's `/proc/thread-self/schedstat` (ns on CPU);
+/// `None` elsewhere. Wall-clock speed on a shared machine mostly measures the other processes.
+pub fn thread_cpu_s() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
 fn tilt(quat_xyzw: [f64; 4]) -> f64 {
     let [x, y, _, _] = quat_xyzw;
     (1.0 - 2.0 * (x * x + y * y)).clamp(-1.0, 1.0).acos()
 }
 
-/// Runs the stand for `config` with adaptation `adaptation`.
-pub fn run_stand(config: &StandConfig, adaptation: bool) -> Result<StandReport, StandError> {
+fn team_scenario(config: &StandConfig) -> Scenario {
     let team = TeamSpec {
         rod: config.rod,
         payload: PayloadSpec {
@@ -137,6 +147,45 @@ pub fn run_stand(config: &StandConfig, adaptation: bool) -> Result<StandReport, 
     };
     let mut scn = Scenario::team(config.kinds, config.base_height_m, team);
     scn.seed = config.seed;
+    scn
+}
+
+/// Simulated seconds per wall second of the stand's world alone (joint-PD hold instead of the
+/// WBC), over `duration_s`: the physics' share of the stand's cost. Returns (per wall second,
+/// per thread CPU second if known).
+pub fn physics_only_speed(
+    config: &StandConfig,
+    duration_s: f64,
+) -> Result<(f64, Option<f64>), StandError> {
+    let scn = team_scenario(config);
+    let q0 = [scn.robots[0].joint_positions, scn.robots[1].joint_positions];
+    let ticks = (duration_s * scn.physics.control_rate_hz).round() as u64;
+    let dt = scn.control_dt_s();
+    let mut world = World::new(scn).map_err(StandError::Scenario)?;
+    let mut commands = [hal::RobotCommand::default(); 2];
+    for (c, q) in commands.iter_mut().zip(q0.iter()) {
+        for (m, qj) in c.motors.iter_mut().zip(q.iter()) {
+            *m = hal::MotorCommand::servo(*qj as f32, 0.0, 0.0, 200.0, 4.0);
+        }
+    }
+    let start = std::time::Instant::now();
+    let cpu_start = thread_cpu_s();
+    for _ in 0..ticks {
+        for (i, c) in commands.iter().enumerate() {
+            let _ = world.robot(i).write_command(c);
+        }
+        world.step();
+    }
+    let sim_s = ticks as f64 * dt;
+    let cpu = cpu_start
+        .zip(thread_cpu_s())
+        .map(|(a, b)| sim_s / (b - a).max(1e-9));
+    Ok((sim_s / start.elapsed().as_secs_f64().max(1e-9), cpu))
+}
+
+/// Runs the stand for `config` with adaptation `adaptation`.
+pub fn run_stand(config: &StandConfig, adaptation: bool) -> Result<StandReport, StandError> {
+    let scn = team_scenario(config);
     let g = scn.physics.gravity;
     let dt = scn.control_dt_s();
     let anchors = [
@@ -179,6 +228,7 @@ pub fn run_stand(config: &StandConfig, adaptation: bool) -> Result<StandReport, 
     let mut stayed_up = true;
     let mut state = hal::RobotState::default();
     let start = std::time::Instant::now();
+    let cpu_start = thread_cpu_s();
     for k in 0..ticks {
         for i in 0..2 {
             // The HAL sample is read as firmware would; the WBC gets ground truth (no estimator yet).
@@ -215,6 +265,10 @@ pub fn run_stand(config: &StandConfig, adaptation: bool) -> Result<StandReport, 
         }
     }
     let wall = start.elapsed().as_secs_f64();
+    let cpu = cpu_start
+        .zip(thread_cpu_s())
+        .map(|(a, b)| b - a)
+        .filter(|c| *c > 0.0);
     let n = f64::max(n, 1.0);
     Ok(StandReport {
         adaptation,
@@ -225,6 +279,7 @@ pub fn run_stand(config: &StandConfig, adaptation: bool) -> Result<StandReport, 
         degraded_ticks: degraded,
         stayed_up,
         sim_speed: ticks as f64 * dt / wall.max(1e-9),
+        sim_speed_cpu: cpu.map(|c| ticks as f64 * dt / c),
     })
 }
 
@@ -252,6 +307,7 @@ impl StandReport {
             "degraded_ticks": self.degraded_ticks,
             "stayed_up": self.stayed_up,
             "sim_speed": self.sim_speed,
+            "sim_speed_cpu": self.sim_speed_cpu,
         })
     }
 }

@@ -16,7 +16,8 @@
 //!
 //! Sensors: encoders, IMU orientation and gyroscope are read from the state at the end of the
 //! tick; the accelerometer (MuJoCo's accelerometer sensor) and the foot forces (normal contact
-//! forces on the foot spheres) come from the last physics step's forward pass, i.e. they describe
+//! forces on the foot spheres, in newtons — a real Unitree reports uncalibrated counts) come from
+//! the last physics step's forward pass, i.e. they describe
 //! the state one physics step (0.625 ms by default) before the end of the tick.
 
 use crate::mjcf;

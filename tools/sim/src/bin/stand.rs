@@ -6,7 +6,7 @@
 //! `cargo run --release -p sim --bin stand [-- --duration 20 --seed 1 --true-kg 10 --assumed-kg 7 --force 15]`. Prints one line per run
 //! and ends with one JSON line: both reports and the simulator's speed (simulated s per wall s).
 
-use sim::stand::{StandConfig, run_stand};
+use sim::stand::{StandConfig, physics_only_speed, run_stand};
 
 fn main() {
     let mut config = StandConfig::default();
@@ -42,7 +42,7 @@ fn main() {
         match run_stand(&config, adaptation) {
             Ok(r) => {
                 println!(
-                    "adaptation {:>3}: height error {:.4} / {:.4} m (bias {:+.4} / {:+.4}), tilt {:.3} / {:.3} deg, rod error max {:.2e} m, degraded ticks {:?}, stayed up {}, speed {:.2} sim-s/wall-s",
+                    "adaptation {:>3}: height error {:.4} / {:.4} m (bias {:+.4} / {:+.4}), tilt {:.3} / {:.3} deg, rod error max {:.2e} m, degraded ticks {:?}, stayed up {}, speed {:.2} sim-s/wall-s, {:.2} sim-s/cpu-s",
                     if adaptation { "on" } else { "off" },
                     r.height_error_m[0],
                     r.height_error_m[1],
@@ -53,7 +53,8 @@ fn main() {
                     r.max_rod_length_error_m,
                     r.degraded_ticks,
                     r.stayed_up,
-                    r.sim_speed
+                    r.sim_speed,
+                    r.sim_speed_cpu.unwrap_or(f64::NAN)
                 );
                 reports.push(r);
             }
@@ -63,6 +64,17 @@ fn main() {
             }
         }
     }
+    let (physics_speed, physics_speed_cpu) = match physics_only_speed(&config, 5.0) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("physics-only run failed: {e}");
+            std::process::exit(1);
+        }
+    };
+    println!(
+        "physics only (joint PD, no WBC): {physics_speed:.2} sim-s/wall-s, {:.2} sim-s/cpu-s",
+        physics_speed_cpu.unwrap_or(f64::NAN)
+    );
     let json = serde_json::json!({
         "bench": "sim_stand",
         "robots": [config.kinds[0].name(), config.kinds[1].name()],
@@ -77,6 +89,9 @@ fn main() {
         "off": reports[1].to_json(),
         "height_error_ratio_on_over_off": reports[0].mean_height_error_m() / reports[1].mean_height_error_m(),
         "sim_speed": (reports[0].sim_speed + reports[1].sim_speed) / 2.0,
+        "sim_speed_cpu": reports[0].sim_speed_cpu.zip(reports[1].sim_speed_cpu).map(|(a, b)| (a + b) / 2.0),
+        "physics_only_sim_speed": physics_speed,
+        "physics_only_sim_speed_cpu": physics_speed_cpu,
     });
     println!("{json}");
 }
