@@ -327,9 +327,13 @@ impl GaitSchedule {
         }
     }
 
-    /// Swing phases of `leg` overlapping `(t0_s, t1_s)` (touching at an end does not count), into `out` (cleared first).
+    /// Swing phases of `leg` overlapping `(t0_s, t1_s)` (touching at an end does not count; none
+    /// for non-finite times), into `out` (cleared first).
     pub fn swing_phases(&self, leg: usize, t0_s: f64, t1_s: f64, out: &mut Vec<SwingPhase>) {
         out.clear();
+        if !(t0_s.is_finite() && t1_s.is_finite()) {
+            return;
+        }
         let leg = leg % N_LEGS;
         let pad = 2.0 * self.max_period();
         let mut liftoff: Option<f64> = None;
@@ -353,6 +357,9 @@ impl GaitSchedule {
     /// Stance phases of `leg` overlapping `(t0_s, t1_s)`, into `out` (cleared first).
     pub fn stance_phases(&self, leg: usize, t0_s: f64, t1_s: f64, out: &mut Vec<StancePhase>) {
         out.clear();
+        if !(t0_s.is_finite() && t1_s.is_finite()) {
+            return;
+        }
         let leg = leg % N_LEGS;
         let pad = 2.0 * self.max_period();
         let (ta, tb) = (t0_s - pad, t1_s + pad);

@@ -261,6 +261,9 @@ impl SafeRegions {
     /// The region nearest to `p` (3-D distance from `p` to the region's polygon lifted onto its
     /// plane) and that distance (m). `None` when there is no region.
     pub fn nearest_region(&self, p: &Vector3<f64>) -> Option<(usize, f64)> {
+        if !p.iter().all(|c| c.is_finite()) {
+            return None;
+        }
         let p_xy = p.xy();
         self.regions
             .iter()
@@ -272,6 +275,9 @@ impl SafeRegions {
     /// Signed x-y distance (m) from `p_xy` to the border of region `region`: negative inside,
     /// positive outside; `None` for an unknown region index.
     pub fn signed_distance(&self, region: usize, p_xy: &Vector2<f64>) -> Option<f64> {
+        if !(p_xy.x.is_finite() && p_xy.y.is_finite()) {
+            return None;
+        }
         self.regions.get(region).map(|r| r.signed_distance(p_xy))
     }
 
@@ -279,6 +285,9 @@ impl SafeRegions {
     /// obstacle model (edges extended by up to a cell on a height map; exact for boxes and
     /// polygons). `None` where there is no known ground under the disk.
     pub fn max_height_in_disk(&self, p_xy: &Vector2<f64>, radius_m: f64) -> Option<f64> {
+        if !(p_xy.x.is_finite() && p_xy.y.is_finite() && radius_m.is_finite()) {
+            return None;
+        }
         let r = radius_m.max(0.0);
         match &self.source {
             Source::Boxes(boxes) => boxes

@@ -217,7 +217,13 @@ impl SwingTrajectory {
     /// Normalised time in [0, 1].
     #[inline]
     fn tau(&self, t: f64) -> f64 {
-        ((t - self.t_liftoff_s) / self.duration_s()).clamp(0.0, 1.0)
+        let tau = (t - self.t_liftoff_s) / self.duration_s();
+        // A NaN time reads as liftoff rather than spreading NaN into the WBC.
+        if tau.is_nan() {
+            0.0
+        } else {
+            tau.clamp(0.0, 1.0)
+        }
     }
 
     /// (z, dz/dτ, d²z/dτ²) at normalised time τ.
@@ -265,7 +271,7 @@ impl SwingTrajectory {
 
     /// Velocity (m/s) at `t`; zero outside the swing.
     pub fn velocity(&self, t: f64) -> Vector3<f64> {
-        if t < self.t_liftoff_s || t > self.t_touchdown_s {
+        if !(t >= self.t_liftoff_s && t <= self.t_touchdown_s) {
             return Vector3::zeros();
         }
         let tau = self.tau(t);
@@ -277,7 +283,7 @@ impl SwingTrajectory {
 
     /// Acceleration (m/s²) at `t`; zero outside the swing.
     pub fn acceleration(&self, t: f64) -> Vector3<f64> {
-        if t < self.t_liftoff_s || t > self.t_touchdown_s {
+        if !(t >= self.t_liftoff_s && t <= self.t_touchdown_s) {
             return Vector3::zeros();
         }
         let tau = self.tau(t);
@@ -340,5 +346,9 @@ mod tests {
         assert_eq!(held.position(1.03).xy(), a.xy());
         assert!(held.position(1.03).z > a.z);
         assert!(SwingTrajectory::new(a, b, 1.0, 1.0, 0.08).is_err());
+        // No NaN out for a NaN time.
+        assert_eq!(s.position(f64::NAN), a);
+        assert_eq!(s.velocity(f64::NAN), Vector3::zeros());
+        assert_eq!(s.acceleration(f64::NAN), Vector3::zeros());
     }
 }

@@ -318,3 +318,18 @@ fn rotated_stone_is_one_convex_region_inside_its_edges() {
     let inner = 0.6 - 2.0 * (0.05 + RES * std::f64::consts::SQRT_2);
     assert!(r.area() >= inner * inner, "area {}", r.area());
 }
+
+#[test]
+fn non_finite_queries_answer_none() {
+    let regions = regions_of_map(&bar_boxes(true));
+    let nan = Vector2::new(f64::NAN, 0.0);
+    assert!(regions.height_at(&nan).is_none());
+    assert!(regions.normal_at(&nan).is_none());
+    assert!(regions.max_height_in_disk(&nan, 0.02).is_none());
+    assert!(regions.signed_distance(0, &nan).is_none());
+    assert!(
+        regions
+            .nearest_region(&Vector3::new(0.0, f64::INFINITY, 0.0))
+            .is_none()
+    );
+}
