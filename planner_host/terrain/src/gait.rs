@@ -281,6 +281,17 @@ impl GaitSchedule {
         out.extend((0..n).map(|k| self.contact_flags(t0_s + k as f64 * dt_s)));
     }
 
+    /// Contact flags sampled every `dt_s` over `[t0_s, t0_s + horizon_s)` (allocating twin of
+    /// [`Self::sample`]); empty for a non-positive or non-finite step or horizon.
+    pub fn schedule(&self, t0_s: f64, horizon_s: f64, dt_s: f64) -> Vec<[bool; N_LEGS]> {
+        let mut out = Vec::new();
+        if dt_s.is_finite() && dt_s > 0.0 && horizon_s.is_finite() && horizon_s > 0.0 {
+            let n = (horizon_s / dt_s).ceil() as usize;
+            self.sample(t0_s, dt_s, n, &mut out);
+        }
+        out
+    }
+
     /// Swing progress in [0, 1) of `leg` at `t`, `None` in stance.
     pub fn swing_progress(&self, leg: usize, t: f64) -> Option<f64> {
         let s = &self.segments[self.segment_index(t)];
@@ -399,6 +410,11 @@ mod tests {
         let g = GaitSchedule::new(0.0, GaitParams::trot(0.5, 0.5)).unwrap();
         assert_eq!(g.contact_flags(0.1), [true, false, false, true]);
         assert_eq!(g.contact_flags(0.3), [false, true, true, false]);
+        let flags = g.schedule(0.0, 0.5, 0.05);
+        assert_eq!(flags.len(), 10);
+        assert_eq!(flags[2], [true, false, false, true]);
+        assert_eq!(flags[7], [false, true, true, false]);
+        assert!(g.schedule(0.0, 1.0, 0.0).is_empty());
         let mut swings = Vec::new();
         g.swing_phases(0, 0.0, 1.0, &mut swings);
         assert_eq!(swings.len(), 2);

@@ -8,7 +8,8 @@ use alloc_counter::{CountingAllocator, count_allocations};
 use common::*;
 use nalgebra::Vector3;
 use terrain::{
-    Foothold, FootholdPlanner, FootholdSettings, GaitParams, GaitSchedule, SwingTrajectory,
+    Foothold, FootholdPlanner, FootholdSettings, GaitParams, GaitSchedule, SwingSettings,
+    SwingTrajectory,
 };
 
 #[global_allocator]
@@ -54,6 +55,14 @@ fn planning_update_does_not_allocate() {
             &mut f,
         )
     });
+    assert_eq!(allocations, 0);
+
+    let regions = planner.regions().clone();
+    let settings = SwingSettings::default();
+    let (a, b) = (Vector3::new(-1.7, 0.1, 0.0), Vector3::new(-1.2, 0.1, 0.0));
+    let (swing, allocations) =
+        count_allocations(|| SwingTrajectory::plan(a, b, 0.0, 0.25, &regions, &settings));
+    assert!(swing.is_ok());
     assert_eq!(allocations, 0);
 
     let mut flags = Vec::with_capacity(600);
