@@ -21,6 +21,12 @@
 //! on the current multipliers; because `φ ≤ ‖Eᵀπ + Gᵀ(λ_u−λ_l)‖₁ · ‖z‖∞` holds at every feasible
 //! point `z`, a certificate with `φ ≥ infeasibility_ratio · ‖…‖₁` proves that any feasible point
 //! has `‖z‖∞ ≥ infeasibility_ratio`; the solver then stops with [`SolveStatus::Infeasible`].
+//! The multipliers of the full Newton step are tested the same way whenever the step is short
+//! (on infeasible problems the slacks of the conflicting rows collapse before the multipliers
+//! grow large). When the iteration breaks down (failed factorisation, overflow, or the
+//! iteration cap with the primal residual still large) a weaker, scale-relative certificate is
+//! accepted: every feasible point would have to be 1000 times larger than the iterate
+//! (`φ/‖…‖₁ ≥ 1e3·(1 + ‖z‖∞)`).
 //! Contradictory bounds (`lb > ub` on one row) are reported at once. Dual infeasibility
 //! (unbounded objective) is not detected: it shows up as a failed factorisation
 //! ([`SolveStatus::NumericalError`]) or [`SolveStatus::MaxIterations`].
@@ -72,7 +78,8 @@ pub struct OcpSettings {
     pub mu0: f64,
     /// Initialisation (default [`WarmStart::Cold`]).
     pub warm_start: WarmStart,
-    /// Floor of warm-started slacks and multipliers with [`WarmStart::PrimalDual`] (default 1e-4).
+    /// Floor of warm-started slacks and multipliers with [`WarmStart::PrimalDual`] (default 1e-2;
+    /// lower is closer to the previous solution, higher recovers faster from active-set changes).
     pub warm_start_floor: f64,
     /// Regularisation added to each Cholesky pivot of `R + BᵀPB` (default 1e-10); keeps
     /// semidefinite input costs factorable.
@@ -96,7 +103,7 @@ impl Default for OcpSettings {
             tol_comp: 1e-8,
             mu0: 100.0,
             warm_start: WarmStart::Cold,
-            warm_start_floor: 1e-4,
+            warm_start_floor: 1e-2,
             reg: 1e-10,
             eq_reg: 1e-9,
             step_fraction: 0.995,
@@ -416,6 +423,13 @@ struct Residuals {
     dual_scale: f64,
     /// Largest term of the primal residuals.
     primal_scale: f64,
+    /// Sum of all residual entries (NaN detector).
+    sum: f64,
+    /// Farkas value over the ℓ1 norm of the certificate residual (a lower bound on ‖z‖∞ of
+    /// every feasible point); 0 when the multipliers certify nothing.
+    cert_ratio: f64,
+    /// ‖z‖∞ of the current iterate.
+    z_max: f64,
 }
 
 impl OcpSolver {
@@ -482,11 +496,23 @@ impl OcpSolver {
         let s = self.settings;
         let mut iterations = 0;
         let mut status = SolveStatus::MaxIterations;
-        let mut res;
+        let mut res = Residuals::default();
+        // When the iteration breaks down (failed factorisation, overflow, iteration cap with the
+        // primal residual still large) while the multipliers diverge, their certificate is
+        // accepted at a weaker, scale-relative level: every feasible point would have to be
+        // STALL_RATIO times larger than the iterate.
+        const STALL_RATIO: f64 = 1e3;
+        let diverged = |r: &Residuals| r.cert_ratio >= STALL_RATIO * (1.0 + r.z_max);
         loop {
+            let prev = res;
             res = self.residuals(qp, s.infeasibility_ratio);
             if !res.finite {
-                return fail(SolveStatus::NumericalError, iterations);
+                let status = if diverged(&prev) {
+                    SolveStatus::Infeasible
+                } else {
+                    SolveStatus::NumericalError
+                };
+                return fail(status, iterations);
             }
             // Tolerances relative to the data and to the terms that cancel in each residual, so
             // that rounding in large multipliers or states cannot block convergence.
@@ -501,6 +527,11 @@ impl OcpSolver {
                 return fail(SolveStatus::Infeasible, iterations);
             }
             if iterations >= s.max_iter {
+                if res.eq.max(res.ineq) > s.tol_primal * scale_primal.max(1.0 + res.primal_scale)
+                    && diverged(&res)
+                {
+                    return fail(SolveStatus::Infeasible, iterations);
+                }
                 break;
             }
             iterations += 1;
@@ -511,7 +542,12 @@ impl OcpSolver {
                 && !self.factorize(qp, s.reg.max(1e-8))
                 && !self.factorize(qp, s.reg.max(1e-5))
             {
-                return fail(SolveStatus::NumericalError, iterations);
+                let status = if diverged(&res) {
+                    SolveStatus::Infeasible
+                } else {
+                    SolveStatus::NumericalError
+                };
+                return fail(status, iterations);
             }
             // Predictor (affine scaling): target complementarity 0.
             self.set_comp_rhs(None);
@@ -532,6 +568,10 @@ impl OcpSolver {
                 self.set_comp_rhs_centred(0.1 * res.mu);
                 self.solve_newton(qp);
                 alpha = (s.step_fraction * self.max_step()).min(1.0);
+            }
+            if alpha < 0.1 && m > 0 && self.full_step_certifies(qp, s.infeasibility_ratio, diverged)
+            {
+                return fail(SolveStatus::Infeasible, iterations);
             }
             self.take_step(alpha);
         }
@@ -675,7 +715,9 @@ impl OcpSolver {
                     0.0
                 };
                 if w.has_l[i] {
-                    if dual {
+                    // A side without dual information (t = λ = 0, e.g. a fresh solution) is
+                    // initialised as in the primal warm start.
+                    if dual && (sol.t_lb[k][i] > 0.0 || sol.lam_lb[k][i] > 0.0) {
                         w.t_l[i] = sol.t_lb[k][i].max(s.warm_start_floor);
                         w.lam_l[i] = sol.lam_lb[k][i].max(s.warm_start_floor);
                     } else {
@@ -688,7 +730,9 @@ impl OcpSolver {
                     w.lam_l[i] = 0.0;
                 }
                 if w.has_u[i] {
-                    if dual {
+                    // A side without dual information (t = λ = 0, e.g. a fresh solution) is
+                    // initialised as in the primal warm start.
+                    if dual && (sol.t_ub[k][i] > 0.0 || sol.lam_ub[k][i] > 0.0) {
                         w.t_u[i] = sol.t_ub[k][i].max(s.warm_start_floor);
                         w.lam_u[i] = sol.lam_ub[k][i].max(s.warm_start_floor);
                     } else {
@@ -744,6 +788,7 @@ impl OcpSolver {
                 if w.eq[i] {
                     let gz = w.g_row_dot(i, &w.z);
                     w.r_e[i] = gz - w.lb[i];
+                    r.sum += w.r_e[i];
                     r.ineq = r.ineq.max(w.r_e[i].abs());
                     r.primal_scale = r.primal_scale.max(gz.abs());
                     let d_eff = if k == 0 {
@@ -769,6 +814,7 @@ impl OcpSolver {
                     // At stage 0 the x part is data: the bound shifts by C x0, as in the oracle.
                     if w.has_l[i] {
                         w.r_pl[i] = gz - w.lb[i] - w.t_l[i];
+                        r.sum += w.r_pl[i];
                         r.ineq = r.ineq.max(w.r_pl[i].abs());
                         comp += w.t_l[i] * w.lam_l[i];
                         m += 1;
@@ -781,6 +827,7 @@ impl OcpSolver {
                     }
                     if w.has_u[i] {
                         w.r_pu[i] = w.ub[i] - gz - w.t_u[i];
+                        r.sum += w.r_pu[i];
                         r.ineq = r.ineq.max(w.r_pu[i].abs());
                         comp += w.t_u[i] * w.lam_u[i];
                         m += 1;
@@ -851,6 +898,8 @@ impl OcpSolver {
             }
             for j in 0..nz {
                 r.stat = r.stat.max(w.r_d[j].abs());
+                // f64::max drops NaN: the plain sum is what catches a NaN anywhere.
+                r.sum += w.r_d[j];
             }
             // Dynamics residual A x + B u + b − x_{k+1} (needs the next stage's state).
             if nx1 > 0 {
@@ -868,11 +917,31 @@ impl OcpSolver {
             for i in 0..w.nx1 {
                 w.r_dyn[i] -= next.z[next.nu + i];
                 r.eq = r.eq.max(w.r_dyn[i].abs());
+                r.sum += w.r_dyn[i];
             }
         }
         r.mu = if m > 0 { comp / m as f64 } else { 0.0 };
-        r.finite = r.stat.is_finite() && r.eq.is_finite() && r.ineq.is_finite() && r.mu.is_finite();
+        r.finite = r.sum.is_finite()
+            && r.stat.is_finite()
+            && r.eq.is_finite()
+            && r.ineq.is_finite()
+            && r.mu.is_finite()
+            && farkas.is_finite();
         r.infeasible = m > 0 && farkas > 0.0 && farkas >= infeasibility_ratio * cert_l1;
+        r.cert_ratio = if farkas > 0.0 && cert_l1 > 0.0 {
+            farkas / cert_l1
+        } else if farkas > 0.0 {
+            f64::INFINITY
+        } else {
+            0.0
+        };
+        let mut z_max: f64 = 0.0;
+        for w in &self.work {
+            for &v in &w.z {
+                z_max = z_max.max(v.abs());
+            }
+        }
+        r.z_max = z_max;
         r
     }
 
@@ -998,6 +1067,46 @@ impl OcpSolver {
                 }
             }
         }
+    }
+
+    /// Whether the multipliers of the full Newton step (λ clipped at 0) form an infeasibility
+    /// certificate. On infeasible problems the slacks of the conflicting rows collapse and the
+    /// step length with them, while the *direction* of the dual step already points along the
+    /// Farkas certificate; evaluated only when the step is short.
+    fn full_step_certifies(
+        &mut self,
+        qp: &OcpQp,
+        infeasibility_ratio: f64,
+        diverged: impl Fn(&Residuals) -> bool,
+    ) -> bool {
+        for w in &mut self.work {
+            for i in 0..w.nx1 {
+                w.dpi[i] += w.pi[i];
+            }
+            for i in 0..w.nc {
+                w.rc_l[i] = (w.lam_l[i] + w.dlam_l[i]).max(0.0);
+                w.rc_u[i] = (w.lam_u[i] + w.dlam_u[i]).max(0.0);
+                w.dnu[i] += w.nu_eq[i];
+            }
+            std::mem::swap(&mut w.pi, &mut w.dpi);
+            std::mem::swap(&mut w.lam_l, &mut w.rc_l);
+            std::mem::swap(&mut w.lam_u, &mut w.rc_u);
+            std::mem::swap(&mut w.nu_eq, &mut w.dnu);
+        }
+        let probe = self.residuals(qp, infeasibility_ratio);
+        for w in &mut self.work {
+            std::mem::swap(&mut w.pi, &mut w.dpi);
+            std::mem::swap(&mut w.lam_l, &mut w.rc_l);
+            std::mem::swap(&mut w.lam_u, &mut w.rc_u);
+            std::mem::swap(&mut w.nu_eq, &mut w.dnu);
+            for i in 0..w.nx1 {
+                w.dpi[i] -= w.pi[i];
+            }
+            for i in 0..w.nc {
+                w.dnu[i] -= w.nu_eq[i];
+            }
+        }
+        probe.finite && (probe.infeasible || diverged(&probe))
     }
 
     /// Complementarity right-hand side `t∘λ − target` (no second-order term).
@@ -1173,13 +1282,15 @@ impl OcpSolver {
                 if w.eq[i] {
                     w.nu_eq[i] += alpha * w.dnu[i];
                 }
+                // The fraction-to-boundary rule keeps t, λ > 0 in exact arithmetic; the floor
+                // keeps rounding from producing a zero that would divide W = λ/t.
                 if w.has_l[i] {
-                    w.t_l[i] += alpha * w.dt_l[i];
-                    w.lam_l[i] += alpha * w.dlam_l[i];
+                    w.t_l[i] = (w.t_l[i] + alpha * w.dt_l[i]).max(f64::MIN_POSITIVE);
+                    w.lam_l[i] = (w.lam_l[i] + alpha * w.dlam_l[i]).max(f64::MIN_POSITIVE);
                 }
                 if w.has_u[i] {
-                    w.t_u[i] += alpha * w.dt_u[i];
-                    w.lam_u[i] += alpha * w.dlam_u[i];
+                    w.t_u[i] = (w.t_u[i] + alpha * w.dt_u[i]).max(f64::MIN_POSITIVE);
+                    w.lam_u[i] = (w.lam_u[i] + alpha * w.dlam_u[i]).max(f64::MIN_POSITIVE);
                 }
             }
         }
