@@ -686,3 +686,92 @@ impl Hal for SimRobot<'_> {
         0
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hal::MotorCommand;
+
+    #[test]
+    fn the_motor_law_is_the_hybrid_command_clamped_to_torque_and_speed() {
+        let (tau_max, dq_max) = (30.0, 20.0);
+        // Unclamped hybrid law.
+        let c = MotorCommand::servo(1.0, 0.5, 2.0, 10.0, 1.0);
+        let expected = 2.0 + 10.0 * (1.0 - 0.8) + 1.0 * (0.5 - 0.1);
+        assert!((motor_torque(&c, 0.8, 0.1, tau_max, dq_max) - expected).abs() < 1e-6);
+        // Peak torque clamp, both signs.
+        let c = MotorCommand::servo(0.0, 0.0, 100.0, 0.0, 0.0);
+        assert_eq!(motor_torque(&c, 0.0, 0.0, tau_max, dq_max), tau_max);
+        let c = MotorCommand::servo(0.0, 0.0, -100.0, 0.0, 0.0);
+        assert_eq!(motor_torque(&c, 0.0, 0.0, tau_max, dq_max), -tau_max);
+        // Torque–speed curve: full torque to half the no-load speed, none at it, linear between.
+        let c = MotorCommand::servo(0.0, 0.0, 100.0, 0.0, 0.0);
+        assert_eq!(
+            motor_torque(&c, 0.0, 0.5 * dq_max, tau_max, dq_max),
+            tau_max
+        );
+        assert!(
+            (motor_torque(&c, 0.0, 0.75 * dq_max, tau_max, dq_max) - 0.5 * tau_max).abs() < 1e-9
+        );
+        assert_eq!(motor_torque(&c, 0.0, dq_max, tau_max, dq_max), 0.0);
+        assert_eq!(motor_torque(&c, 0.0, 2.0 * dq_max, tau_max, dq_max), 0.0);
+        // Braking against the motion keeps full torque.
+        assert_eq!(motor_torque(&c, 0.0, -dq_max, tau_max, dq_max), tau_max);
+        // Damping mode: −Kd·dq, nothing else.
+        let d = MotorCommand {
+            q: 5.0,
+            tau: 9.0,
+            kp: 50.0,
+            ..MotorCommand::damping(2.0)
+        };
+        assert_eq!(motor_torque(&d, 0.0, 1.5, tau_max, dq_max), -3.0);
+        // Non-finite arithmetic never reaches the actuator.
+        let c = MotorCommand::servo(f32::MAX, 0.0, f32::MAX, f32::MAX, 0.0);
+        assert!(motor_torque(&c, f64::NEG_INFINITY, 0.0, tau_max, dq_max).is_finite());
+    }
+
+    #[test]
+    fn the_payload_force_stays_in_range_and_is_redrawn_at_the_configured_period() {
+        use crate::scenario::{ForceSpec, PayloadSpec, RodSpec, TeamSpec};
+        let team = TeamSpec {
+            rod: RodSpec {
+                length_m: 1.0,
+                mass_kg: 1.0,
+                radius_m: 0.02,
+            },
+            payload: PayloadSpec {
+                mass_kg: 5.0,
+                half_extents: [0.1, 0.1, 0.05],
+                drop_m: 0.08,
+            },
+            force: ForceSpec {
+                min_n: [-1.0, 2.0, -15.0],
+                max_n: [1.0, 3.0, 15.0],
+                resample_period_s: 0.1,
+            },
+        };
+        let scn = Scenario::team([RobotKind::Go1, RobotKind::Go1], 0.3, team);
+        let mut world = World::new(scn).unwrap();
+        let mut changes = 0;
+        let mut last = world.payload_force();
+        for _ in 0..800 {
+            world.step();
+            let f = world.payload_force();
+            assert!(
+                (-1.0..=1.0).contains(&f[0])
+                    && (2.0..=3.0).contains(&f[1])
+                    && (-15.0..=15.0).contains(&f[2])
+            );
+            if f != last {
+                changes += 1;
+                // Redrawn only on multiples of 80 ticks (0.1 s at 800 Hz).
+                assert_eq!(world.tick() % 80, 0);
+            }
+            // The force really acts on the payload body.
+            let b = world.payload_body.unwrap();
+            assert_eq!(&world.data.xfrc_applied()[b][..3], &f[..]);
+            last = f;
+        }
+        assert_eq!(changes, 10);
+    }
+}
