@@ -86,6 +86,10 @@ pub struct FootholdSettings {
     pub limits: KinematicLimits,
     /// Golden-section iterations when `f_kin` is active. Default 32 (chord resolution ~1e-7).
     pub search_iterations: usize,
+    /// Cost advantage (m) the region chosen for the same touchdown in the previous
+    /// [`FootholdPlanner::plan_horizon`] call keeps, so footholds do not flicker between two
+    /// almost equally good stones from one update to the next. Default 0.02; 0 disables.
+    pub region_hysteresis_m: f64,
 }
 
 impl Default for FootholdSettings {
@@ -93,6 +97,7 @@ impl Default for FootholdSettings {
         Self {
             limits: KinematicLimits::default(),
             search_iterations: 32,
+            region_hysteresis_m: 0.02,
         }
     }
 }
@@ -112,6 +117,9 @@ impl FootholdSettings {
         }
         if !l.min_hip_clearance_m.is_finite() {
             return Err(TerrainError::InvalidSetting("min_hip_clearance_m"));
+        }
+        if !(self.region_hysteresis_m.is_finite() && self.region_hysteresis_m >= 0.0) {
+            return Err(TerrainError::InvalidSetting("region_hysteresis_m"));
         }
         Ok(())
     }
@@ -201,6 +209,8 @@ pub struct FootholdPlanner {
     regions: SafeRegions,
     settings: FootholdSettings,
     stances: Vec<StancePhase>,
+    /// (leg, touchdown time, region) of the previous horizon plan, for the hysteresis.
+    previous: Vec<(usize, f64, usize)>,
 }
 
 impl FootholdPlanner {
@@ -211,6 +221,7 @@ impl FootholdPlanner {
             regions,
             settings,
             stances: Vec::with_capacity(32),
+            previous: Vec::with_capacity(64),
         })
     }
 
@@ -222,6 +233,8 @@ impl FootholdPlanner {
     /// Replaces the regions (new map); settings are kept.
     pub fn set_regions(&mut self, regions: SafeRegions) {
         self.regions = regions;
+        // Region indices of the old terrain mean nothing on the new one.
+        self.previous.clear();
     }
 
     /// Most half-planes of any region: a [`Foothold::with_capacity`] of this size never
@@ -262,29 +275,48 @@ impl FootholdPlanner {
         p_hip: &Vector3<f64>,
         out: &mut Foothold,
     ) -> Result<(), FootholdError> {
+        self.project_preferring(leg, p_nom, p_hip, None, out)
+    }
+
+    /// [`Self::project_into`] where region `preferred` (if any) wins unless another region is
+    /// better by more than `region_hysteresis_m`.
+    pub fn project_preferring(
+        &self,
+        leg: usize,
+        p_nom: &Vector3<f64>,
+        p_hip: &Vector3<f64>,
+        preferred: Option<usize>,
+        out: &mut Foothold,
+    ) -> Result<(), FootholdError> {
         if leg >= N_LEGS || !p_nom.iter().chain(p_hip.iter()).all(|v| v.is_finite()) {
             return Err(FootholdError::InvalidInput);
         }
         let limits = &self.settings.limits;
         let (p_nom_xy, hip_xy) = (p_nom.xy(), p_hip.xy());
-        let mut best: Option<(usize, Vector2<f64>, f64)> = None;
+        let iterations = self.settings.search_iterations;
+        // (region, point, cost, cost minus the preference bonus)
+        let mut best: Option<(usize, Vector2<f64>, f64, f64)> = None;
         for (i, region) in self.regions.regions().iter().enumerate() {
             // Cheap reject: the whole region is farther than the hard reach in x-y.
             if region.signed_distance(&hip_xy) > limits.max_reach_m {
                 continue;
             }
-            let bound = best.map_or(f64::INFINITY, |(_, _, c)| c);
-            let iterations = self.settings.search_iterations;
+            let bonus = if preferred == Some(i) {
+                self.settings.region_hysteresis_m
+            } else {
+                0.0
+            };
+            let bound = best.map_or(f64::INFINITY, |b| b.3 + bonus);
             let Some((q, cost)) =
                 best_in_region(region, &p_nom_xy, p_hip, limits, iterations, bound)
             else {
                 continue;
             };
-            if best.is_none_or(|(_, _, c)| cost < c) {
-                best = Some((i, q, cost));
+            if best.is_none_or(|b| cost - bonus < b.3) {
+                best = Some((i, q, cost, cost - bonus));
             }
         }
-        let (i, q, cost) = best.ok_or(FootholdError::NoRegionInReach)?;
+        let (i, q, cost, _) = best.ok_or(FootholdError::NoRegionInReach)?;
         let region = &self.regions.regions()[i];
         out.leg = leg;
         out.p_proj = region.lift(&q);
@@ -302,7 +334,9 @@ impl FootholdPlanner {
     /// `hip_at(leg, t)` is the hip position (m, world) the base plan predicts at time `t`; the
     /// nominal foothold is taken at mid-stance (`raibert_nominal_foothold` with `v`, `v_des`,
     /// `z_des`, `g`) and the reach is measured from the same hip. `out` is reused entry by entry
-    /// (its buffers survive between calls). Returns how many touchdowns were planned.
+    /// (its buffers survive between calls). A touchdown planned in the previous call keeps its
+    /// region unless another is better by `region_hysteresis_m`. Returns how many touchdowns were
+    /// planned.
     #[allow(clippy::too_many_arguments)]
     pub fn plan_horizon(
         &mut self,
@@ -344,12 +378,24 @@ impl FootholdPlanner {
                 entry.touchdown_s = st.touchdown_s;
                 entry.nominal_time_s = t_nom;
                 entry.p_nom = p_nom;
-                entry.status = self.project_into(leg, &p_nom, &p_hip, &mut entry.foothold);
+                let preferred = self
+                    .previous
+                    .iter()
+                    .find(|(l, td, _)| *l == leg && (td - st.touchdown_s).abs() < 1e-6)
+                    .map(|(_, _, region)| *region);
+                entry.status =
+                    self.project_preferring(leg, &p_nom, &p_hip, preferred, &mut entry.foothold);
                 count += 1;
             }
         }
         self.stances = stances;
         out.truncate(count);
+        self.previous.clear();
+        self.previous.extend(
+            out.iter()
+                .filter(|p| p.status.is_ok())
+                .map(|p| (p.leg, p.touchdown_s, p.foothold.region)),
+        );
         count
     }
 }

@@ -674,7 +674,8 @@ fn hull_is_filled(
     (bx0, by0, w, h): (usize, usize, usize, usize),
 ) -> bool {
     let planes = crate::geometry::half_planes_of(hull);
-    let tol = -1e-9 * map.resolution_m();
+    // Points on the hull border count as inside: a missing centre there is a notch too.
+    let tol = 1e-9 * map.resolution_m();
     (0..w * h).all(|k| {
         support[k] || {
             let c = map.cell_center(k % w + bx0, k / w + by0);

@@ -248,3 +248,73 @@ fn horizon_plan_lands_every_touchdown_on_a_bar() {
         assert!((p.nominal_time_s - p.touchdown_s - 0.125).abs() < 1e-9);
     }
 }
+
+#[test]
+fn horizon_plan_keeps_its_region_across_updates() {
+    // A nominal foothold near the middle of a gap, wobbling by ±5 mm between updates:
+    // without hysteresis the chosen bar would flip with the wobble.
+    let b = bars(true);
+    // Midway between the two regions (not the bars: the map cuts them asymmetrically).
+    let regions = planner_on_map().regions();
+    let on_bar = |k: usize| {
+        let (x0, x1, _, _) = b.bar_rect(k);
+        let c = Vector2::new(0.5 * (x0 + x1), 0.0);
+        regions
+            .regions()
+            .iter()
+            .find(|r| r.contains(&c, 0.0))
+            .unwrap()
+    };
+    let right_of_2 = on_bar(2)
+        .boundary
+        .iter()
+        .map(|v| v.x)
+        .fold(f64::MIN, f64::max);
+    let left_of_3 = on_bar(3)
+        .boundary
+        .iter()
+        .map(|v| v.x)
+        .fold(f64::MAX, f64::min);
+    let mid_gap = 0.5 * (right_of_2 + left_of_3);
+    let schedule = GaitSchedule::new(0.0, GaitParams::trot(0.5, 0.5)).unwrap();
+    let zero = Vector3::zeros();
+    let run = |hysteresis: f64| {
+        let settings = FootholdSettings {
+            region_hysteresis_m: hysteresis,
+            ..Default::default()
+        };
+        let mut planner =
+            FootholdPlanner::new(planner_on_map().regions().clone(), settings).unwrap();
+        let mut out = Vec::new();
+        let mut regions_seen = Vec::new();
+        for k in 0..6 {
+            let wobble = if k % 2 == 0 { -0.005 } else { 0.005 };
+            let hip_at = |_: usize, _: f64| Vector3::new(mid_gap + wobble, 0.0, HIP_Z);
+            planner.plan_horizon(
+                &schedule,
+                0.001 * k as f64,
+                1.0,
+                hip_at,
+                &zero,
+                &zero,
+                0.38,
+                9.81,
+                &mut out,
+            );
+            let first = out.iter().find(|p| p.leg == 0).unwrap();
+            assert!(first.status.is_ok());
+            regions_seen.push(first.foothold.region);
+        }
+        regions_seen
+    };
+    let flicker = run(0.0);
+    assert!(
+        flicker.windows(2).any(|w| w[0] != w[1]),
+        "the scenario must flicker without hysteresis"
+    );
+    let steady = run(0.02);
+    assert!(
+        steady.windows(2).all(|w| w[0] == w[1]),
+        "regions {steady:?}"
+    );
+}
