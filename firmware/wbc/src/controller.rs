@@ -27,8 +27,8 @@ use quad_model::{
 
 use crate::adaptation::{Adaptation, Vector6};
 use crate::formulation::{
-    ClfTerms, EtaVector, N_EQ, N_IN, N_LEGS, N_X, PMatrix, ROW_CLF, ROW_FRICTION, RigidBodyTerms,
-    TaskTargets, WbcQp, X_F, X_MU, X_SLACK, formulate_wbc, joint_torques,
+    ClfTerms, EtaVector, N_EQ, N_IN, N_LEGS, N_X, PMatrix, ROW_CLF, ROW_FRICTION, Reduction,
+    RigidBodyTerms, TaskTargets, WbcQp, X_SLACK, formulate_wbc, joint_torques,
 };
 use crate::lyapunov::{LyapunovError, lyapunov_block, lyapunov_diagonal};
 use crate::qp::{QpInfo, QpSolver, QpStatus};
@@ -97,6 +97,9 @@ pub enum WbcStatus {
     MaxIterations,
     /// The QP was infeasible (or numerically failed): the safe command was sent.
     QpFailed,
+    /// A stance leg's Jacobian is singular (straight knee), so the stance condition cannot be
+    /// turned into joint accelerations: the safe command was sent.
+    SingularStanceLeg,
     /// Input with NaN/∞, a non-unit quaternion or a bad dt: the safe command was sent and no
     /// internal state was updated.
     InvalidInput,
@@ -184,7 +187,7 @@ struct WbcStage {
     data: Data,
     qp: WbcQp,
     solver: QpSolver<N_X, N_EQ, N_IN>,
-    tau0: [f64; 12],
+    reduction: Reduction,
 }
 
 impl WbcStage {
@@ -193,7 +196,7 @@ impl WbcStage {
             data: Data::new(model),
             qp: WbcQp::new(),
             solver: QpSolver::new(settings.qp),
-            tau0: [0.0; 12],
+            reduction: Reduction::default(),
         }
     }
 
@@ -241,7 +244,7 @@ impl WbcStage {
             foot_position: &self.data.foot_position,
             foot_velocity: &self.data.foot_velocity,
         };
-        self.tau0 = formulate_wbc(
+        self.reduction = formulate_wbc(
             &mut self.qp,
             settings,
             &terms,
@@ -250,6 +253,14 @@ impl WbcStage {
             lambda,
             tau_max,
         );
+        if self.reduction.singular_leg.is_some() {
+            return QpInfo {
+                status: QpStatus::InvalidInput,
+                iterations: 0,
+                objective: f64::NAN,
+                active_inequalities: 0,
+            };
+        }
         self.solver.solve(&self.qp)
     }
 }
@@ -667,10 +678,8 @@ impl MraWbc {
                 QpStatus::Solved | QpStatus::MaxIterations => {
                     mu_hat = self
                         .reference
-                        .solver
-                        .solution()
-                        .fixed_rows::<NV>(X_MU)
-                        .into_owned();
+                        .reduction
+                        .full_mu(self.reference.solver.solution());
                 }
                 _ => {
                     // The reference robot follows the PD law when its QP has no answer.
@@ -739,10 +748,13 @@ impl MraWbc {
         let status = match info.status {
             QpStatus::Solved => WbcStatus::Ok,
             QpStatus::MaxIterations => WbcStatus::MaxIterations,
+            _ if self.real.reduction.singular_leg.is_some() => {
+                return self.fail(WbcStatus::SingularStanceLeg, &reference.q_opt);
+            }
             _ => return self.fail(WbcStatus::QpFailed, &reference.q_opt),
         };
         let x = *self.real.solver.solution();
-        let mut tau = joint_torques(&self.real.terms(), &self.real.tau0, &x);
+        let mut tau = joint_torques(&self.real.terms(), &self.real.reduction, &x);
         if status == WbcStatus::MaxIterations {
             for (t, m) in tau.iter_mut().zip(&self.tau_max) {
                 *t = t.clamp(-m, *m);
@@ -751,7 +763,7 @@ impl MraWbc {
         if !tau.iter().all(|t| t.is_finite()) {
             return self.fail(WbcStatus::QpFailed, &reference.q_opt);
         }
-        let mu: SVector<f64, NV> = x.fixed_rows::<NV>(X_MU).into_owned();
+        let mu: SVector<f64, NV> = self.real.reduction.full_mu(&x);
         let slack = x[X_SLACK];
         let d = &mut self.output.diagnostics;
         d.status = if status == WbcStatus::Ok && slack > 1e-6 {
@@ -762,9 +774,7 @@ impl MraWbc {
         d.mu = mu.into();
         d.psi_clf = clf.psi(&mu, self.lambda);
         d.clf_slack = slack;
-        for i in 0..N_LEGS {
-            d.forces[i] = Vector3::new(x[X_F + 3 * i], x[X_F + 3 * i + 1], x[X_F + 3 * i + 2]);
-        }
+        d.forces = self.real.reduction.full_forces(&x);
         let solver = &self.real.solver;
         d.torque_limits_active = 0;
         for j in 0..12 {

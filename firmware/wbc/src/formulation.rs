@@ -1,30 +1,41 @@
 //! The WBC QP of paper eq. (WBC), one `formulate_*` function per physical requirement.
 //!
-//! # Decision vector x (N_X = 31)
+//! # Decision vector x (N_X = 19): one 3-slot per leg, whatever its contact state
 //!
 //! | slice | size | meaning | units |
 //! |---|---|---|---|
-//! | `x[0..18]`  | 18 | μ, the correction of the tangent-space acceleration: ν̈ = ν̈_d + μ_adapt + μ | m/s², rad/s² |
-//! | `x[18..30]` | 12 | F, foot forces F_i = x[18 + 3i .. 21 + 3i], world-aligned, on the robot | N |
-//! | `x[30]`     | 1  | δ, slack of the CLF row (see [`ClfMode`]) | m/s² |
+//! | `x[0..6]` | 6 | μ_b, the floating-base rows of μ (base-local linear, angular) | m/s², rad/s² |
+//! | `x[6 + 3i .. 9 + 3i]`, leg i in stance | 3 | F_i, the foot force on the robot, world-aligned | N |
+//! | `x[6 + 3i .. 9 + 3i]`, leg i in swing | 3 | μ_{j,i}, the joint rows of μ of leg i | rad/s² |
+//! | `x[18]` | 1 | δ, slack of the CLF row (see [`ClfMode`]) | m/s² |
 //!
-//! The joint torques τ are not decision variables: the 12 actuated rows of the full-body dynamics
-//! M(ν̈_d + μ_adapt + μ) + C = Σ J_iᵀF_i + Bᵀτ give them explicitly,
-//! τ = τ₀ + M_j μ − Σ J_{i,j}ᵀ F_i with τ₀ = M_j(ν̈_d + μ_adapt) + C_j, so they are eliminated
-//! (31 instead of 43 variables, a third of the solver's cost) while their limits stay exact
-//! linear inequalities in x, and τ is reported from the solution by [`joint_torques`].
+//! μ is the correction of the tangent-space acceleration, ν̈ = ν̈_ff + μ with
+//! ν̈_ff = ν̈_d + μ_adapt; it is μ_nom of the paper's μ = μ_nom + μ_adapt: the adaptive part −θ̂
+//! is fixed during the solve and enters through ν̈_ff, while the cost and the CLF act on μ_nom
+//! (with θ̂ ≈ θ the error dynamics seen by the CLF are η̇ = Dη + Gμ_nom).
 //!
-//! Here μ is the *nominal* part μ_nom of the paper's μ = μ_nom + μ_adapt: the adaptive part
-//! −θ̂ is fixed during the solve and enters the dynamics and contact rows through
-//! `vdot_feedforward` = ν̈_d + μ_adapt, while the cost and the CLF act on μ_nom (with θ̂ ≈ θ the
-//! error dynamics seen by the CLF are η̇ = Dη + Gμ_nom).
+//! The paper's QP has μ (18), τ (12) and F (12) as variables with the full-body dynamics
+//! M(ν̈_d + μ) + C = Σ J_iᵀF_i + Bᵀτ, the stance condition and zero swing forces as equalities.
+//! Three exact eliminations shrink it from 42 variables and 36 equalities to 19 and 6, which
+//! makes the dense solve about four times cheaper, without changing its solution:
+//! - τ: the 12 actuated rows give τ = τ₀ + M_j μ − Σ J_{i,j}ᵀF_i explicitly
+//!   (τ₀ = M_j ν̈_ff + C_j); torque limits stay exact linear inequalities in x, and τ is reported
+//!   by [`joint_torques`];
+//! - stance legs (feet held in place, a *hard* constraint, so the controller never plans a
+//!   sliding foot): J_i(ν̈_ff + μ) + J̇_i v = 0 with J_i = [J_{i,b} J_{i,leg}] gives the leg's joint
+//!   accelerations μ_{j,i} = K_i μ_b + k_i with K_i = −J_{i,leg}⁻¹J_{i,b} and
+//!   k_i = −J_{i,leg}⁻¹(J_i ν̈_ff + J̇_i v) (J_{i,leg} is the leg's 3 x 3 block, invertible away
+//!   from a straight knee; a singular stance leg is reported, see [`Reduction::singular_leg`]);
+//! - swing legs: F_i = 0, so their slot carries their joint accelerations instead.
 //!
-//! # Equalities (ME = 18, always all used, whatever the contact state)
+//! Every quantity that is linear in (μ, F) is built as a row over the full (μ, F) and mapped to x
+//! by [`Reduction::reduce`], so each `formulate_*` reads like the paper's equation.
+//!
+//! # Equalities (ME = 6)
 //!
 //! | rows | requirement |
 //! |---|---|
-//! | 0..6   | floating-base rows of the dynamics: M_b μ − Σ J_{i,b}ᵀF_i = −(M_b ν̈_ff + C_b) |
-//! | 6 + 3i .. 9 + 3i | stance leg i: the foot stays in place, J_i(ν̈_ff + μ) + J̇_i v = 0 (hard constraint, so the controller never plans a sliding foot); swing leg i: F_i = 0 |
+//! | 0..6 | floating-base rows of the dynamics: M_b(ν̈_ff + μ) + C_b = Σ_stance J_{i,b}ᵀF_i |
 //!
 //! # Inequalities (MI = 50; unused rows have d = −∞)
 //!
@@ -38,13 +49,13 @@
 //! # Cost
 //!
 //! ```text
-//! μᵀW_μμ + (F − F_opt)ᵀW_F(F − F_opt) + Σ_swing ‖J_i(ν̈_ff + μ) + J̇_i v − a_cmd,i‖²_{W_p} + ρ₁δ + ρ₂δ²
+//! μᵀW_μμ + Σ_stance (F_i − F_opt,i)ᵀW_F(F_i − F_opt,i) + Σ_swing ‖J_i(ν̈_ff + μ) + J̇_i v − a_cmd,i‖²_{W_p} + ρ₁δ + ρ₂δ²
 //! ```
 //!
-//! where a_cmd,i = a_foot_d + K_p(p_foot_d − p_i) + K_d(v_foot_d − v_i). The
-//! paper's foothold term ‖p_f − p_proj‖ is pursued at the acceleration level this way: the swing
-//! trajectory (p_foot_d, v_foot_d, a_foot_d) from the planner ends at the projected safe
-//! foothold p_proj, and a position error cannot be weighted directly in an acceleration-level QP.
+//! where a_cmd,i = a_foot_d + K_p(p_foot_d − p_i) + K_d(v_foot_d − v_i). The paper's foothold
+//! term ‖p_f − p_proj‖ is pursued at the acceleration level this way: the swing trajectory
+//! (p_foot_d, v_foot_d, a_foot_d) from the planner ends at the projected safe foothold p_proj,
+//! and a position error cannot be weighted directly in an acceleration-level QP.
 #![allow(non_snake_case)]
 // Index loops follow the row/column notation of the QP matrices.
 #![allow(clippy::needless_range_loop)]
@@ -55,17 +66,17 @@ use crate::qp::QpProblem;
 use crate::settings::{ClfMode, NV, WbcSettings};
 
 /// Number of decision variables.
-pub const N_X: usize = 31;
+pub const N_X: usize = 19;
 /// Number of equality rows.
-pub const N_EQ: usize = 18;
+pub const N_EQ: usize = 6;
 /// Number of inequality rows.
 pub const N_IN: usize = 50;
-/// Offset of μ in x.
-pub const X_MU: usize = 0;
-/// Offset of F in x.
-pub const X_F: usize = 18;
+/// Offset of μ_b in x.
+pub const X_BASE: usize = 0;
+/// Offset of the first leg slot in x (leg i at `X_LEG + 3 i`).
+pub const X_LEG: usize = 6;
 /// Index of the CLF slack δ in x.
-pub const X_SLACK: usize = 30;
+pub const X_SLACK: usize = 18;
 /// First friction row.
 pub const ROW_FRICTION: usize = 24;
 /// CLF row.
@@ -79,7 +90,8 @@ pub const N_ETA: usize = 2 * NV;
 
 /// The WBC QP type.
 pub type WbcQp = QpProblem<N_X, N_EQ, N_IN>;
-
+/// A row over the decision vector x.
+pub type ReducedRow = SVector<f64, N_X>;
 /// η = [e; ė] (36).
 pub type EtaVector = SVector<f64, N_ETA>;
 /// P (36 x 36).
@@ -106,7 +118,7 @@ pub struct RigidBodyTerms<'a> {
 /// What the QP is asked to track this tick (a subset of [`crate::WbcReference`]).
 #[derive(Clone, Copy, Debug)]
 pub struct TaskTargets<'a> {
-    /// ν̈_d + μ_adapt: the acceleration the dynamics and contact rows are built around.
+    /// ν̈_ff = ν̈_d + μ_adapt: the acceleration the dynamics and contact rows are built around.
     pub vdot_feedforward: &'a SVector<f64, NV>,
     /// F_opt per leg (world, N).
     pub f_opt: &'a [Vector3<f64>; N_LEGS],
@@ -153,6 +165,117 @@ impl ClfTerms {
     }
 }
 
+/// The eliminations that map the paper's (μ, τ, F) onto x (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reduction {
+    /// Stance (true) or swing per leg.
+    pub contact: [bool; N_LEGS],
+    /// K_i = −J_{i,leg}⁻¹J_{i,b} of stance legs (zero for swing legs).
+    pub k_mat: [SMatrix<f64, 3, 6>; N_LEGS],
+    /// k_i = −J_{i,leg}⁻¹(J_i ν̈_ff + J̇_i v) of stance legs.
+    pub k_vec: [Vector3<f64>; N_LEGS],
+    /// τ₀ = M_j ν̈_ff + C_j, the torques at μ = 0, F = 0.
+    pub tau0: [f64; 12],
+    /// A stance leg whose 3 x 3 Jacobian block is (numerically) singular: then no QP is built.
+    pub singular_leg: Option<usize>,
+}
+
+impl Default for Reduction {
+    fn default() -> Self {
+        Self {
+            contact: [true; N_LEGS],
+            k_mat: [SMatrix::zeros(); N_LEGS],
+            k_vec: [Vector3::zeros(); N_LEGS],
+            tau0: [0.0; 12],
+            singular_leg: None,
+        }
+    }
+}
+
+impl Reduction {
+    /// Maps the linear function a_μᵀμ + b_Fᵀ F + c over the full (μ, F) onto x: returns the row r
+    /// and constant c' with a_μᵀμ + b_Fᵀ F + c = rᵀx + c'.
+    pub fn reduce(&self, a_mu: &[f64; NV], b_f: &[f64; 12], c: f64) -> (ReducedRow, f64) {
+        let mut row = ReducedRow::zeros();
+        let mut constant = c;
+        row.fixed_rows_mut::<6>(X_BASE).copy_from_slice(&a_mu[..6]);
+        for i in 0..N_LEGS {
+            let slot = X_LEG + 3 * i;
+            if self.contact[i] {
+                for a in 0..3 {
+                    let al = a_mu[6 + 3 * i + a];
+                    if al != 0.0 {
+                        for k in 0..6 {
+                            row[X_BASE + k] += al * self.k_mat[i][(a, k)];
+                        }
+                        constant += al * self.k_vec[i][a];
+                    }
+                    row[slot + a] = b_f[3 * i + a];
+                }
+            } else {
+                for a in 0..3 {
+                    row[slot + a] = a_mu[6 + 3 * i + a];
+                }
+            }
+        }
+        (row, constant)
+    }
+
+    /// μ over all 18 coordinates from x.
+    pub fn full_mu(&self, x: &SVector<f64, N_X>) -> SVector<f64, NV> {
+        let mut mu = SVector::<f64, NV>::zeros();
+        let mu_b: SVector<f64, 6> = x.fixed_rows::<6>(X_BASE).into_owned();
+        mu.fixed_rows_mut::<6>(0).copy_from(&mu_b);
+        for i in 0..N_LEGS {
+            let mj = if self.contact[i] {
+                self.k_mat[i] * mu_b + self.k_vec[i]
+            } else {
+                x.fixed_rows::<3>(X_LEG + 3 * i).into_owned()
+            };
+            mu.fixed_rows_mut::<3>(6 + 3 * i).copy_from(&mj);
+        }
+        mu
+    }
+
+    /// Foot forces from x (zero for swing legs).
+    pub fn full_forces(&self, x: &SVector<f64, N_X>) -> [Vector3<f64>; N_LEGS] {
+        core::array::from_fn(|i| {
+            if self.contact[i] {
+                x.fixed_rows::<3>(X_LEG + 3 * i).into_owned()
+            } else {
+                Vector3::zeros()
+            }
+        })
+    }
+}
+
+/// Adds w·(rᵀx + c)² to the cost (H += 2w rrᵀ, g += 2wc r), skipping the zero entries of r.
+fn add_squared(qp: &mut WbcQp, row: &ReducedRow, c: f64, w: f64) {
+    let w2 = 2.0 * w;
+    for i in 0..N_X {
+        let ri = row[i];
+        if ri == 0.0 {
+            continue;
+        }
+        for j in 0..N_X {
+            let rj = row[j];
+            if rj != 0.0 {
+                qp.h[(i, j)] += w2 * ri * rj;
+            }
+        }
+        qp.g[i] += w2 * c * ri;
+    }
+}
+
+fn mass_row(terms: &RigidBodyTerms, r: usize) -> [f64; NV] {
+    core::array::from_fn(|k| terms.mass_matrix[(r, k)])
+}
+
+/// Row r of Σ J_iᵀF_i over the full F, negated (the dynamics move it to the left-hand side).
+fn minus_jacobian_column(terms: &RigidBodyTerms, r: usize) -> [f64; 12] {
+    core::array::from_fn(|k| -terms.foot_jacobian[k / 3][(k % 3, r)])
+}
+
 /// Resets `qp` to the empty problem of this layout (all inequalities disabled).
 pub fn formulate_clear(qp: &mut WbcQp) {
     qp.h.fill(0.0);
@@ -163,18 +286,69 @@ pub fn formulate_clear(qp: &mut WbcQp) {
     qp.d_in.fill(f64::NEG_INFINITY);
 }
 
-/// Cost μᵀW_μμ (minimal correction of the planned acceleration).
-pub fn formulate_mu_cost(qp: &mut WbcQp, settings: &WbcSettings) {
+/// Contact: a stance foot does not accelerate, J_i(ν̈_ff + μ) + J̇_i v = 0, which fixes the leg's
+/// joint accelerations (K_i, k_i); a swing foot exerts no force. Also τ₀.
+pub fn formulate_contact(terms: &RigidBodyTerms, targets: &TaskTargets) -> Reduction {
+    let mut red = Reduction {
+        contact: *targets.contact,
+        ..Reduction::default()
+    };
+    for i in 0..N_LEGS {
+        if !targets.contact[i] {
+            continue;
+        }
+        let j = &terms.foot_jacobian[i];
+        let j_leg: nalgebra::Matrix3<f64> = j.fixed_view::<3, 3>(0, 6 + 3 * i).into_owned();
+        let scale = j_leg.amax();
+        let det = j_leg.determinant();
+        let inv = if scale > 0.0 && det.abs() > 1e-6 * scale * scale * scale {
+            j_leg.try_inverse()
+        } else {
+            None
+        };
+        let Some(inv) = inv else {
+            red.singular_leg = Some(i);
+            continue;
+        };
+        let j_base: SMatrix<f64, 3, 6> = j.fixed_view::<3, 6>(0, 0).into_owned();
+        red.k_mat[i] = -(inv * j_base);
+        red.k_vec[i] = -(inv * (j * targets.vdot_feedforward + terms.foot_bias_acceleration[i]));
+    }
+    red.tau0 = core::array::from_fn(|jnt| {
+        let r = 6 + jnt;
+        let mut s = terms.nle[r];
+        for k in 0..NV {
+            s += terms.mass_matrix[(r, k)] * targets.vdot_feedforward[k];
+        }
+        s
+    });
+    red
+}
+
+/// Cost μᵀW_μμ (minimal correction of the planned acceleration), over all 18 rows of μ.
+pub fn formulate_mu_cost(qp: &mut WbcQp, settings: &WbcSettings, red: &Reduction) {
+    let zero_f = [0.0; 12];
     for k in 0..NV {
-        qp.h[(X_MU + k, X_MU + k)] += 2.0 * settings.w_mu[k];
+        let mut a = [0.0; NV];
+        a[k] = 1.0;
+        let (row, c) = red.reduce(&a, &zero_f, 0.0);
+        add_squared(qp, &row, c, settings.w_mu[k]);
     }
 }
 
-/// Cost (F − F_opt)ᵀW_F(F − F_opt) (stay close to the planner's ground-reaction forces).
-pub fn formulate_force_cost(qp: &mut WbcQp, settings: &WbcSettings, targets: &TaskTargets) {
+/// Cost (F − F_opt)ᵀW_F(F − F_opt) of the stance feet (stay close to the planner's forces).
+pub fn formulate_force_cost(
+    qp: &mut WbcQp,
+    settings: &WbcSettings,
+    targets: &TaskTargets,
+    red: &Reduction,
+) {
     for i in 0..N_LEGS {
+        if !red.contact[i] {
+            continue;
+        }
         for a in 0..3 {
-            let k = X_F + 3 * i + a;
+            let k = X_LEG + 3 * i + a;
             qp.h[(k, k)] += 2.0 * settings.w_force;
             qp.g[k] -= 2.0 * settings.w_force * targets.f_opt[i][a];
         }
@@ -187,9 +361,11 @@ pub fn formulate_swing_foot_task(
     settings: &WbcSettings,
     terms: &RigidBodyTerms,
     targets: &TaskTargets,
+    red: &Reduction,
 ) {
+    let zero_f = [0.0; 12];
     for i in 0..N_LEGS {
-        if targets.contact[i] {
+        if red.contact[i] {
             continue;
         }
         let j = &terms.foot_jacobian[i];
@@ -197,22 +373,10 @@ pub fn formulate_swing_foot_task(
             + (targets.p_foot_d[i] - terms.foot_position[i]) * settings.foot_kp
             + (targets.v_foot_d[i] - terms.foot_velocity[i]) * settings.foot_kd;
         let c = j * targets.vdot_feedforward + terms.foot_bias_acceleration[i] - a_cmd;
-        let w2 = 2.0 * settings.w_foot;
-        // H_μμ += 2 W_p JᵀJ, g_μ += 2 W_p Jᵀc; a swing leg's Jacobian is nonzero on the base and
-        // its own 3 joints only, but the full product is cheap enough at this size.
-        for col in 0..NV {
-            for row in 0..NV {
-                let mut s = 0.0;
-                for a in 0..3 {
-                    s += j[(a, row)] * j[(a, col)];
-                }
-                qp.h[(X_MU + row, X_MU + col)] += w2 * s;
-            }
-            let mut s = 0.0;
-            for a in 0..3 {
-                s += j[(a, col)] * c[a];
-            }
-            qp.g[X_MU + col] += w2 * s;
+        for a in 0..3 {
+            let row_mu: [f64; NV] = core::array::from_fn(|k| j[(a, k)]);
+            let (row, c0) = red.reduce(&row_mu, &zero_f, c[a]);
+            add_squared(qp, &row, c0, settings.w_foot);
         }
     }
 }
@@ -223,96 +387,53 @@ pub fn formulate_floating_base_dynamics(
     qp: &mut WbcQp,
     terms: &RigidBodyTerms,
     targets: &TaskTargets,
+    red: &Reduction,
 ) {
-    let m = terms.mass_matrix;
     for r in 0..6 {
+        let a = mass_row(terms, r);
+        let b = minus_jacobian_column(terms, r);
+        let mut c = terms.nle[r];
         for k in 0..NV {
-            qp.a_eq[(X_MU + k, r)] = m[(r, k)];
+            c += a[k] * targets.vdot_feedforward[k];
         }
-        for i in 0..N_LEGS {
-            for a in 0..3 {
-                qp.a_eq[(X_F + 3 * i + a, r)] = -terms.foot_jacobian[i][(a, r)];
-            }
-        }
-        let mut tau0 = terms.nle[r];
-        for k in 0..NV {
-            tau0 += m[(r, k)] * targets.vdot_feedforward[k];
-        }
-        qp.b_eq[r] = -tau0;
+        let (row, c0) = red.reduce(&a, &b, c);
+        qp.a_eq.set_column(r, &row);
+        qp.b_eq[r] = -c0;
     }
-}
-
-/// Contact rows: a stance foot does not accelerate, J_i(ν̈_ff + μ) + J̇_i v = 0; a swing foot
-/// exerts no force, F_i = 0.
-pub fn formulate_contact(qp: &mut WbcQp, terms: &RigidBodyTerms, targets: &TaskTargets) {
-    for i in 0..N_LEGS {
-        let j = &terms.foot_jacobian[i];
-        let jv = j * targets.vdot_feedforward;
-        for a in 0..3 {
-            let row = 6 + 3 * i + a;
-            if targets.contact[i] {
-                for k in 0..NV {
-                    qp.a_eq[(X_MU + k, row)] = j[(a, k)];
-                }
-                qp.b_eq[row] = -(jv[a] + terms.foot_bias_acceleration[i][a]);
-            } else {
-                qp.a_eq[(X_F + 3 * i + a, row)] = 1.0;
-                qp.b_eq[row] = 0.0;
-            }
-        }
-    }
-}
-
-/// τ₀ = M_j ν̈_ff + C_j (the torques at μ = 0, F = 0) for the 12 joints.
-pub fn torque_offset(terms: &RigidBodyTerms, vdot_feedforward: &SVector<f64, NV>) -> [f64; 12] {
-    let m = terms.mass_matrix;
-    core::array::from_fn(|j| {
-        let r = 6 + j;
-        let mut s = terms.nle[r];
-        for k in 0..NV {
-            s += m[(r, k)] * vdot_feedforward[k];
-        }
-        s
-    })
 }
 
 /// Torque limits −τ_max ≤ τ ≤ τ_max on τ = τ₀ + M_j μ − Σ J_{i,j}ᵀF_i.
 pub fn formulate_torque_limits(
     qp: &mut WbcQp,
     terms: &RigidBodyTerms,
-    tau0: &[f64; 12],
+    red: &Reduction,
     tau_max: &[f64; 12],
 ) {
-    let m = terms.mass_matrix;
     for jnt in 0..12 {
         let r = 6 + jnt;
+        let (row, c0) = red.reduce(
+            &mass_row(terms, r),
+            &minus_jacobian_column(terms, r),
+            red.tau0[jnt],
+        );
         let (up, lo) = (2 * jnt, 2 * jnt + 1);
-        for k in 0..NV {
-            qp.c_in[(X_MU + k, up)] = -m[(r, k)];
-            qp.c_in[(X_MU + k, lo)] = m[(r, k)];
-        }
-        for i in 0..N_LEGS {
-            for a in 0..3 {
-                let jt = terms.foot_jacobian[i][(a, r)];
-                qp.c_in[(X_F + 3 * i + a, up)] = jt;
-                qp.c_in[(X_F + 3 * i + a, lo)] = -jt;
-            }
-        }
-        // τ ≤ τ_max ⇔ −(τ − τ₀) ≥ τ₀ − τ_max; τ ≥ −τ_max ⇔ (τ − τ₀) ≥ −τ_max − τ₀.
-        qp.d_in[up] = tau0[jnt] - tau_max[jnt];
-        qp.d_in[lo] = -tau_max[jnt] - tau0[jnt];
+        // τ = rᵀx + c₀: τ ≤ τ_max ⇔ −rᵀx ≥ c₀ − τ_max; τ ≥ −τ_max ⇔ rᵀx ≥ −τ_max − c₀.
+        qp.c_in.set_column(up, &(-row));
+        qp.d_in[up] = c0 - tau_max[jnt];
+        qp.c_in.set_column(lo, &row);
+        qp.d_in[lo] = -tau_max[jnt] - c0;
     }
 }
 
 /// Friction pyramid (inscribed in the cone of coefficient μ_friction) and normal-force bounds
-/// for each stance foot; swing rows stay disabled (their force is zero by equality).
-pub fn formulate_friction_cone(qp: &mut WbcQp, settings: &WbcSettings, contact: &[bool; N_LEGS]) {
+/// for each stance foot; swing rows stay disabled (their force is zero by construction).
+pub fn formulate_friction_cone(qp: &mut WbcQp, settings: &WbcSettings, red: &Reduction) {
     let mu_p = settings.friction / core::f64::consts::SQRT_2;
     for i in 0..N_LEGS {
-        if !contact[i] {
+        if !red.contact[i] {
             continue;
         }
-        let (fx, fy, fz) = (X_F + 3 * i, X_F + 3 * i + 1, X_F + 3 * i + 2);
+        let (fx, fy, fz) = (X_LEG + 3 * i, X_LEG + 3 * i + 1, X_LEG + 3 * i + 2);
         let base = ROW_FRICTION + 6 * i;
         // μ' f_z ∓ f_x ≥ 0, μ' f_z ∓ f_y ≥ 0.
         let rows = [(fx, -1.0), (fx, 1.0), (fy, -1.0), (fy, 1.0)];
@@ -328,37 +449,42 @@ pub fn formulate_friction_cone(qp: &mut WbcQp, settings: &WbcSettings, contact: 
     }
 }
 
-/// CLF row Ψ_clf = ηᵀ(PD + DᵀP)η + 2ηᵀPGμ + λV ≤ δ, divided by ‖2GᵀPη‖ so that δ is an
-/// acceleration and its penalty does not depend on the size of η; plus δ's own rows and cost.
-pub fn formulate_clf(qp: &mut WbcQp, settings: &WbcSettings, clf: &ClfTerms, lambda: f64) {
+/// CLF row Ψ_clf = ηᵀ(PD + DᵀP)η + 2ηᵀPGμ + λV ≤ δ, divided by the norm of its row in x so
+/// that δ is an acceleration and its penalty does not depend on the size of η; plus δ's own
+/// row and cost.
+pub fn formulate_clf(
+    qp: &mut WbcQp,
+    settings: &WbcSettings,
+    clf: &ClfTerms,
+    lambda: f64,
+    red: &Reduction,
+) {
     let (linear, quadratic, slack_coefficient) = match settings.clf_mode {
         ClfMode::Soft { linear, quadratic } => (linear, quadratic, 1.0),
         // δ still exists (the layout is fixed) but is decoupled from every row: δ = 0.
-        ClfMode::Hard => (0.0, 1.0, 0.0),
-        ClfMode::Off => (0.0, 1.0, 0.0),
+        ClfMode::Hard | ClfMode::Off => (0.0, 1.0, 0.0),
     };
     qp.h[(X_SLACK, X_SLACK)] += 2.0 * quadratic;
     qp.g[X_SLACK] += linear;
     if settings.clf_mode == ClfMode::Off {
         return;
     }
-    let scale = 2.0 * clf.gt_p_eta.norm();
-    let rhs = clf.drift + lambda * clf.v;
+    let a: [f64; NV] = core::array::from_fn(|k| 2.0 * clf.gt_p_eta[k]);
+    let (row, c0) = red.reduce(&a, &[0.0; 12], clf.drift + lambda * clf.v);
+    let scale = row.norm();
     if scale.is_nan() || scale <= 1e-12 {
-        // GᵀPη = 0: μ cannot change V̇; the row is 0 ≥ rhs − δ.
+        // Ψ does not depend on x: the row is δ ≥ Ψ (or nothing when it holds anyway).
         qp.c_in[(X_SLACK, ROW_CLF)] = slack_coefficient;
-        qp.d_in[ROW_CLF] = if slack_coefficient == 0.0 && rhs <= 0.0 {
+        qp.d_in[ROW_CLF] = if slack_coefficient == 0.0 && c0 <= 0.0 {
             f64::NEG_INFINITY
         } else {
-            rhs
+            c0
         };
     } else {
-        // −2(GᵀPη)·μ/s + δ ≥ rhs/s.
-        for k in 0..NV {
-            qp.c_in[(X_MU + k, ROW_CLF)] = -2.0 * clf.gt_p_eta[k] / scale;
-        }
+        // −rᵀx/s + δ ≥ c₀/s.
+        qp.c_in.set_column(ROW_CLF, &(-row / scale));
         qp.c_in[(X_SLACK, ROW_CLF)] = slack_coefficient;
-        qp.d_in[ROW_CLF] = rhs / scale;
+        qp.d_in[ROW_CLF] = c0 / scale;
     }
     if slack_coefficient != 0.0 {
         qp.c_in[(X_SLACK, ROW_SLACK)] = 1.0;
@@ -367,24 +493,26 @@ pub fn formulate_clf(qp: &mut WbcQp, settings: &WbcSettings, clf: &ClfTerms, lam
 }
 
 /// τ = τ₀ + M_j μ − Σ J_{i,j}ᵀF_i from a solution x.
-pub fn joint_torques(terms: &RigidBodyTerms, tau0: &[f64; 12], x: &SVector<f64, N_X>) -> [f64; 12] {
-    let m = terms.mass_matrix;
+pub fn joint_torques(terms: &RigidBodyTerms, red: &Reduction, x: &SVector<f64, N_X>) -> [f64; 12] {
+    let mu = red.full_mu(x);
+    let forces = red.full_forces(x);
     core::array::from_fn(|jnt| {
         let r = 6 + jnt;
-        let mut s = tau0[jnt];
+        let mut s = red.tau0[jnt];
         for k in 0..NV {
-            s += m[(r, k)] * x[X_MU + k];
+            s += terms.mass_matrix[(r, k)] * mu[k];
         }
-        for i in 0..N_LEGS {
+        for (i, f) in forces.iter().enumerate() {
             for a in 0..3 {
-                s -= terms.foot_jacobian[i][(a, r)] * x[X_F + 3 * i + a];
+                s -= terms.foot_jacobian[i][(a, r)] * f[a];
             }
         }
         s
     })
 }
 
-/// The whole QP for one state, in the order of the table above.
+/// The whole QP for one state, in the order of the tables above. When a stance leg is singular
+/// (`Reduction::singular_leg`), the QP is left empty and must not be solved.
 pub fn formulate_wbc(
     qp: &mut WbcQp,
     settings: &WbcSettings,
@@ -393,16 +521,18 @@ pub fn formulate_wbc(
     clf: &ClfTerms,
     lambda: f64,
     tau_max: &[f64; 12],
-) -> [f64; 12] {
+) -> Reduction {
     formulate_clear(qp);
-    formulate_mu_cost(qp, settings);
-    formulate_force_cost(qp, settings, targets);
-    formulate_swing_foot_task(qp, settings, terms, targets);
-    formulate_floating_base_dynamics(qp, terms, targets);
-    formulate_contact(qp, terms, targets);
-    let tau0 = torque_offset(terms, targets.vdot_feedforward);
-    formulate_torque_limits(qp, terms, &tau0, tau_max);
-    formulate_friction_cone(qp, settings, targets.contact);
-    formulate_clf(qp, settings, clf, lambda);
-    tau0
+    let red = formulate_contact(terms, targets);
+    if red.singular_leg.is_some() {
+        return red;
+    }
+    formulate_mu_cost(qp, settings, &red);
+    formulate_force_cost(qp, settings, targets, &red);
+    formulate_swing_foot_task(qp, settings, terms, targets, &red);
+    formulate_floating_base_dynamics(qp, terms, targets, &red);
+    formulate_torque_limits(qp, terms, &red, tau_max);
+    formulate_friction_cone(qp, settings, &red);
+    formulate_clf(qp, settings, clf, lambda, &red);
+    red
 }

@@ -90,7 +90,7 @@ fn every_solved_qp_respects_torque_limits_and_friction() {
     let mut s = Scenario::new(true, settings, 5);
     s.disturbance_n = 40.0;
     s.plan_front_right_swing((1.0, 1.6));
-    let (mut solved, mut friction_active, mut swing_ticks) = (0, 0, 0);
+    let (mut solved, mut friction_active, mut swing_ticks, mut infeasible) = (0, 0, 0, 0);
     while s.time() < 3.0 {
         let contact = {
             // The plan for this tick is set inside step(); read it back afterwards.
@@ -106,11 +106,27 @@ fn every_solved_qp_respects_torque_limits_and_friction() {
                 friction_active += (out.diagnostics.friction_active != 0) as usize;
                 swing_ticks += (!contact[0]) as usize;
             }
+            WbcStatus::QpFailed => {
+                // A 40 N push on μ = 0.3 can leave no admissible force: then the problem must be
+                // truly infeasible and the safe command must have been sent.
+                let oracle = common::clarabel_solve(s.wbc.last_qp());
+                assert!(
+                    matches!(oracle, common::Oracle::Infeasible),
+                    "tick {}: we failed, clarabel {oracle:?}",
+                    s.ticks
+                );
+                assert_eq!(out.tau, [0.0; 12]);
+                infeasible += 1;
+            }
             other => panic!("tick {}: {other:?}", s.ticks),
         }
     }
     eprintln!(
-        "solved {solved}, friction rows active in {friction_active}, swing ticks {swing_ticks}"
+        "solved {solved}, infeasible {infeasible}, friction rows active in {friction_active}, swing ticks {swing_ticks}"
+    );
+    assert!(
+        infeasible * 20 < solved,
+        "the scenario should mostly be feasible"
     );
     assert!(
         swing_ticks > 400,
