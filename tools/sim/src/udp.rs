@@ -171,3 +171,28 @@ impl UdpRobotServer {
         Ok(ticks)
     }
 }
+
+/// Lockstep serving of every robot of a world, one server each: per tick, wait for a command
+/// from every robot's host, step once, answer every host. Returns the ticks served before a
+/// timeout (a host that stops sending ends the run).
+pub fn serve_all(
+    servers: &mut [UdpRobotServer],
+    world: &mut World,
+    ticks: u64,
+    timeout: Duration,
+) -> Result<u64, ServeError> {
+    for k in 0..ticks {
+        for server in servers.iter_mut() {
+            match server.receive_command(world, timeout) {
+                Ok(()) => {}
+                Err(ServeError::Timeout) => return Ok(k),
+                Err(e) => return Err(e),
+            }
+        }
+        world.step();
+        for server in servers.iter_mut() {
+            server.send_state(world)?;
+        }
+    }
+    Ok(ticks)
+}

@@ -90,3 +90,68 @@ fn garbage_datagrams_are_counted_and_skipped() {
     assert!(matches!(r, Err(ServeError::Timeout)), "{r:?}");
     assert_eq!(server.counters().rejected(), 1);
 }
+
+#[test]
+fn a_team_is_served_in_lockstep_one_socket_per_robot() {
+    let team = sim::TeamSpec {
+        rod: sim::RodSpec {
+            length_m: 1.0,
+            mass_kg: 1.0,
+            radius_m: 0.02,
+        },
+        payload: sim::PayloadSpec {
+            mass_kg: 10.0,
+            half_extents: [0.1, 0.1, 0.05],
+            drop_m: 0.08,
+        },
+        force: sim::ForceSpec::symmetric(15.0, 0.5),
+    };
+    let scn = Scenario::team([RobotKind::A1, RobotKind::A1], 0.3, team);
+    let q0 = [scn.robots[0].joint_positions, scn.robots[1].joint_positions];
+    let mut servers = Vec::new();
+    for i in 0..2 {
+        servers.push(UdpRobotServer::bind("127.0.0.1:0".parse().unwrap(), Robot::A1, i).unwrap());
+    }
+    let addrs: Vec<_> = servers.iter().map(|s| s.local_addr().unwrap()).collect();
+    let sim = std::thread::spawn(move || {
+        let mut world = World::new(scn).unwrap();
+        let served =
+            sim::udp::serve_all(&mut servers, &mut world, 400, Duration::from_secs(5)).unwrap();
+        (world, served)
+    });
+    let mut hosts: Vec<_> = addrs
+        .iter()
+        .map(|a| {
+            let config = UdpConfig::new(Robot::A1)
+                .with_robot_addr(*a)
+                .with_local_addr("127.0.0.1:0".parse::<SocketAddr>().unwrap());
+            UnitreeUdp::open(config).unwrap()
+        })
+        .collect();
+    let mut state = RobotState::default();
+    for _ in 0..400 {
+        for (i, host) in hosts.iter_mut().enumerate() {
+            let mut cmd = RobotCommand::default();
+            for j in 0..12 {
+                cmd.motors[j] = MotorCommand::servo(q0[i][j] as f32, 0.0, 0.0, 200.0, 4.0);
+            }
+            host.write_command(&cmd).unwrap();
+        }
+        for host in hosts.iter_mut() {
+            assert!(host.wait_readable(Duration::from_secs(5)).unwrap());
+            host.read_state(&mut state).unwrap();
+        }
+    }
+    let (world, served) = sim.join().unwrap();
+    assert_eq!(served, 400);
+    assert_eq!(world.tick(), 400);
+    // Both robots stood under the rod and payload on commands that crossed the wire.
+    for i in 0..2 {
+        assert!(
+            world.base_pose(i).0[2] > 0.2,
+            "robot {i} fell: {:?}",
+            world.base_pose(i)
+        );
+    }
+    assert!(world.rod_length_error_m().unwrap() < 2e-3);
+}
