@@ -16,8 +16,17 @@ pub enum QpBackend {
 }
 
 impl Default for QpBackend {
+    /// `ocp_qp` with a lower initial barrier (`mu0` 10: the payload QP's multipliers are small,
+    /// its forces are a few newtons) and 1e-6 tolerances, ample for a real-time iteration whose
+    /// linearization error is larger; fewer interior-point iterations than the solver's defaults.
     fn default() -> Self {
-        QpBackend::Ocp(OcpSettings::default())
+        QpBackend::Ocp(OcpSettings {
+            mu0: 10.0,
+            tol_dual: 1e-6,
+            tol_primal: 1e-6,
+            tol_comp: 1e-6,
+            ..OcpSettings::default()
+        })
     }
 }
 

@@ -54,7 +54,11 @@ fn main() {
     // linearization/assembly/checks.
     let mut qp_latencies = Vec::with_capacity(samples);
     let dims = mpc.last_qp().dims();
-    let mut solver = match ocp_qp::OcpSolver::new(&dims, ocp_qp::OcpSettings::default()) {
+    let qp_settings = match mpc.settings().backend {
+        global_mpc::QpBackend::Ocp(s) => s,
+        global_mpc::QpBackend::Clarabel => ocp_qp::OcpSettings::default(),
+    };
+    let mut solver = match ocp_qp::OcpSolver::new(&dims, qp_settings) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("bench_global_mpc: {e}");
