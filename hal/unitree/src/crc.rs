@@ -14,9 +14,45 @@ pub const POLYNOMIAL: u32 = 0x04C1_1DB7;
 /// Initial register value.
 pub const INIT: u32 = 0xFFFF_FFFF;
 
+/// Byte-at-a-time table of the MSB-first CRC with [`POLYNOMIAL`], built at compile time.
+const TABLE: [u32; 256] = {
+    let mut table = [0u32; 256];
+    let mut i = 0;
+    while i < 256 {
+        let mut crc = (i as u32) << 24;
+        let mut bit = 0;
+        while bit < 8 {
+            crc = if crc & 0x8000_0000 != 0 {
+                (crc << 1) ^ POLYNOMIAL
+            } else {
+                crc << 1
+            };
+            bit += 1;
+        }
+        table[i] = crc;
+        i += 1;
+    }
+    table
+};
+
 /// CRC over `bytes` taken as consecutive little-endian 32-bit words; a trailing partial word is
 /// ignored (as the SDK's word count does).
+///
+/// Feeding a little-endian word most-significant bit first is feeding its bytes 3, 2, 1, 0 to a
+/// byte-wise MSB-first CRC, which is what the table loop does (≈ 8× fewer steps than the SDK's
+/// bit loop; [`crc32_words_bitwise`] is that loop, kept as the cross-check).
 pub fn crc32_words(bytes: &[u8]) -> u32 {
+    let mut crc = INIT;
+    for chunk in bytes.chunks_exact(4) {
+        for &b in [chunk[3], chunk[2], chunk[1], chunk[0]].iter() {
+            crc = (crc << 8) ^ TABLE[((crc >> 24) as u8 ^ b) as usize];
+        }
+    }
+    crc
+}
+
+/// The same CRC computed one bit at a time, word by word, as the SDK's `crc32` does.
+pub fn crc32_words_bitwise(bytes: &[u8]) -> u32 {
     let mut crc = INIT;
     for chunk in bytes.chunks_exact(4) {
         let word = u32::from_le_bytes([chunk[0], chunk[1], chunk[2], chunk[3]]);

@@ -28,7 +28,7 @@ pub const DEFAULT_LOCAL_PORT: u16 = 8090;
 pub const MAX_DRAIN: usize = 32;
 /// Worst-case blocking of `read_state` / `write_command`: a bound on [`MAX_DRAIN`] + 1
 /// non-blocking system calls. A claim for the trait's contract, not a measured figure (see the
-/// `hal_udp_cycle` benchmark of the `tools` crate for measurements).
+/// `bench_hal` benchmark of the `tools` crate for measurements).
 pub const MAX_BLOCKING_NS: u64 = 100_000;
 
 /// Where to reach the robot and which local address to bind.

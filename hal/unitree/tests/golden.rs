@@ -64,6 +64,11 @@ fn word_crc_equals_mpeg2_over_byte_swapped_words() {
             *b = (rng >> 24) as u8;
         }
         assert_eq!(crc::packet_crc(&p), sdk_crc_reference(&p), "len {len}");
+        assert_eq!(
+            crc::crc32_words(&p),
+            crc::crc32_words_bitwise(&p),
+            "len {len}"
+        );
     }
 }
 
