@@ -11,7 +11,7 @@ pub const NV: usize = 18;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ClfMode {
     /// Ψ_clf ≤ δ with a slack δ ≥ 0 penalized by `linear`·δ + `quadratic`·δ². The CLF row is
-    /// normalized by ‖2GᵀPη‖, so δ is in units of μ (m/s², rad/s²): `linear` is the cost of one
+    /// normalized by the norm of its row over the decision vector, so δ is in units of μ (m/s², rad/s²): `linear` is the cost of one
     /// unit of acceleration by which the CLF is relaxed, to compare with W_μ. This is the
     /// default: when torque limits or friction make the CLF unattainable the QP stays feasible
     /// and the controller does the best it can (reported as [`crate::WbcStatus::ClfRelaxed`]).
