@@ -12,6 +12,37 @@
 //! - [`safety`]: [`safety::SafetyLayer`], limits, power protection, watchdog, e-stop.
 //! - [`mock`]: [`mock::MockHal`], scripted samples with fault injection, recorded commands.
 //! - [`conformance`]: checks every implementation must pass, driven through a small harness.
+//!
+//! The firmware loop reads and writes through the safety layer, whatever the backend:
+//!
+//! ```
+//! use hal::mock::MockHal;
+//! use hal::safety::{SafetyConfig, SafetyLayer};
+//! use hal::{Hal, MotorCommand, RobotCommand, RobotState};
+//!
+//! let mut robot = SafetyLayer::new(MockHal::<8, 4>::new(1_250_000), SafetyConfig::go1()).unwrap();
+//! let mut standing = RobotState::default();
+//! for leg in 0..4 {
+//!     standing.motors[3 * leg + 1].q = 0.8; // thigh, rad
+//!     standing.motors[3 * leg + 2].q = -1.5; // calf, rad
+//! }
+//! robot.inner_mut().push_state(standing).unwrap();
+//! let mut state = RobotState::default();
+//! if robot.read_state(&mut state).is_ok() {
+//!     // ... estimate, plan, WBC ...
+//!     let mut command = RobotCommand::default();
+//!     for (m, s) in command.motors.iter_mut().zip(state.motors.iter()) {
+//!         *m = MotorCommand::servo(s.q, 0.0, 80.0, 30.0, 1.0); // 80 N·m asked
+//!     }
+//!     robot.write_command(&command).unwrap();
+//! }
+//! // The torque request was cut to the Go1 hip limit before reaching the motors.
+//! assert_eq!(robot.inner().last_command().unwrap().motors[0].tau, 23.7);
+//! // A joint measured outside its range (calf at 0 rad) latches damping.
+//! robot.inner_mut().push_state(RobotState::default()).unwrap();
+//! robot.read_state(&mut state).unwrap();
+//! assert!(!robot.faults().is_empty());
+//! ```
 #![no_std]
 #![warn(missing_docs)]
 
