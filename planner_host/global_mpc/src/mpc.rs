@@ -558,6 +558,19 @@ impl GlobalMpc {
                     break;
                 }
             }
+            // Check the whole step before applying any of it: a non-finite number must never
+            // reach the plan (amax would silently skip a NaN).
+            let finite = self
+                .ws
+                .solution
+                .x
+                .iter()
+                .chain(self.ws.solution.u.iter())
+                .all(|v| v.iter().all(|e| e.is_finite()));
+            if !finite {
+                report.status = MpcStatus::QpFailed(QpStatus::NumericalError);
+                break;
+            }
             let mut step = 0.0f64;
             let mut dx = ErrorState::zeros();
             for k in 0..=n {
@@ -573,10 +586,6 @@ impl GlobalMpc {
                 }
             }
             report.step_norm = step;
-            if !step.is_finite() {
-                report.status = MpcStatus::QpFailed(QpStatus::NumericalError);
-                break;
-            }
             if step < self.settings.step_tolerance {
                 break;
             }
