@@ -7,7 +7,11 @@
 //! `libunitree_legged_sdk.a` (amd64): `refineCmd` copies 27-byte motor records starting at
 //! byte 0x16 and stores the CRC at 0x262 = 610; `refineState` reads 32-byte motor records starting
 //! at 0x4B = 75. The A1 (3.3.x) layout follows its `comm.h` header block (`levelFlag`,
-//! `commVersion`, `robotID`, `SN`, `bandWidth`) with the same packed motor records.
+//! `commVersion`, `robotID`, `SN`, `bandWidth`), checked against the 3.3.4
+//! `libunitree_legged_sdk_amd64.so`: its `UDP::SetSend(LowCmd&)` packs the same 27-byte motor
+//! records from byte 0x0A with the same scales (256, 32, 16 in `.rodata`), LEDs at 0x226,
+//! wirelessRemote at 0x232, reserve at 0x25A, and stores crc32 over 0x97 = 151 words at 0x25E = 606;
+//! its `UDP::GetRecv(LowState&)` reads the 32-byte motor records from 0x3F = 63.
 //!
 //! Both directions of both packets are implemented, so the host (firmware) side encodes LowCmd and
 //! decodes LowState and a simulated robot decodes LowCmd and encodes LowState with the same code.
