@@ -15,33 +15,69 @@ pub(crate) struct Kernels {
 
 macro_rules! kernel_bodies {
     () => {
-        /// `C += A·B` with `A: m×k`, `B: k×n`, `C: m×n`.
+        /// `C += A·B` on the rows `i ≥ row0(j)` of each column block (the blocks of 4 columns
+        /// starting at `j` skip the 8-row panels wholly above the diagonal), `A: m×k` (ld `m`),
+        /// `B: k×n` (ld `k`), `C: m×n` (ld `ldc`). With `lower = false` every row is computed.
+        /// Register-blocked: an 8×4 block of `C` stays in registers across the whole `k` loop.
         #[inline(always)]
-        pub(super) fn gemm_nn(m: usize, n: usize, k: usize, a: &[f64], b: &[f64], c: &mut [f64]) {
+        pub(super) fn gemm_nn_blocked(
+            m: usize,
+            n: usize,
+            k: usize,
+            a: &[f64],
+            b: &[f64],
+            c: &mut [f64],
+            ldc: usize,
+            lower: bool,
+        ) {
             let a = &a[..m * k];
             let b = &b[..k * n];
-            let c = &mut c[..m * n];
-            for j in 0..n {
-                let cj = &mut c[j * m..(j + 1) * m];
-                let bj = &b[j * k..(j + 1) * k];
-                let mut p = 0;
-                // Two columns of A per pass halve the loads and stores of C.
-                while p + 1 < k {
-                    let (b0, b1) = (bj[p], bj[p + 1]);
-                    let a0 = &a[p * m..(p + 1) * m];
-                    let a1 = &a[(p + 1) * m..(p + 2) * m];
-                    for i in 0..m {
-                        cj[i] += a0[i] * b0 + a1[i] * b1;
+            let mut j = 0;
+            while j < n {
+                let nb = (n - j).min(4);
+                let i_start = if lower { (j / 8) * 8 } else { 0 };
+                let mut i = i_start;
+                while i + 8 <= m {
+                    let mut acc = [[0.0f64; 8]; 4];
+                    for p in 0..k {
+                        let ap: &[f64; 8] = a[p * m + i..p * m + i + 8].try_into().unwrap();
+                        for cc in 0..4 {
+                            if cc < nb {
+                                let bv = b[(j + cc) * k + p];
+                                for r in 0..8 {
+                                    acc[cc][r] += ap[r] * bv;
+                                }
+                            }
+                        }
                     }
-                    p += 2;
+                    for cc in 0..nb {
+                        let col = &mut c[(j + cc) * ldc + i..(j + cc) * ldc + i + 8];
+                        for r in 0..8 {
+                            col[r] += acc[cc][r];
+                        }
+                    }
+                    i += 8;
                 }
-                if p < k {
-                    let b0 = bj[p];
-                    let a0 = &a[p * m..(p + 1) * m];
-                    for i in 0..m {
-                        cj[i] += a0[i] * b0;
+                if i < m {
+                    let rows = m - i;
+                    let mut acc = [[0.0f64; 8]; 4];
+                    for p in 0..k {
+                        let ap = &a[p * m + i..p * m + m];
+                        for cc in 0..nb {
+                            let bv = b[(j + cc) * k + p];
+                            for r in 0..rows {
+                                acc[cc][r] += ap[r] * bv;
+                            }
+                        }
+                    }
+                    for cc in 0..nb {
+                        let col = &mut c[(j + cc) * ldc + i..(j + cc) * ldc + m];
+                        for r in 0..rows {
+                            col[r] += acc[cc][r];
+                        }
                     }
                 }
+                j += 4;
             }
         }
 
@@ -193,6 +229,8 @@ mod generic {
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     // Each entry point compiles the shared bodies with AVX2+FMA enabled.
+    // The AVX2 gemm below replaces the portable body of the same name.
+    #[allow(dead_code)]
     mod bodies {
         kernel_bodies!();
     }
@@ -204,7 +242,94 @@ mod avx2 {
             }
         };
     }
-    wrap!(gemm_nn(m: usize, n: usize, k: usize, a: &[f64], b: &[f64], c: &mut [f64]));
+
+    /// AVX2+FMA register-blocked `C += A·B` (same contract as the portable
+    /// `gemm_nn_blocked`): 8×4 blocks of `C` in eight `ymm` accumulators, explicit FMAs
+    /// (LLVM does not contract `a*b + c` on its own and spilled the portable version's arrays).
+    #[target_feature(enable = "avx2,fma")]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn gemm_nn_blocked(
+        m: usize,
+        n: usize,
+        k: usize,
+        a: &[f64],
+        b: &[f64],
+        c: &mut [f64],
+        ldc: usize,
+        lower: bool,
+    ) {
+        use core::arch::x86_64::*;
+        assert!(a.len() >= m * k && b.len() >= k * n);
+        assert!(n == 0 || c.len() >= (n - 1) * ldc + m);
+        let (ap, bp, cp) = (a.as_ptr(), b.as_ptr(), c.as_mut_ptr());
+        let mut j = 0;
+        while j + 4 <= n {
+            let mut i = if lower { (j / 8) * 8 } else { 0 };
+            // SAFETY (all blocks below): every index is < m*k for `a`, < k*n for `b` and
+            // < (n-1)*ldc + m for `c`, as asserted above.
+            unsafe {
+                while i + 8 <= m {
+                    let mut acc = [_mm256_setzero_pd(); 8];
+                    for p in 0..k {
+                        let a0 = _mm256_loadu_pd(ap.add(p * m + i));
+                        let a1 = _mm256_loadu_pd(ap.add(p * m + i + 4));
+                        for cc in 0..4 {
+                            let bv = _mm256_broadcast_sd(&*bp.add((j + cc) * k + p));
+                            acc[2 * cc] = _mm256_fmadd_pd(a0, bv, acc[2 * cc]);
+                            acc[2 * cc + 1] = _mm256_fmadd_pd(a1, bv, acc[2 * cc + 1]);
+                        }
+                    }
+                    for cc in 0..4 {
+                        let c0 = cp.add((j + cc) * ldc + i);
+                        _mm256_storeu_pd(c0, _mm256_add_pd(_mm256_loadu_pd(c0), acc[2 * cc]));
+                        let c1 = c0.add(4);
+                        _mm256_storeu_pd(c1, _mm256_add_pd(_mm256_loadu_pd(c1), acc[2 * cc + 1]));
+                    }
+                    i += 8;
+                }
+                while i + 4 <= m {
+                    let mut acc = [_mm256_setzero_pd(); 4];
+                    for p in 0..k {
+                        let a0 = _mm256_loadu_pd(ap.add(p * m + i));
+                        for cc in 0..4 {
+                            let bv = _mm256_broadcast_sd(&*bp.add((j + cc) * k + p));
+                            acc[cc] = _mm256_fmadd_pd(a0, bv, acc[cc]);
+                        }
+                    }
+                    for cc in 0..4 {
+                        let c0 = cp.add((j + cc) * ldc + i);
+                        _mm256_storeu_pd(c0, _mm256_add_pd(_mm256_loadu_pd(c0), acc[cc]));
+                    }
+                    i += 4;
+                }
+                while i < m {
+                    for cc in 0..4 {
+                        let mut sum = 0.0;
+                        for p in 0..k {
+                            sum += *ap.add(p * m + i) * *bp.add((j + cc) * k + p);
+                        }
+                        *cp.add((j + cc) * ldc + i) += sum;
+                    }
+                    i += 1;
+                }
+            }
+            j += 4;
+        }
+        if j < n {
+            // Remaining columns: the portable body (vectorised by the enabled features).
+            for jj in j..n {
+                let i0 = if lower { (jj / 8) * 8 } else { 0 };
+                for p in 0..k {
+                    let bv = b[jj * k + p];
+                    let col = &mut c[jj * ldc + i0..jj * ldc + m];
+                    let ac = &a[p * m + i0..p * m + m];
+                    for r in 0..col.len() {
+                        col[r] += ac[r] * bv;
+                    }
+                }
+            }
+        }
+    }
     wrap!(gemm_tn_lower(n: usize, k: usize, a: &[f64], b: &[f64], c: &mut [f64], ldc: usize));
     wrap!(gemv_n(m: usize, n: usize, a: &[f64], lda: usize, x: &[f64], y: &mut [f64]));
     wrap!(gemv_t(m: usize, n: usize, a: &[f64], lda: usize, x: &[f64], y: &mut [f64]));
@@ -249,8 +374,19 @@ impl Kernels {
         Self { avx2: false }
     }
 
-    pub(crate) fn gemm_nn(self, m: usize, n: usize, k: usize, a: &[f64], b: &[f64], c: &mut [f64]) {
-        dispatch!(self, gemm_nn(m, n, k, a, b, c))
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn gemm_nn_blocked(
+        self,
+        m: usize,
+        n: usize,
+        k: usize,
+        a: &[f64],
+        b: &[f64],
+        c: &mut [f64],
+        ldc: usize,
+        lower: bool,
+    ) {
+        dispatch!(self, gemm_nn_blocked(m, n, k, a, b, c, ldc, lower))
     }
     pub(crate) fn gemm_tn_lower(
         self,

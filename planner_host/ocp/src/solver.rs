@@ -299,6 +299,8 @@ struct StageWork {
     dlam_u: Vec<f64>,
     // Riccati.
     ba: Vec<f64>,
+    // [B A]ᵀ (nz × nx1), so that [B A]ᵀ·(P·[B A]) runs as a column-oriented product.
+    bat: Vec<f64>,
     pba: Vec<f64>,
     m: Vec<f64>,
     p_mat: Vec<f64>,
@@ -353,6 +355,7 @@ impl StageWork {
             dt_u: z(nc),
             dlam_u: z(nc),
             ba: z(nx1 * nz),
+            bat: z(nx1 * nz),
             pba: z(nx1 * nz),
             m: z(nz * nz),
             p_mat: z(d.nx * d.nx),
@@ -676,6 +679,11 @@ impl OcpSolver {
             let nx1 = w.nx1;
             w.ba[..nx1 * nu].copy_from_slice(st.B.as_slice());
             w.ba[nx1 * nu..nx1 * nz].copy_from_slice(st.A.as_slice());
+            for j in 0..nz {
+                for i in 0..nx1 {
+                    w.bat[i * nz + j] = w.ba[j * nx1 + i];
+                }
+            }
         }
         consistent
     }
@@ -958,6 +966,7 @@ impl OcpSolver {
             // Stage 0 only factors its inputs: x_0 is fixed, so P_0 is never needed.
             let nf = if k == 0 { nu } else { nz };
             let m = &mut w.m;
+            m.fill(0.0);
             // Lower triangle of [R Sᵀ... ; S Q] in z = [u; x] order, ld = nz.
             let r_s = st.R.as_slice();
             for j in 0..nu {
@@ -1019,8 +1028,12 @@ impl OcpSolver {
             if nx1 > 0 {
                 let next = &tail[0];
                 w.pba[..nx1 * nf].fill(0.0);
-                kern.gemm_nn(nx1, nf, nx1, &next.p_mat, &w.ba, &mut w.pba);
-                kern.gemm_tn_lower(nf, nx1, &w.ba, &w.pba, m, nz);
+                kern.gemm_nn_blocked(nx1, nf, nx1, &next.p_mat, &w.ba, &mut w.pba, nx1, false);
+                if nf == nz {
+                    kern.gemm_nn_blocked(nz, nz, nx1, &w.bat, &w.pba, m, nz, true);
+                } else {
+                    kern.gemm_tn_lower(nf, nx1, &w.ba, &w.pba, m, nz);
+                }
             }
             for j in 0..nu {
                 if w.fixed[j] {
