@@ -20,6 +20,7 @@ macro_rules! kernel_bodies {
         /// `B: k×n` (ld `k`), `C: m×n` (ld `ldc`). With `lower = false` every row is computed.
         /// Register-blocked: an 8×4 block of `C` stays in registers across the whole `k` loop.
         #[inline(always)]
+        #[allow(clippy::too_many_arguments)]
         pub(super) fn gemm_nn_blocked(
             m: usize,
             n: usize,
