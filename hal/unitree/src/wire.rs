@@ -30,9 +30,11 @@ pub const MOTOR_STATE_LEN: usize = 32;
 /// Wire size of the IMU block (quaternion 16, gyroscope 12, accelerometer 12, rpy 12, temperature 1).
 pub const IMU_LEN: usize = 53;
 
-/// First two bytes of a Go1 packet (`head`), as the SDK's `InitCmdData` and free-dog-sdk set them.
+/// First two bytes of a Go1 packet (`head`): legged_sdk 3.8's global `UNITREE_LEGGED_SDK::HEAD`
+/// holds FE EF (data section of `udp.cpp.o`) and `UDP::InitCmdData` copies it to bytes 0..2;
+/// free-dog-sdk sends the same.
 pub const GO1_HEAD: [u8; 2] = [0xFE, 0xEF];
-/// `levelFlag` of a low-level packet (`comm.h`: `LOWLEVEL = 0xff`).
+/// `levelFlag` of a low-level packet (`comm.h`: `LOWLEVEL = 0xff`; `InitCmdData` stores 0xFF at byte 2).
 pub const LOW_LEVEL: u8 = 0xFF;
 
 /// τ is sent as `i16(trunc(τ · 256))` (`refineCmd`: `mulss 256.0f; cvttss2si`).
