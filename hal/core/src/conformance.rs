@@ -23,6 +23,14 @@ pub trait Harness<H: Hal> {
     /// Arrange that the next `read_state` has nothing new to return.
     fn provide_nothing(&mut self, _hal: &mut H) {}
 
+    /// Whether [`provide_nothing`](Harness::provide_nothing) can really withhold samples. A
+    /// simulator that produces a fresh sample on every read answers `false`, and the suite then
+    /// skips the "nothing new → `Err`, output untouched" checks (reported in
+    /// [`Report::withholding_checked`]).
+    fn can_withhold_samples(&self) -> bool {
+        true
+    }
+
     /// The last command the motors (mock, fake peer, simulated bus) actually received, if the
     /// harness can observe it. Returning `None` makes the suite skip the delivery checks, which
     /// it reports in [`Report::delivery_checked`].
@@ -75,6 +83,8 @@ pub struct Report {
     /// Whether the harness could observe delivered commands (if false, the delivery checks of
     /// invariants 5 and 6 did not run).
     pub delivery_checked: bool,
+    /// Whether "nothing new → `Err` with `out` untouched" (invariant 3) was checked.
+    pub withholding_checked: bool,
 }
 
 fn sentinel_state() -> RobotState {
@@ -105,13 +115,16 @@ pub fn run<H: Hal, X: Harness<H>>(
     }
 
     // Invariant 3 and "no new sample → Err".
-    harness.provide_nothing(hal);
-    let mut out = sentinel_state();
-    if hal.read_state(&mut out).is_ok() {
-        return Err(Violation::OkWithoutNewSample);
-    }
-    if out != sentinel_state() {
-        return Err(Violation::OutputChangedOnError);
+    if harness.can_withhold_samples() {
+        harness.provide_nothing(hal);
+        let mut out = sentinel_state();
+        if hal.read_state(&mut out).is_ok() {
+            return Err(Violation::OkWithoutNewSample);
+        }
+        if out != sentinel_state() {
+            return Err(Violation::OutputChangedOnError);
+        }
+        report.withholding_checked = true;
     }
 
     // Invariants 1 and 2.

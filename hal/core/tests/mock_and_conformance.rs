@@ -101,7 +101,7 @@ fn mock_passes_the_conformance_suite() {
     let mut mock = Mock::new(1000);
     let report = conformance::run(&mut mock, &mut MockHarness, 50).unwrap();
     assert_eq!(report.samples_checked, 50);
-    assert!(report.delivery_checked);
+    assert!(report.delivery_checked && report.withholding_checked);
 }
 
 /// Scripts a fault on every `provide_sample`, to show the suite catches broken backends.
