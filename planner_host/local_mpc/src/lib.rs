@@ -21,6 +21,9 @@ pub mod plan;
 pub mod rotation;
 pub mod target;
 
+/// The linear-algebra crate of the public API (so dependents need not pin it themselves).
+pub use nalgebra;
+
 pub use contact::{ContactPlan, Swing, SwingPath, Touchdown};
 pub use dynamics::{ReducedInput, RigidBodyParams, StateVector};
 pub use mpc::{LocalMpc, LocalMpcError, LocalMpcSettings, UpdateInfo, UpdateStatus};

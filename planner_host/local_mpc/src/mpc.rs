@@ -164,6 +164,10 @@ pub struct UpdateInfo {
     pub step_inf_norm: f64,
     /// Largest dynamics defect of the linearization point (multiple-shooting gaps).
     pub defect_inf_norm: f64,
+    /// Wall time spent linearizing and writing the QP, s.
+    pub build_s: f64,
+    /// Wall time spent in the QP solver, s.
+    pub solve_s: f64,
 }
 
 /// The per-robot local MPC.
@@ -441,6 +445,8 @@ impl LocalMpc {
             qp: None,
             step_inf_norm: 0.0,
             defect_inf_norm: 0.0,
+            build_s: 0.0,
+            solve_s: 0.0,
         };
         if !t_now_s.is_finite() || !x_measured.iter().all(|v| v.is_finite()) {
             return invalid("measured state or time not finite");
@@ -474,17 +480,29 @@ impl LocalMpc {
             }
             self.targets.push(tg);
         }
+        let t_build = std::time::Instant::now();
         // 2. Guess: the shifted previous plan, or the target with the measured joints.
         self.initialize_guess(x_measured);
         // 3. Linearize and write the QP.
         let defect = self.build_qp(contacts);
         // 4. Solve once, check, apply.
+        // The linearization point already holds the previous step, so the QP's primal warm
+        // start is zero; the previous inequality multipliers and slacks (same stage layout) stay
+        // for a primal-dual warm start.
+        for v in self.solution.x.iter_mut().chain(self.solution.u.iter_mut()) {
+            v.fill(0.0);
+        }
+        let build_s = t_build.elapsed().as_secs_f64();
+        let t_solve = std::time::Instant::now();
         let info = self.solver.solve(&self.qp, &mut self.solution);
+        let solve_s = t_solve.elapsed().as_secs_f64();
         let mut out = UpdateInfo {
             status: UpdateStatus::Solved,
             qp: Some(info),
             step_inf_norm: 0.0,
             defect_inf_norm: defect,
+            build_s,
+            solve_s,
         };
         if info.status != SolveStatus::Solved {
             out.status = UpdateStatus::QpFailed(info.status);

@@ -1,6 +1,201 @@
-//! Placeholder until the local stage lands: fails loudly so nobody mistakes it for a result.
+//! Latency of one local-MPC update (one SQP real-time iteration: shift, linearize, one QP on the
+//! OCP solver) at the paper's 3 s horizon, for a Go1 trotting at 0.3 m/s on the paper's stepping
+//! stones, closed loop on the MPC's own prediction model; then how it scales with the number of
+//! shooting intervals N. The footstep planning (terrain footholds and swing paths) is timed
+//! separately: it runs once per update too, but it is the terrain crate's cost.
+//!
+//! Knobs for experiments (environment): `LOCAL_MPC_WARM=cold|primal|pd` (QP warm start),
+//! `LOCAL_MPC_MU0=<f64>` (initial barrier), `LOCAL_MPC_NO_SCALING=1` (skip the N sweep).
+
+use std::time::Instant;
+
+use local_mpc::footsteps::{FootstepInput, FootstepPlanner};
+use local_mpc::layout::{P, QJ, TH, V};
+use local_mpc::mpc::state_from_pinocchio;
+use local_mpc::nalgebra::{SVector, Vector3};
+use local_mpc::rotation::rotation_zyx;
+use local_mpc::{LocalMpc, LocalMpcSettings, RobotTarget, StateVector, UpdateStatus};
+use quad_model::{Leg, Model};
+use terrain::{
+    FootholdSettings, GaitParams, GaitSchedule, KinematicLimits, SafeRegions, SwingSettings,
+};
+use tools::{LatencyStats, json_line};
+
+const BASE_HEIGHT_M: f64 = 0.28;
+const SPEED_M_S: f64 = 0.3;
+
+struct Run {
+    update_us: Vec<f64>,
+    build_us: Vec<f64>,
+    solve_us: Vec<f64>,
+    footsteps_us: Vec<f64>,
+    qp_iterations: Vec<f64>,
+    failures: usize,
+    n: usize,
+}
+
+fn regions() -> SafeRegions {
+    let bars = terrain::scenarios::SteppingBars::paper(-0.45, 12, -1.0, 1.0);
+    SafeRegions::from_boxes(&bars.boxes((-1.5, 8.0, -1.0, 1.0)), 0.03)
+        .expect("stepping-stone regions")
+}
+
+/// Runs `updates` closed-loop updates (after `warmup` untimed ones) with `intervals` nodes.
+fn run(model: &Model, intervals: usize, warmup: usize, updates: usize) -> Run {
+    let settings = LocalMpcSettings {
+        intervals,
+        fine_intervals: (intervals / 3).min(8),
+        ..LocalMpcSettings::default()
+    };
+    let mut mpc = LocalMpc::new(model, settings).expect("local MPC");
+    let foothold_settings = FootholdSettings {
+        limits: KinematicLimits {
+            nominal_reach_m: 0.30,
+            max_reach_m: 0.38,
+            weight: 20.0,
+            min_hip_clearance_m: 0.12,
+        },
+        ..FootholdSettings::default()
+    };
+    let mut footsteps =
+        FootstepPlanner::new(regions(), foothold_settings, SwingSettings::default())
+            .expect("planner");
+    let gait = GaitSchedule::new(0.0, GaitParams::trot(0.5, 0.6)).expect("gait");
+    let mut q = model.standing_configuration(BASE_HEIGHT_M);
+    q[0] = -0.05;
+    let mut x: StateVector = state_from_pinocchio(&q, &SVector::zeros(), 0.0);
+    let p0 = x.fixed_rows::<3>(P).into_owned();
+    let v_des = Vector3::new(SPEED_M_S, 0.0, 0.0);
+    let target = move |t: f64| RobotTarget {
+        p: p0 + v_des * t,
+        theta: Vector3::zeros(),
+        v: v_des,
+        omega: Vector3::zeros(),
+    };
+    let hips: [Vector3<f64>; 4] = core::array::from_fn(|i| model.hip_position(Leg::ALL[i]));
+    let mut out = Run {
+        update_us: Vec::new(),
+        build_us: Vec::new(),
+        solve_us: Vec::new(),
+        footsteps_us: Vec::new(),
+        qp_iterations: Vec::new(),
+        failures: 0,
+        n: intervals,
+    };
+    let mut t = 0.0;
+    for i in 0..warmup + updates {
+        let kin = mpc.leg_kinematics(&x.fixed_rows::<12>(QJ).into_owned());
+        let r = rotation_zyx(&x.fixed_rows::<3>(TH).into_owned());
+        let feet: [Vector3<f64>; 4] = core::array::from_fn(|l| x.fixed_rows::<3>(P) + r * kin.h[l]);
+        let input = FootstepInput {
+            t_now_s: t,
+            horizon_s: mpc.settings().horizon_s,
+            feet: &feet,
+            v: x.fixed_rows::<3>(V).into_owned(),
+            v_des,
+            z_des_m: BASE_HEIGHT_M,
+        };
+        let t_fs = Instant::now();
+        let contacts = footsteps
+            .plan(&gait, &input, |leg, tt| {
+                let tg = target(tt);
+                tg.p + rotation_zyx(&tg.theta) * hips[leg]
+            })
+            .expect("footstep plan");
+        let fs_us = t_fs.elapsed().as_secs_f64() * 1e6;
+        let t_up = Instant::now();
+        let info = mpc.update(t, &x, &target, &contacts);
+        let up_us = t_up.elapsed().as_secs_f64() * 1e6;
+        if info.status != UpdateStatus::Solved {
+            out.failures += 1;
+        }
+        if i >= warmup {
+            out.update_us.push(up_us);
+            out.build_us.push(info.build_s * 1e6);
+            out.solve_us.push(info.solve_s * 1e6);
+            out.footsteps_us.push(fs_us);
+            out.qp_iterations
+                .push(info.qp.map_or(0.0, |q| q.iterations as f64));
+        }
+        // Advance the prediction model by the first interval of the (latest) plan.
+        let Some(plan) = mpc.plan() else { continue };
+        let dt = plan.times_s[1] - plan.times_s[0];
+        let (u0, mode0) = (plan.inputs[0], plan.modes[0]);
+        x = mpc.predict(&x, &u0, mode0, dt).0;
+        t += dt;
+    }
+    out
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
 
 fn main() {
-    eprintln!("bench_local_mpc: not implemented yet");
-    std::process::exit(1);
+    let model = Model::go1();
+    let default_n = LocalMpcSettings::default().intervals;
+    println!(
+        "bench_local_mpc: Go1, trot 0.3 m/s on stepping stones, 3 s horizon, one SQP-RTI iteration per update"
+    );
+
+    let mut main_run = run(&model, default_n, 10, 300);
+    let update = LatencyStats::from_samples_us(&mut main_run.update_us);
+    let build = LatencyStats::from_samples_us(&mut main_run.build_us);
+    let solve = LatencyStats::from_samples_us(&mut main_run.solve_us);
+    let footsteps = LatencyStats::from_samples_us(&mut main_run.footsteps_us);
+    println!("{}", update.describe(&format!("update N={default_n}")));
+    println!("{}", build.describe("  shift+linearize+QP write"));
+    println!("{}", solve.describe("  QP solve (ocp_qp)"));
+    println!("{}", footsteps.describe("footstep plan (terrain)"));
+    println!(
+        "  mean QP iterations {:.1}, failed updates {}",
+        mean(&main_run.qp_iterations),
+        main_run.failures
+    );
+
+    let mut scaling = Vec::new();
+    let sizes: &[usize] = if std::env::var("LOCAL_MPC_NO_SCALING").is_ok() {
+        &[]
+    } else {
+        &[12, 16, 24, 32, 48, 64]
+    };
+    for &n in sizes {
+        let mut r = run(&model, n, 5, 60);
+        let iters = mean(&r.qp_iterations);
+        let s = LatencyStats::from_samples_us(&mut r.update_us);
+        let sv = LatencyStats::from_samples_us(&mut r.solve_us);
+        println!(
+            "{}  (solve p50 {:.0} µs, {:.1} IPM iterations, {} failed)",
+            s.describe(&format!("update N={}", r.n)),
+            sv.p50_us,
+            iters,
+            r.failures
+        );
+        scaling.push(format!(
+            "{{\"n\":{},\"p50_us\":{:.1},\"p99_us\":{:.1},\"max_us\":{:.1},\"solve_p50_us\":{:.1},\"qp_iterations\":{:.2},\"failures\":{}}}",
+            r.n, s.p50_us, s.p99_us, s.max_us, sv.p50_us, iters, r.failures
+        ));
+    }
+
+    println!(
+        "{}",
+        json_line(
+            "bench_local_mpc",
+            &[
+                ("intervals", default_n.to_string()),
+                ("horizon_s", "3.0".to_string()),
+                ("update", format!("{{{}}}", update.json_fields())),
+                ("build", format!("{{{}}}", build.json_fields())),
+                ("solve", format!("{{{}}}", solve.json_fields())),
+                ("footsteps", format!("{{{}}}", footsteps.json_fields())),
+                (
+                    "mean_qp_iterations",
+                    format!("{:.2}", mean(&main_run.qp_iterations))
+                ),
+                ("failed_updates", main_run.failures.to_string()),
+                ("target_p99_us", "5000".to_string()),
+                ("scaling", format!("[{}]", scaling.join(","))),
+            ],
+        )
+    );
 }
