@@ -43,7 +43,7 @@
 //! |---|---|
 //! | 2j, 2j + 1 (j < 12) | torque limits −τ_max,j ≤ τ_j ≤ τ_max,j |
 //! | 24 + 6i .. 30 + 6i | stance leg i: inscribed friction pyramid \|f_x\|, \|f_y\| ≤ (μ_friction/√2) f_z and f_min ≤ f_z ≤ f_max (world z normal: flat ground) |
-//! | 48 | CLF: Ψ_clf = V̇ + λV ≤ δ, scaled by 1/‖2GᵀPη‖ |
+//! | 48 | CLF: Ψ_clf = V̇ + λV ≤ δ, scaled by 1/(norm of its row in x) |
 //! | 49 | δ ≥ 0 |
 //!
 //! # Cost

@@ -278,55 +278,70 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
     }
 
     fn data_is_finite(qp: &QpProblem<N, ME, MI>) -> bool {
-        qp.h.iter().all(|v| v.is_finite())
-            && qp.g.iter().all(|v| v.is_finite())
-            && qp.a_eq.iter().all(|v| v.is_finite())
-            && qp.b_eq.iter().all(|v| v.is_finite())
-            && qp.c_in.iter().all(|v| v.is_finite())
+        // x·0 is 0 for every finite x and NaN for ±∞ and NaN, so one sum checks a whole slice
+        // (and vectorizes, unlike an early-exit search).
+        fn all_finite(values: &[f64]) -> bool {
+            values.iter().fold(0.0, |acc, v| acc + v * 0.0) == 0.0
+        }
+        all_finite(qp.h.as_slice())
+            && all_finite(qp.g.as_slice())
+            && all_finite(qp.a_eq.as_slice())
+            && all_finite(qp.b_eq.as_slice())
+            && all_finite(qp.c_in.as_slice())
             && qp.d_in.iter().all(|v| !v.is_nan() && *v != f64::INFINITY)
     }
 
-    /// Cholesky H = L Lᵀ into `r_mat` (lower part), then J = L⁻ᵀ. False if H is not PD.
+    /// Cholesky H = UᵀU (U = Lᵀ upper triangular, built in `r_mat`'s storage), then
+    /// J = L⁻ᵀ = U⁻¹. False if H is not positive definite.
+    ///
+    /// Column-oriented on the column-major storage, so every inner loop runs over contiguous
+    /// memory (this factorization is a fifth of the solve at this size).
     fn factor(&mut self, h: &SMatrix<f64, N, N>) -> bool {
-        // Cholesky in r_mat's storage (lower triangle), column by column.
-        let l = &mut self.r_mat;
-        l.fill(0.0);
+        let hs = h.as_slice();
         let mut max_diag: f64 = 0.0;
         for k in 0..N {
-            max_diag = max_diag.max(h[(k, k)].abs());
+            max_diag = max_diag.max(hs[k * N + k].abs());
         }
         let floor = 1e-14 * max_diag.max(f64::MIN_POSITIVE);
-        for jc in 0..N {
-            let mut s = h[(jc, jc)];
-            for k in 0..jc {
-                s -= l[(jc, k)] * l[(jc, k)];
+        let u = self.r_mat.as_mut_slice();
+        u.fill(0.0);
+        let mut col_j = [0.0; N];
+        for j in 0..N {
+            col_j[..j].copy_from_slice(&u[j * N..j * N + j]);
+            let mut s = hs[j * N + j];
+            for k in 0..j {
+                s -= col_j[k] * col_j[k];
             }
             if s.is_nan() || s <= floor {
                 return false;
             }
-            let ljj = libm::sqrt(s);
-            l[(jc, jc)] = ljj;
-            for i in (jc + 1)..N {
-                let mut s = h[(i, jc)];
-                for k in 0..jc {
-                    s -= l[(i, k)] * l[(jc, k)];
+            let ujj = libm::sqrt(s);
+            u[j * N + j] = ujj;
+            for i in (j + 1)..N {
+                let col_i = &mut u[i * N..i * N + j + 1];
+                let mut s = hs[i * N + j];
+                for k in 0..j {
+                    s -= col_j[k] * col_i[k];
                 }
-                l[(i, jc)] = s / ljj;
+                col_i[j] = s / ujj;
             }
         }
-        // J = L⁻ᵀ (upper triangular): solve Lᵀ J = I column by column (back substitution).
-        let jm = &mut self.j_mat;
-        jm.fill(0.0);
+        // J = U⁻¹, column c by back substitution with axpys on columns of U.
+        let js = self.j_mat.as_mut_slice();
+        js.fill(0.0);
         for c in 0..N {
-            for i in (0..=c).rev() {
-                let mut s = if i == c { 1.0 } else { 0.0 };
-                for k in (i + 1)..=c {
-                    s -= l[(k, i)] * jm[(k, c)];
+            let x = &mut js[c * N..(c + 1) * N];
+            x[c] = 1.0;
+            for k in (0..=c).rev() {
+                let col_k = &u[k * N..k * N + k + 1];
+                x[k] /= col_k[k];
+                let xk = x[k];
+                for i in 0..k {
+                    x[i] -= xk * col_k[i];
                 }
-                jm[(i, c)] = s / l[(i, i)];
             }
         }
-        l.fill(0.0);
+        u.fill(0.0);
         true
     }
 

@@ -66,14 +66,20 @@ fn main() {
         ..QpSettings::default()
     });
     let (mut warm_us, mut cold_us) = (Vec::new(), Vec::new());
+    let (mut warm_iterations, mut cold_iterations) = (0usize, 0usize);
+    // Separate passes, so neither variant finds the problem data in cache from the other.
     for _ in 0..ROUNDS {
         for qp in &problems {
             let t0 = Instant::now();
-            black_box(warm.solve(black_box(qp)));
+            let info = black_box(warm.solve(black_box(qp)));
             warm_us.push(t0.elapsed().as_secs_f64() * 1e6);
+            warm_iterations += info.iterations;
+        }
+        for qp in &problems {
             let t0 = Instant::now();
-            black_box(cold.solve(black_box(qp)));
+            let info = black_box(cold.solve(black_box(qp)));
             cold_us.push(t0.elapsed().as_secs_f64() * 1e6);
+            cold_iterations += info.iterations;
         }
     }
     let qp_warm = LatencyStats::from_samples_us(&mut warm_us);
@@ -87,6 +93,12 @@ fn main() {
     println!("{}", tick.describe("full tick"));
     println!("{}", qp_warm.describe("WBC QP alone (warm)"));
     println!("{}", qp_cold.describe("WBC QP alone (cold)"));
+    let solves = (ROUNDS * problems.len()) as f64;
+    println!(
+        "WBC QP iterations per solve: warm {:.2}, cold {:.2}",
+        warm_iterations as f64 / solves,
+        cold_iterations as f64 / solves
+    );
     println!(
         "allocations per tick {allocations_per_tick}, QP iterations per tick (both QPs) {mean_iterations:.1}"
     );
