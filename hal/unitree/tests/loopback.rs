@@ -314,7 +314,7 @@ fn udp_backend_passes_the_conformance_suite() {
         let mut hal = open(robot, &peer);
         let report = conformance::run(&mut hal, &mut UdpHarness(&peer), 20).unwrap();
         assert_eq!(report.samples_checked, 20);
-        assert!(report.delivery_checked);
+        assert!(report.delivery_checked && report.withholding_checked);
     }
 }
 
