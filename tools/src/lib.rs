@@ -94,7 +94,10 @@ mod tests {
         let stats = LatencyStats::from_samples_us(&mut samples);
         let line = json_line(
             "demo",
-            &[("rnea", format!("{{{}}}", stats.json_fields())), ("allocations", "0".into())],
+            &[
+                ("rnea", format!("{{{}}}", stats.json_fields())),
+                ("allocations", "0".into()),
+            ],
         );
         assert!(line.starts_with("{\"bench\":\"demo\",\"rnea\":{\"p50_us\":1.0000"));
         assert!(line.ends_with(",\"allocations\":0}"));
