@@ -7,7 +7,8 @@
 //!
 //! * cold: every solve from scratch (`WarmStart::Cold`), initial state perturbed each sample.
 //! * warm: SQP-RTI-like sequence: x0 drifts a little each sample and the previous solution is
-//!   the warm start (`WarmStart::Primal`, `mu0 = 1`).
+//!   the warm start (`WarmStart::PrimalDual`, default floor: the setting recommended for
+//!   SQP-RTI).
 //!
 //! Ends with one JSON line: `{"bench":"ocp", "<case>_<cold|warm>": {p50_us, …, iterations}}`.
 
@@ -31,8 +32,7 @@ fn run(qp0: &OcpQp, warm: bool) -> CaseResult {
     let dims = qp0.dims();
     let settings = if warm {
         OcpSettings {
-            warm_start: WarmStart::Primal,
-            mu0: 1.0,
+            warm_start: WarmStart::PrimalDual,
             ..OcpSettings::default()
         }
     } else {
