@@ -15,6 +15,31 @@
 //! * [`oracle`]: the same QP as one sparse conic problem for Clarabel, to check our solver in
 //!   the tests of every crate.
 //!
+//! # Conventions
+//! * `dims.len() = N + 1`; the terminal stage has `nu = 0`. Stage k's `A, B, b` map to stage
+//!   k+1, so `nx` may change from stage to stage (and `nu`, `ng` too).
+//! * `x_0` is fixed to `qp.x0`: the bounds `lbx_0/ubx_0` are ignored; general rows of stage 0
+//!   act on `u_0` with `C_0 x0` moved to the bounds.
+//! * A bound side of magnitude ≥ [`INF`] (or ±∞) is dropped. Equal bounds are equalities:
+//!   inputs with `lbu = ubu` are held fixed and eliminated exactly (zero swing-leg forces cost
+//!   nothing); states and general rows with `lb = ub` get a free multiplier and a regularised
+//!   Newton step ([`OcpSettings::eq_reg`]).
+//! * [`OcpSolution::u`] has `N + 1` entries, the last empty; `pi[k]` (N entries) is the
+//!   multiplier of `x_{k+1} = A x_k + B u_k + b`.
+//!
+//! # Use in an SQP-RTI loop
+//! 1. Once: `OcpQp::new(&dims)`, `OcpSolver::new(&dims, settings)`, `OcpSolution::new(&dims)`.
+//! 2. Each update: overwrite the matrices/vectors of the `OcpQp` in place (same shapes), call
+//!    `solver.solve(&qp, &mut sol)`, use `sol` when the status is `Solved` (or `MaxIterations`
+//!    if you cap `max_iter`; the iterate is then feasible only approximately). On `Infeasible`,
+//!    `NumericalError`, `InvalidProblem` the solution is left untouched: keep the previous plan.
+//! 3. Before the next update, `sol.shift()` to move the plan one node forward.
+//!
+//! Recommended settings for that loop: `warm_start: WarmStart::PrimalDual` (≈ 4–7 iterations on
+//! the MPC-shaped problems of [`testing`], against 12–18 cold). Compare against the
+//! [`oracle`] with `tol_comp: 1e-10` (the default 1e-8 gives ~1e-4 accuracy on degenerate
+//! problems, see `tests/against_clarabel.rs`).
+//!
 //! ```
 //! use ocp_qp::{OcpQp, OcpSettings, OcpSolution, OcpSolver, SolveStatus, StageDims};
 //! // Double integrator, 10 steps, |u| ≤ 1, drive x from (1, 0) to the origin.
