@@ -18,7 +18,11 @@ fn flat_ground_trot_tracks_constant_velocity() {
         Vector3::new(0.3, 0.0, 0.0),
         settings,
     );
+    let band = h.mpc.settings().swing_height_tolerance_m;
     let mut swings_seen = 0;
+    // Where each stance foot was when its current stance began (None while swinging).
+    let mut stance_start: [Option<Vector3<f64>>; 4] = [None; 4];
+    let mut max_slip: f64 = 0.0;
     while h.t < 2.5 {
         let info = h.update();
         assert_eq!(
@@ -27,12 +31,25 @@ fn flat_ground_trot_tracks_constant_velocity() {
             "t = {:.3}: {info:?}",
             h.t
         );
-        let plan = h.mpc.plan().unwrap();
+        let plan = h.mpc.plan().unwrap().clone();
         assert!(plan.is_finite());
-        assert_contact_forces(plan, mu, f_max);
+        assert_contact_forces(&plan, mu, f_max);
+        assert_swing_heights_and_joint_limits(&plan, &h.model, band);
         swings_seen += plan.modes[0].iter().filter(|c| !**c).count();
+        let feet = h.feet(&h.x.clone());
+        for leg in 0..4 {
+            if plan.modes[0][leg] {
+                let start = *stance_start[leg].get_or_insert(feet[leg]);
+                max_slip = max_slip.max((feet[leg] - start).norm());
+            } else {
+                stance_start[leg] = None;
+            }
+        }
         h.advance();
     }
+    // Stance feet stay put (the eliminated joint velocities keep them still to second order).
+    println!("max stance-foot slip {max_slip:.2e} m");
+    assert!(max_slip < 5e-3, "stance foot slipped {max_slip:.4} m");
     let tg = h.target.at(h.t);
     let p = h.x.fixed_rows::<3>(P).into_owned();
     let v = h.x.fixed_rows::<3>(V).into_owned();
@@ -203,6 +220,7 @@ fn stepping_stone_touchdowns_stay_inside_their_regions() {
         assert_eq!(info.status, UpdateStatus::Solved, "step {step}: {info:?}");
         let plan = h.mpc.plan().unwrap();
         assert_contact_forces(plan, h.mpc.settings().mu, h.mpc.settings().f_z_max_n);
+        assert_swing_heights_and_joint_limits(plan, &h.model, tol);
         // Every touchdown over the whole 3 s plan lies inside its (shrunk) region, on its top.
         for td in &plan.touchdowns {
             let v = td.target.violation(&td.p_foot.xy());
@@ -373,4 +391,90 @@ fn plan_sample_gives_a_consistent_wbc_reference() {
         t += 0.00125;
     }
     assert!(swing_samples > 100);
+}
+
+#[test]
+fn follows_its_share_of_a_turning_payload_plan() {
+    use global_mpc::{PayloadState, PayloadTrajectory, TeamGeometry};
+    use nalgebra::UnitQuaternion;
+    // Payload moving forward at 0.25 m/s while turning at 0.15 rad/s; robot 0 at the rod's +y end.
+    let geometry = TeamGeometry::symmetric(1.0, 0.1);
+    let (speed, yaw_rate) = (0.25, 0.15);
+    let dt = 0.02;
+    let nodes = 400;
+    let mut states = Vec::with_capacity(nodes + 1);
+    let mut times = Vec::with_capacity(nodes + 1);
+    let start = Vector3::new(0.0, -0.5, common::BASE_HEIGHT_M + 0.1);
+    for k in 0..=nodes {
+        let t = k as f64 * dt;
+        let yaw = yaw_rate * t;
+        // Heading integrates the turn: p = ∫ R(yaw) [speed, 0, 0] dt.
+        let p = start
+            + Vector3::new(
+                speed * yaw.sin() / yaw_rate,
+                speed * (1.0 - yaw.cos()) / yaw_rate,
+                0.0,
+            );
+        states.push(PayloadState {
+            p,
+            q: UnitQuaternion::from_euler_angles(0.0, 0.0, yaw),
+            v: Vector3::new(speed * yaw.cos(), speed * yaw.sin(), 0.0),
+            omega: Vector3::new(0.0, 0.0, yaw_rate),
+        });
+        times.push(t);
+    }
+    let plan = PayloadTrajectory {
+        t0_s: 0.0,
+        times_s: times,
+        inputs: vec![[0.0; 6]; nodes],
+        states,
+    };
+    let first = local_mpc::robot_target(&geometry, &plan.states[0], 0, 0.0);
+    let mut h = Harness::new(
+        flat_floor(),
+        first.p.x,
+        0.0,
+        Vector3::zeros(),
+        LocalMpcSettings::default(),
+    );
+    // Start exactly at the robot's share of the payload's initial pose.
+    h.x.fixed_rows_mut::<3>(P).copy_from(&first.p);
+    let share = move |t: f64| local_mpc::robot_target(&geometry, &plan.sample(t).unwrap(), 0, 0.0);
+    h.custom_target = Some(std::sync::Arc::new(share));
+    while h.t < 2.5 {
+        let info = h.update();
+        assert_eq!(
+            info.status,
+            UpdateStatus::Solved,
+            "t = {:.3}: {info:?}",
+            h.t
+        );
+        h.advance();
+    }
+    let tg = h.target_at(h.t);
+    let p = h.x.fixed_rows::<3>(P).into_owned();
+    let yaw = h.x[5];
+    println!(
+        "t {:.2}: p {:?} target {:?} yaw {yaw:.3} target {:.3}",
+        h.t,
+        p.transpose(),
+        tg.p.transpose(),
+        tg.theta[2]
+    );
+    assert!(
+        (p - tg.p).norm() < 0.06,
+        "position error {}",
+        (p - tg.p).norm()
+    );
+    assert!(
+        (yaw - tg.theta[2]).abs() < 0.06,
+        "yaw error {}",
+        yaw - tg.theta[2]
+    );
+    // Robot 0 (+y end) is on the inside of this left turn: v = speed − ω·l/2.
+    assert!(
+        (tg.v.norm() - (speed - yaw_rate * 0.5)).abs() < 1e-5,
+        "{}",
+        tg.v.norm()
+    );
 }

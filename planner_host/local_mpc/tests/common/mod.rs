@@ -65,6 +65,8 @@ pub struct Harness {
     pub footsteps: FootstepPlanner,
     pub gait: GaitSchedule,
     pub target: ConstantVelocity,
+    /// When set, followed instead of `target` (e.g. a share of a payload plan).
+    pub custom_target: Option<std::sync::Arc<dyn Fn(f64) -> RobotTarget>>,
     pub x: StateVector,
     pub t: f64,
     pub last_contacts: ContactPlan,
@@ -98,6 +100,7 @@ impl Harness {
             footsteps,
             gait,
             target,
+            custom_target: None,
             x,
             t: 0.0,
             last_contacts: ContactPlan::stance(),
@@ -112,10 +115,23 @@ impl Harness {
         core::array::from_fn(|i| x.fixed_rows::<3>(P) + r * kin.h[i])
     }
 
+    /// The target being followed at `t`.
+    pub fn target_at(&self, t: f64) -> RobotTarget {
+        match &self.custom_target {
+            Some(f) => f(t),
+            None => self.target.at(t),
+        }
+    }
+
     /// Plans the contacts and runs one MPC update at the current time and state.
     pub fn update(&mut self) -> UpdateInfo {
         let feet = self.feet(&self.x.clone());
-        let target = self.target;
+        let constant = self.target;
+        let custom = self.custom_target.clone();
+        let target = move |t: f64| match &custom {
+            Some(f) => f(t),
+            None => constant.at(t),
+        };
         let hips: [Vector3<f64>; 4] =
             core::array::from_fn(|i| self.model.hip_position(Leg::ALL[i]));
         let input = FootstepInput {
@@ -123,19 +139,17 @@ impl Harness {
             horizon_s: self.mpc.settings().horizon_s,
             feet: &feet,
             v: self.x.fixed_rows::<3>(V).into_owned(),
-            v_des: target.v,
+            v_des: target(self.t).v,
             z_des_m: BASE_HEIGHT_M,
         };
         let contacts = self
             .footsteps
             .plan(&self.gait, &input, |leg, t| {
-                let tg = target.at(t);
+                let tg = target(t);
                 tg.p + rotation_zyx(&tg.theta) * hips[leg]
             })
             .expect("footstep plan");
-        let info = self
-            .mpc
-            .update(self.t, &self.x, &|t| target.at(t), &contacts);
+        let info = self.mpc.update(self.t, &self.x, &target, &contacts);
         self.last_contacts = contacts;
         info
     }
@@ -149,6 +163,47 @@ impl Harness {
             .predict(&self.x, &plan.inputs[0], plan.modes[0], dt);
         self.x = x_next;
         self.t += dt;
+    }
+}
+
+/// The plan honours its own constraints: swing-foot height bands along the swing paths at every
+/// swing node, and joint limits at every node after the first.
+pub fn assert_swing_heights_and_joint_limits(plan: &LocalPlan, model: &Model, band_m: f64) {
+    let n = plan.modes.len();
+    for k in 1..=n {
+        for leg in 0..4 {
+            if plan.modes[k - 1][leg] {
+                continue;
+            }
+            let t_k = plan.times_s[k];
+            let mid = 0.5 * (plan.times_s[k - 1] + t_k);
+            let Some(sw) = plan.contacts.swing_at(leg, mid) else {
+                continue;
+            };
+            let touchdown = if k == n {
+                plan.contacts.in_contact(leg, t_k)
+            } else {
+                plan.modes[k][leg]
+            };
+            let z_ref = if touchdown {
+                sw.touchdown.p_proj.z
+            } else {
+                sw.path.position(t_k).z
+            };
+            let z = plan.feet[k][leg].z;
+            assert!(
+                (z - z_ref).abs() <= band_m + 1e-6,
+                "node {k} leg {leg}: foot z {z:.4} vs path {z_ref:.4}"
+            );
+        }
+        let limits = model.limits();
+        for j in 0..12 {
+            let q = plan.states[k][QJ + j];
+            assert!(
+                q >= limits.q_min[j] - 1e-6 && q <= limits.q_max[j] + 1e-6,
+                "node {k} joint {j}: {q}"
+            );
+        }
     }
 }
 
