@@ -257,7 +257,7 @@ impl WbcStage {
             return QpInfo {
                 status: QpStatus::InvalidInput,
                 iterations: 0,
-                objective: f64::NAN,
+                objective: f64::INFINITY,
                 active_inequalities: 0,
             };
         }

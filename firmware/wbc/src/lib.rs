@@ -13,8 +13,29 @@
 //! | [`settings`] | [`WbcSettings`] with documented defaults and tuning hints |
 //! | [`testbed`] | a pinned-feet rigid-body plant and the payload stand scenario (tests, benchmarks) |
 //!
-//! ```no_run
-//! use mra_wbc::{MraWbc, WbcReference, WbcSettings};
+//! # Decisions (where the paper leaves room)
+//!
+//! - **Error coordinates**: e = q ⊖ q_opt with `quad_model::difference` (SE(3) log on the base:
+//!   the orientation error is a rotation vector), ė = v − v_opt. Swing-leg joints are left out of
+//!   η; the swing-foot task steers them (the planner plans feet, not swing-leg joint angles).
+//! - **QP size**: τ, the stance legs' joint accelerations and the swing legs' forces are
+//!   eliminated exactly, leaving 19 variables and 6 equalities (see [`formulation`]); stance feet
+//!   are therefore held by a hard constraint, and torque limits remain exact inequalities.
+//! - **Friction**: 4-sided pyramid inscribed in the cone (μ/√2), plus min/max normal force.
+//! - **CLF infeasibility**: by default Ψ_clf ≤ δ with a penalized slack δ ≥ 0 (status
+//!   [`WbcStatus::ClfRelaxed`]); [`ClfMode::Hard`] makes an unattainable CLF an infeasible QP.
+//!   Any QP without a solution (and any bad input) yields the *safe command*: zero torque with a
+//!   motor PD towards q_opt's joints ([`WbcSettings::safe_kp`], [`WbcSettings::safe_kd`]).
+//! - **Adaptation**: θ̂ acts on the 6 floating-base rows as in the paper; its joint rows are
+//!   completed so stance feet stay put ([`controller::adaptive_acceleration`]), otherwise the
+//!   μ-cost would cancel it. The reference model is the nominal robot's *state*, driven by the
+//!   reference WBC and integrated at the loop rate, so jumps of the plan do not appear as η̃.
+//! - **Solver**: Goldfarb–Idnani dual active set on inline storage; the warm start orders the
+//!   additions by the previous tick's active set (on the recorded problems it saves little:
+//!   8.5 vs 8.6 iterations per solve, most of them the 6 equalities).
+//!
+//! ```
+//! use mra_wbc::{MraWbc, WbcReference, WbcSettings, WbcStatus};
 //! use quad_model::{Model, TangentVector};
 //! let mut model = Model::go1();
 //! model.add_base_point_mass(7.0, nalgebra::Vector3::zeros()); // payload share the WBC assumes
@@ -22,7 +43,9 @@
 //! let q = model.standing_configuration(0.3);
 //! let reference = WbcReference::standing(q, model.total_mass() * 9.81);
 //! let out = wbc.tick(&q, &TangentVector::zeros(), &reference, 1.0 / 800.0);
-//! let _torques = out.tau; // and out.command for the HAL
+//! assert_eq!(out.diagnostics.status, WbcStatus::Ok);
+//! let _torques = out.tau; // N·m, motor order; `out.command` is the hybrid command for the HAL
+//! // Comparing with and without adaptation: `wbc.set_adaptation(false)`.
 //! ```
 #![no_std]
 #![warn(missing_docs)]

@@ -74,7 +74,8 @@ pub struct QpInfo {
     pub status: QpStatus,
     /// Active-set changes made (adds plus drops, equalities included).
     pub iterations: usize,
-    /// ½ xᵀHx + gᵀx at the returned point (NaN unless the point is meaningful).
+    /// ½ xᵀHx + gᵀx at the returned point; +∞ when there is no meaningful point (infeasible,
+    /// invalid data, unsolved), so that no NaN leaves the solver.
     pub objective: f64,
     /// Number of active inequality constraints at the returned point.
     pub active_inequalities: usize,
@@ -196,7 +197,7 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
             info: QpInfo {
                 status: QpStatus::Unsolved,
                 iterations: 0,
-                objective: f64::NAN,
+                objective: f64::INFINITY,
                 active_inequalities: 0,
             },
         }
@@ -257,7 +258,7 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
         }
         let objective = match status {
             QpStatus::Solved | QpStatus::MaxIterations => qp.objective(&self.x),
-            _ => f64::NAN,
+            _ => f64::INFINITY,
         };
         if status == QpStatus::Solved {
             self.hint = self.is_active;
