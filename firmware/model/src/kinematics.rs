@@ -17,7 +17,7 @@ pub(crate) fn joint_rotations(model: &Model, data: &mut Data, q: &ConfigVector) 
     data.r_wb = quaternion_to_matrix(q[3], q[4], q[5], q[6]);
     for k in 0..crate::NJ {
         let joint = model.joint(k);
-        let (s, c) = libm::sincos(q[7 + k]);
+        let (s, c) = crate::spatial::sincos(q[7 + k]);
         let r = axis_rotation(&joint.axis, s, c);
         data.li_r[k] = if model.placement_is_identity[k] {
             r

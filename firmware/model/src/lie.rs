@@ -30,7 +30,7 @@ fn v_coefficients(theta: f64) -> (f64, f64) {
         let t2 = theta * theta;
         (0.5 - t2 / 24.0, 1.0 / 6.0 - t2 / 120.0)
     } else {
-        let (s, c) = libm::sincos(theta);
+        let (s, c) = crate::spatial::sincos(theta);
         let t2 = theta * theta;
         ((1.0 - c) / t2, (theta - s) / (t2 * theta))
     }
@@ -44,7 +44,7 @@ pub fn integrate(q: &ConfigVector, v: &TangentVector) -> ConfigVector {
     let w = Vector3::new(v[3], v[4], v[5]);
     let theta = w.norm();
     // exp of the rotation as a quaternion: (sin(θ/2)·ω/θ, cos(θ/2)).
-    let (s_half, c_half) = libm::sincos(0.5 * theta);
+    let (s_half, c_half) = crate::spatial::sincos(0.5 * theta);
     let k = if theta < 1e-8 {
         0.5 - theta * theta / 48.0
     } else {
@@ -100,7 +100,7 @@ pub fn difference(q0: &ConfigVector, q1: &ConfigVector) -> TangentVector {
     let c = if theta < 1e-4 {
         1.0 / 12.0 + theta * theta / 720.0
     } else {
-        let (s, co) = libm::sincos(theta);
+        let (s, co) = crate::spatial::sincos(theta);
         (1.0 - theta * s / (2.0 * (1.0 - co))) / (theta * theta)
     };
     let wx = skew(&w);

@@ -664,8 +664,8 @@ impl Model {
         );
         // Foot relative to the thigh joint in the hip frame, for pitch joints about y.
         let fk = |t: f64, c: f64| {
-            let (st, ct) = libm::sincos(t);
-            let (stc, ctc) = libm::sincos(t + c);
+            let (st, ct) = crate::spatial::sincos(t);
+            let (stc, ctc) = crate::spatial::sincos(t + c);
             let x = ct * p_calf.x + st * p_calf.z + ctc * foot.x + stc * foot.z;
             let z = -st * p_calf.x + ct * p_calf.z - stc * foot.x + ctc * foot.z;
             (x, z)

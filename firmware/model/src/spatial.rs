@@ -3,6 +3,20 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+/// `(sin x, cos x)`: the platform's libm with `std` (glibc's is markedly faster on x86-64), the
+/// portable `libm` crate on bare metal. Both are correctly rounded to within an ulp or so.
+#[inline(always)]
+pub fn sincos(x: f64) -> (f64, f64) {
+    #[cfg(feature = "std")]
+    {
+        x.sin_cos()
+    }
+    #[cfg(not(feature = "std"))]
+    {
+        libm::sincos(x)
+    }
+}
+
 /// The cross-product matrix `[a]×`, so `skew(a) * b = a × b`.
 #[inline]
 pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
