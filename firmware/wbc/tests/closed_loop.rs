@@ -293,3 +293,27 @@ fn bad_input_yields_a_status_and_a_safe_command() {
         assert!(x.is_finite());
     }
 }
+
+#[test]
+fn exact_model_stands_still_on_every_robot() {
+    // With the plant equal to the model, the planned forces and zero μ are consistent: the
+    // robot must not move (a check of the formulation's signs and frames on every built-in model).
+    for (name, model) in [
+        ("a1", quad_model::Model::a1()),
+        ("go1", quad_model::Model::go1()),
+        ("aliengo", quad_model::Model::aliengo()),
+    ] {
+        let q0 = model.standing_configuration(0.3);
+        let mut wbc = MraWbc::new(&model, WbcSettings::default()).unwrap();
+        let mut plant = mra_wbc::testbed::Plant::new(model.clone(), q0);
+        let mut reference = mra_wbc::WbcReference::standing(q0, model.total_mass() * 9.81);
+        reference.p_proj = plant.foot_positions();
+        for _ in 0..400 {
+            let out = *wbc.tick(&plant.q, &plant.v, &reference, DT);
+            assert_eq!(out.diagnostics.status, WbcStatus::Ok, "{name}");
+            assert!(plant.step(&out.command, nalgebra::Vector3::zeros(), DT));
+        }
+        let eta = MraWbc::tracking_error(&plant.q, &plant.v, &reference);
+        assert!(eta.norm() < 1e-6, "{name}: drifted by {}", eta.norm());
+    }
+}

@@ -1,5 +1,5 @@
 //! Our Goldfarb–Idnani solver against Clarabel on random strictly convex QPs, feasible and
-//! infeasible ones, of the WBC's shape (equalities plus many inequalities).
+//! infeasible ones, of the WBC QP's size (19 variables, up to 6 equalities, up to 50 inequalities).
 #![allow(clippy::needless_range_loop, clippy::field_reassign_with_default)]
 
 mod common;
@@ -10,9 +10,9 @@ use nalgebra::{SMatrix, SVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-const N: usize = 16;
-const ME: usize = 4;
-const MI: usize = 24;
+const N: usize = 19;
+const ME: usize = 6;
+const MI: usize = 50;
 
 fn normal(rng: &mut ChaCha8Rng) -> f64 {
     // Sum of uniforms: cheap, bounded, bell-shaped enough for test data.
