@@ -108,7 +108,14 @@ impl Default for LocalMpcSettings {
             nominal_base_height_m: 0.28,
             jacobian_damping: 1e-3,
             max_step: 10.0,
-            solver: OcpSettings::default(),
+            // One QP per update is an inexact Newton step anyway: 1e-6 (relative) saves a
+            // third of the interior-point iterations against the solver's 1e-8 default.
+            solver: OcpSettings {
+                tol_dual: 1e-6,
+                tol_primal: 1e-6,
+                tol_comp: 1e-6,
+                ..OcpSettings::default()
+            },
         }
     }
 }

@@ -5,7 +5,8 @@
 //! separately: it runs once per update too, but it is the terrain crate's cost.
 //!
 //! Knobs for experiments (environment): `LOCAL_MPC_WARM=cold|primal|pd` (QP warm start),
-//! `LOCAL_MPC_MU0=<f64>` (initial barrier), `LOCAL_MPC_NO_SCALING=1` (skip the N sweep).
+//! `LOCAL_MPC_MU0=<f64>` (initial barrier), `LOCAL_MPC_TOL=<f64>` (all three QP tolerances),
+//! `LOCAL_MPC_NO_SCALING=1` (skip the N sweep).
 
 use std::time::Instant;
 
@@ -42,11 +43,27 @@ fn regions() -> SafeRegions {
 
 /// Runs `updates` closed-loop updates (after `warmup` untimed ones) with `intervals` nodes.
 fn run(model: &Model, intervals: usize, warmup: usize, updates: usize) -> Run {
-    let settings = LocalMpcSettings {
+    let mut settings = LocalMpcSettings {
         intervals,
         fine_intervals: (intervals / 3).min(8),
         ..LocalMpcSettings::default()
     };
+    if let Ok(w) = std::env::var("LOCAL_MPC_WARM") {
+        settings.solver.warm_start = match w.as_str() {
+            "primal" => ocp_qp::WarmStart::Primal,
+            "pd" => ocp_qp::WarmStart::PrimalDual,
+            _ => ocp_qp::WarmStart::Cold,
+        };
+    }
+    if let Ok(t) = std::env::var("LOCAL_MPC_TOL") {
+        let tol: f64 = t.parse().expect("tolerance");
+        settings.solver.tol_dual = tol;
+        settings.solver.tol_primal = tol;
+        settings.solver.tol_comp = tol;
+    }
+    if let Ok(m) = std::env::var("LOCAL_MPC_MU0") {
+        settings.solver.mu0 = m.parse().expect("mu0");
+    }
     let mut mpc = LocalMpc::new(model, settings).expect("local MPC");
     let foothold_settings = FootholdSettings {
         limits: KinematicLimits {
