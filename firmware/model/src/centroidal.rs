@@ -87,7 +87,14 @@ pub fn compute_centroidal_momentum_matrix<'a>(
     }
     for leg in 0..N_LEGS {
         for k in 3 * leg..3 * leg + 3 {
-            let (f, n) = composite_momentum(data, k + 1, k);
+            let (f, n) = composite_momentum(
+                &data.s_lin,
+                &data.s_ang,
+                data.c_mass[k + 1],
+                &data.c_h[k + 1],
+                &data.c_i[k + 1],
+                k,
+            );
             put(data, 6 + k, f, n);
         }
     }

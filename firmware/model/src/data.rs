@@ -56,6 +56,8 @@ pub struct Data {
     // Work buffers.
     pub(crate) r_wb: Matrix3<f64>,
     pub(crate) li_r: [Matrix3<f64>; NJ],
+    /// `(sin q, cos q)` of every joint, for the axis-aligned fast paths.
+    pub(crate) sc: [(f64, f64); NJ],
     pub(crate) f_lin: [Vector3<f64>; N_BODIES],
     pub(crate) f_ang: [Vector3<f64>; N_BODIES],
     /// Composite (subtree) inertias in the base frame: mass, first moment, inertia about the base origin.
@@ -90,6 +92,7 @@ impl Data {
             b_p_body: [z; N_BODIES],
             r_wb: i,
             li_r: [i; NJ],
+            sc: [(0.0, 1.0); NJ],
             f_lin: [z; N_BODIES],
             f_ang: [z; N_BODIES],
             c_mass: [0.0; N_BODIES],

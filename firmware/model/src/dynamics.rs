@@ -13,7 +13,7 @@
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
 use crate::data::Data;
-use crate::kinematics::{base_frame_kinematics, joint_rotations};
+use crate::kinematics::{axis_in_base, base_frame_kinematics, joint_rotations, rot, rot_t};
 use crate::model::Model;
 use crate::spatial::skew;
 use crate::{ConfigVector, N_LEGS, NV, TangentVector};
@@ -80,15 +80,14 @@ fn rnea_impl(
         let (mut vp, mut wp, mut ap, mut alp) = (v0, w0, a0, al0);
         for k in k0..k0 + 3 {
             let joint = model.joint(k);
-            let rt = data.li_r[k].transpose();
             let t = &joint.translation;
             let qd = v.map_or(0.0, |v| v[6 + k]);
             let qdd = a.map_or(0.0, |a| a[6 + k]);
             let s_qd = joint.axis * qd;
-            let vc = rt * (vp + wp.cross(t));
-            let wc = rt * wp + s_qd;
-            let ac = rt * (ap + alp.cross(t)) + vc.cross(&s_qd);
-            let alc = rt * alp + joint.axis * qdd + wc.cross(&s_qd);
+            let vc = rot_t(model, data, k, &(vp + wp.cross(t)));
+            let wc = rot_t(model, data, k, &wp) + s_qd;
+            let ac = rot_t(model, data, k, &(ap + alp.cross(t))) + vc.cross(&s_qd);
+            let alc = rot_t(model, data, k, &alp) + joint.axis * qdd + wc.cross(&s_qd);
             let (f, n) = body_wrench(model, k + 1, &vc, &wc, &ac, &alc);
             data.f_lin[k + 1] = f;
             data.f_ang[k + 1] = n;
@@ -99,8 +98,8 @@ fn rnea_impl(
             let joint = model.joint(k);
             let (f, n) = (data.f_lin[k + 1], data.f_ang[k + 1]);
             data.tau[6 + k] = joint.axis.dot(&n);
-            let rf = data.li_r[k] * f;
-            let rn = data.li_r[k] * n + joint.translation.cross(&rf);
+            let rf = rot(model, data, k, &f);
+            let rn = rot(model, data, k, &n) + joint.translation.cross(&rf);
             if k == k0 {
                 f_base += rf;
                 n_base += rn;
@@ -174,7 +173,7 @@ pub(crate) fn composite_inertias(model: &Model, data: &mut Data, q: &ConfigVecto
             data.c_mass[b] = m_sub;
             data.c_h[b] = h_sub;
             data.c_i[b] = i_sub;
-            let axis = r * model.joint(k).axis;
+            let axis = axis_in_base(model, data, k);
             data.s_ang[k] = axis;
             data.s_lin[k] = p.cross(&axis);
         }
@@ -189,19 +188,23 @@ pub(crate) fn composite_inertias(model: &Model, data: &mut Data, q: &ConfigVecto
 
 /// Momentum of composite `b` moving with joint `k`'s unit motion: `(m·s + σ × h, I·σ + h × s)`.
 #[inline(always)]
-pub(crate) fn composite_momentum(data: &Data, b: usize, k: usize) -> (Vector3<f64>, Vector3<f64>) {
-    let (s, sigma) = (&data.s_lin[k], &data.s_ang[k]);
-    let h = &data.c_h[b];
-    (
-        s * data.c_mass[b] + sigma.cross(h),
-        data.c_i[b] * sigma + h.cross(s),
-    )
+pub(crate) fn composite_momentum(
+    s_lin: &[Vector3<f64>; crate::NJ],
+    s_ang: &[Vector3<f64>; crate::NJ],
+    mass: f64,
+    h: &Vector3<f64>,
+    inertia: &Matrix3<f64>,
+    k: usize,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let (s, sigma) = (&s_lin[k], &s_ang[k]);
+    (s * mass + sigma.cross(h), inertia * sigma + h.cross(s))
 }
 
 /// Joint-space mass matrix M(q) by the composite rigid-body algorithm. Fills and returns `data.m`
 /// (both triangles).
 pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &ConfigVector) -> &'a SMatrix<f64, NV, NV> {
     composite_inertias(model, data, q);
+    // Built on the stack and stored once: indexing into `data.m` through the `&mut` is slower.
     let mut m = SMatrix::<f64, NV, NV>::zeros();
     let (mt, h, it) = (data.c_mass[0], data.c_h[0], data.c_i[0]);
     // R·I·Rᵀ sums are symmetric only up to rounding; M is promised exactly symmetric.
@@ -216,7 +219,14 @@ pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &ConfigVector) -> &'a SMat
     for leg in 0..N_LEGS {
         let k0 = 3 * leg;
         for k in k0..k0 + 3 {
-            let (f, n) = composite_momentum(data, k + 1, k);
+            let (f, n) = composite_momentum(
+                &data.s_lin,
+                &data.s_ang,
+                data.c_mass[k + 1],
+                &data.c_h[k + 1],
+                &data.c_i[k + 1],
+                k,
+            );
             let col = 6 + k;
             for i in 0..3 {
                 m[(i, col)] = f[i];

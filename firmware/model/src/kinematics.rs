@@ -4,11 +4,11 @@
 //! the world once: the mass matrix, CoM and Jacobians of a floating-base robot only depend on the
 //! joint angles in base coordinates, and the base pose enters as a single rotation at the end.
 
-use nalgebra::{SMatrix, Vector3};
+use nalgebra::{Matrix3, SMatrix, Vector3};
 
 use crate::data::Data;
-use crate::model::{Leg, Model};
-use crate::spatial::{axis_rotation, quaternion_to_matrix};
+use crate::model::{AxisKind, Leg, Model};
+use crate::spatial::{axis_rotation, quaternion_to_matrix, skew};
 use crate::{ConfigVector, NV, TangentVector};
 
 /// Parent ← child rotation of every leg joint at `q`, and the world ← base rotation.
@@ -18,12 +18,69 @@ pub(crate) fn joint_rotations(model: &Model, data: &mut Data, q: &ConfigVector) 
     for k in 0..crate::NJ {
         let joint = model.joint(k);
         let (s, c) = crate::spatial::sincos(q[7 + k]);
-        let r = axis_rotation(&joint.axis, s, c);
-        data.li_r[k] = if model.placement_is_identity[k] {
-            r
-        } else {
-            joint.rotation * r
+        data.sc[k] = (s, c);
+        data.li_r[k] = match model.axis_kind[k] {
+            AxisKind::X => Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c),
+            AxisKind::Y => Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c),
+            AxisKind::Z => Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0),
+            AxisKind::General => {
+                let r = axis_rotation(&joint.axis, s, c);
+                if model.placement_is_identity[k] {
+                    r
+                } else {
+                    joint.rotation * r
+                }
+            }
         };
+    }
+}
+
+/// `R_k·x`: joint `k`'s parent ← child rotation applied to `x`.
+#[inline(always)]
+pub(crate) fn rot(model: &Model, data: &Data, k: usize, x: &Vector3<f64>) -> Vector3<f64> {
+    let (s, c) = data.sc[k];
+    match model.axis_kind[k] {
+        AxisKind::X => Vector3::new(x.x, c * x.y - s * x.z, s * x.y + c * x.z),
+        AxisKind::Y => Vector3::new(c * x.x + s * x.z, x.y, c * x.z - s * x.x),
+        AxisKind::Z => Vector3::new(c * x.x - s * x.y, s * x.x + c * x.y, x.z),
+        AxisKind::General => data.li_r[k] * x,
+    }
+}
+
+/// `R_kᵀ·x`: a parent-frame vector expressed in joint `k`'s child frame.
+#[inline(always)]
+pub(crate) fn rot_t(model: &Model, data: &Data, k: usize, x: &Vector3<f64>) -> Vector3<f64> {
+    let (s, c) = data.sc[k];
+    match model.axis_kind[k] {
+        AxisKind::X => Vector3::new(x.x, c * x.y + s * x.z, c * x.z - s * x.y),
+        AxisKind::Y => Vector3::new(c * x.x - s * x.z, x.y, s * x.x + c * x.z),
+        AxisKind::Z => Vector3::new(c * x.x + s * x.y, c * x.y - s * x.x, x.z),
+        AxisKind::General => data.li_r[k].tr_mul(x),
+    }
+}
+
+/// Joint `k`'s axis in the base frame (a column of its body's rotation when axis-aligned).
+#[inline(always)]
+pub(crate) fn axis_in_base(model: &Model, data: &Data, k: usize) -> Vector3<f64> {
+    let r = &data.b_r_body[k + 1];
+    match model.axis_kind[k] {
+        AxisKind::X => r.column(0).into(),
+        AxisKind::Y => r.column(1).into(),
+        AxisKind::Z => r.column(2).into(),
+        AxisKind::General => r * model.joint(k).axis,
+    }
+}
+
+/// `P·R_k`: composes a parent pose's rotation with joint `k`'s rotation.
+#[inline(always)]
+fn compose(model: &Model, data: &Data, k: usize, p: &Matrix3<f64>) -> Matrix3<f64> {
+    let (s, c) = data.sc[k];
+    let (p0, p1, p2) = (p.column(0), p.column(1), p.column(2));
+    match model.axis_kind[k] {
+        AxisKind::X => Matrix3::from_columns(&[p0.into(), p1 * c + p2 * s, p2 * c - p1 * s]),
+        AxisKind::Y => Matrix3::from_columns(&[p0 * c - p2 * s, p1.into(), p0 * s + p2 * c]),
+        AxisKind::Z => Matrix3::from_columns(&[p0 * c + p1 * s, p1 * c - p0 * s, p2.into()]),
+        AxisKind::General => p * data.li_r[k],
     }
 }
 
@@ -37,7 +94,7 @@ pub(crate) fn base_frame_kinematics(model: &Model, data: &mut Data) {
         data.b_p_body[k0 + 1] = model.joint(k0).translation;
         for k in k0 + 1..k0 + 3 {
             let (rp, pp) = (data.b_r_body[k], data.b_p_body[k]);
-            data.b_r_body[k + 1] = rp * data.li_r[k];
+            data.b_r_body[k + 1] = compose(model, data, k, &rp);
             data.b_p_body[k + 1] = rp * model.joint(k).translation + pp;
         }
     }
@@ -82,21 +139,23 @@ pub fn compute_foot_jacobians(model: &Model, data: &mut Data, q: &ConfigVector) 
     for leg in Leg::ALL {
         let r = foot_in_base(model, data, leg);
         data.foot_position[leg.index()] = r_wb * r + p;
+        let mut cols = [Vector3::zeros(); 3];
+        for (c, k) in cols
+            .iter_mut()
+            .zip(leg.first_joint()..leg.first_joint() + 3)
+        {
+            let axis = axis_in_base(model, data, k);
+            *c = r_wb * axis.cross(&(r - data.b_p_body[k + 1]));
+        }
         let j: &mut SMatrix<f64, 3, NV> = &mut data.foot_jacobian[leg.index()];
         j.fill(0.0);
         j.fixed_view_mut::<3, 3>(0, 0).copy_from(&r_wb);
-        // R·[−r]× column by column: R·(e_i × r).
-        for i in 0..3 {
-            let mut e = Vector3::zeros();
-            e[i] = 1.0;
-            j.fixed_view_mut::<3, 1>(0, 3 + i)
-                .copy_from(&(r_wb * e.cross(&r)));
-        }
-        for k in leg.first_joint()..leg.first_joint() + 3 {
-            let b = k + 1;
-            let axis = data.b_r_body[b] * model.joint(k).axis;
-            let col = r_wb * axis.cross(&(r - data.b_p_body[b]));
-            j.fixed_view_mut::<3, 1>(0, 6 + k).copy_from(&col);
+        // R·[−r]×: the base angular-velocity block.
+        j.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&(-(r_wb * skew(&r))));
+        for (i, c) in cols.iter().enumerate() {
+            j.fixed_view_mut::<3, 1>(0, 6 + leg.first_joint() + i)
+                .copy_from(c);
         }
     }
 }
@@ -124,12 +183,11 @@ pub fn compute_foot_bias_accelerations(
         let (mut ap, mut alp) = (Vector3::zeros(), Vector3::zeros());
         for k in leg.first_joint()..leg.first_joint() + 3 {
             let joint = model.joint(k);
-            let rt = data.li_r[k].transpose();
             let s_qd = joint.axis * v[6 + k];
-            let vc = rt * (vp + wp.cross(&joint.translation));
-            let wc = rt * wp + s_qd;
-            ap = rt * (ap + alp.cross(&joint.translation)) + vc.cross(&s_qd);
-            alp = rt * alp + wc.cross(&s_qd);
+            let vc = rot_t(model, data, k, &(vp + wp.cross(&joint.translation)));
+            let wc = rot_t(model, data, k, &wp) + s_qd;
+            ap = rot_t(model, data, k, &(ap + alp.cross(&joint.translation))) + vc.cross(&s_qd);
+            alp = rot_t(model, data, k, &alp) + wc.cross(&s_qd);
             vp = vc;
             wp = wc;
         }

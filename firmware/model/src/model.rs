@@ -274,7 +274,19 @@ pub struct Model {
     pub(crate) first_moment: [Vector3<f64>; N_BODIES],
     pub(crate) inertia_origin: [Matrix3<f64>; N_BODIES],
     pub(crate) placement_is_identity: [bool; NJ],
+    pub(crate) axis_kind: [AxisKind; NJ],
     total_mass: f64,
+}
+
+/// How a joint's parent ← child rotation is applied. Unitree legs rotate about the +x (hip) and
+/// +y (thigh, calf) axes of unrotated joint frames, so the common case touches 2 of 3 coordinates
+/// (4 multiplications per rotated vector instead of 9); anything else takes the general path.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum AxisKind {
+    X,
+    Y,
+    Z,
+    General,
 }
 
 /// Accumulates links into bodies (the merge shared by the built-ins and the URDF loader).
@@ -451,6 +463,7 @@ impl Builder {
             first_moment: [Vector3::zeros(); N_BODIES],
             inertia_origin: [Matrix3::zeros(); N_BODIES],
             placement_is_identity: [false; NJ],
+            axis_kind: [AxisKind::General; NJ],
             total_mass: 0.0,
         };
         model.refresh();
@@ -499,6 +512,13 @@ impl Model {
         }
         for j in 0..NJ {
             self.placement_is_identity[j] = self.joints[j].rotation == Matrix3::identity();
+            let a = self.joints[j].axis;
+            self.axis_kind[j] = match (self.placement_is_identity[j], a.x, a.y, a.z) {
+                (true, 1.0, 0.0, 0.0) => AxisKind::X,
+                (true, 0.0, 1.0, 0.0) => AxisKind::Y,
+                (true, 0.0, 0.0, 1.0) => AxisKind::Z,
+                _ => AxisKind::General,
+            };
         }
     }
 
