@@ -40,6 +40,17 @@
 //! [`oracle`] with `tol_comp: 1e-10` (the default 1e-8 gives ~1e-4 accuracy on degenerate
 //! problems, see `tests/against_clarabel.rs`).
 //!
+//! # Limitations
+//! * Degenerate QPs where an active constraint is fixed by data (an exact equality or a tight
+//!   bound on a state that no input influences, next to other tight rows) make the
+//!   multipliers non-unique; the interior point then stalls and reports `MaxIterations` or
+//!   `NumericalError` instead of `Solved`. Equalities are handled exactly for inputs and by a
+//!   regularised step elsewhere, which is accurate as long as the equality rows are not
+//!   dependent on active inequalities.
+//! * Dual infeasibility (an objective unbounded below) is not detected as such.
+//! * Accuracy of the trajectory scales with √(gap) on degenerate problems (see
+//!   `tests/against_clarabel.rs`); lower `tol_comp` for oracle comparisons.
+//!
 //! ```
 //! use ocp_qp::{OcpQp, OcpSettings, OcpSolution, OcpSolver, SolveStatus, StageDims};
 //! // Double integrator, 10 steps, |u| ≤ 1, drive x from (1, 0) to the origin.

@@ -299,6 +299,12 @@ struct StageWork {
     dlam_u: Vec<f64>,
     // Riccati.
     ba: Vec<f64>,
+    // [B A] by columns (row indices and values), used instead of the dense products when the
+    // dynamics Jacobians are sparse (e.g. integrators, forces entering only the velocity rows).
+    ba_ptr: Vec<usize>,
+    ba_idx: Vec<usize>,
+    ba_val: Vec<f64>,
+    ba_sparse: bool,
     // [B A]ᵀ (nz × nx1), so that [B A]ᵀ·(P·[B A]) runs as a column-oriented product.
     bat: Vec<f64>,
     pba: Vec<f64>,
@@ -356,6 +362,10 @@ impl StageWork {
             dlam_u: z(nc),
             ba: z(nx1 * nz),
             bat: z(nx1 * nz),
+            ba_ptr: vec![0; nz + 1],
+            ba_idx: Vec::with_capacity(nx1 * nz),
+            ba_val: Vec::with_capacity(nx1 * nz),
+            ba_sparse: false,
             pba: z(nx1 * nz),
             m: z(nz * nz),
             p_mat: z(d.nx * d.nx),
@@ -505,7 +515,10 @@ impl OcpSolver {
         // accepted at a weaker, scale-relative level: every feasible point would have to be
         // STALL_RATIO times larger than the iterate.
         const STALL_RATIO: f64 = 1e3;
-        let diverged = |r: &Residuals| r.cert_ratio >= STALL_RATIO * (1.0 + r.z_max);
+        let primal_tol = |r: &Residuals| s.tol_primal * scale_primal.max(1.0 + r.primal_scale);
+        let diverged = |r: &Residuals| {
+            r.eq.max(r.ineq) > primal_tol(r) && r.cert_ratio >= STALL_RATIO * (1.0 + r.z_max)
+        };
         loop {
             let prev = res;
             res = self.residuals(qp, s.infeasibility_ratio);
@@ -530,9 +543,7 @@ impl OcpSolver {
                 return fail(SolveStatus::Infeasible, iterations);
             }
             if iterations >= s.max_iter {
-                if res.eq.max(res.ineq) > s.tol_primal * scale_primal.max(1.0 + res.primal_scale)
-                    && diverged(&res)
-                {
+                if diverged(&res) {
                     return fail(SolveStatus::Infeasible, iterations);
                 }
                 break;
@@ -572,7 +583,10 @@ impl OcpSolver {
                 self.solve_newton(qp);
                 alpha = (s.step_fraction * self.max_step()).min(1.0);
             }
-            if alpha < 0.1 && m > 0 && self.full_step_certifies(qp, s.infeasibility_ratio, diverged)
+            if alpha < 0.1
+                && m > 0
+                && res.eq.max(res.ineq) > primal_tol(&res)
+                && self.full_step_certifies(qp, s.infeasibility_ratio, STALL_RATIO)
             {
                 return fail(SolveStatus::Infeasible, iterations);
             }
@@ -679,11 +693,21 @@ impl OcpSolver {
             let nx1 = w.nx1;
             w.ba[..nx1 * nu].copy_from_slice(st.B.as_slice());
             w.ba[nx1 * nu..nx1 * nz].copy_from_slice(st.A.as_slice());
+            w.ba_idx.clear();
+            w.ba_val.clear();
             for j in 0..nz {
                 for i in 0..nx1 {
-                    w.bat[i * nz + j] = w.ba[j * nx1 + i];
+                    let v = w.ba[j * nx1 + i];
+                    w.bat[i * nz + j] = v;
+                    if v != 0.0 {
+                        w.ba_idx.push(i);
+                        w.ba_val.push(v);
+                    }
                 }
+                w.ba_ptr[j + 1] = w.ba_idx.len();
             }
+            // Below ~1/4 density the column-sparse products beat the blocked dense kernels.
+            w.ba_sparse = 4 * w.ba_idx.len() < nx1 * nz;
         }
         consistent
     }
@@ -1028,11 +1052,38 @@ impl OcpSolver {
             if nx1 > 0 {
                 let next = &tail[0];
                 w.pba[..nx1 * nf].fill(0.0);
-                kern.gemm_nn_blocked(nx1, nf, nx1, &next.p_mat, &w.ba, &mut w.pba, nx1, false);
-                if nf == nz {
-                    kern.gemm_nn_blocked(nz, nz, nx1, &w.bat, &w.pba, m, nz, true);
+                if w.ba_sparse {
+                    // P·[B A]: one axpy of a column of P per nonzero of [B A].
+                    let p_mat = &next.p_mat;
+                    for j in 0..nf {
+                        let col = &mut w.pba[j * nx1..(j + 1) * nx1];
+                        for p in w.ba_ptr[j]..w.ba_ptr[j + 1] {
+                            let (r, v) = (w.ba_idx[p], w.ba_val[p]);
+                            let pc = &p_mat[r * nx1..(r + 1) * nx1];
+                            for i in 0..nx1 {
+                                col[i] += v * pc[i];
+                            }
+                        }
+                    }
+                    // [B A]ᵀ·(P·[B A]), lower triangle: sparse column of [B A] against a dense
+                    // column of P·[B A].
+                    for j in 0..nf {
+                        let pc = &w.pba[j * nx1..(j + 1) * nx1];
+                        for i in j..nf {
+                            let mut acc = 0.0;
+                            for p in w.ba_ptr[i]..w.ba_ptr[i + 1] {
+                                acc += w.ba_val[p] * pc[w.ba_idx[p]];
+                            }
+                            m[j * nz + i] += acc;
+                        }
+                    }
                 } else {
-                    kern.gemm_tn_lower(nf, nx1, &w.ba, &w.pba, m, nz);
+                    kern.gemm_nn_blocked(nx1, nf, nx1, &next.p_mat, &w.ba, &mut w.pba, nx1, false);
+                    if nf == nz {
+                        kern.gemm_nn_blocked(nz, nz, nx1, &w.bat, &w.pba, m, nz, true);
+                    } else {
+                        kern.gemm_tn_lower(nf, nx1, &w.ba, &w.pba, m, nz);
+                    }
                 }
             }
             for j in 0..nu {
@@ -1090,7 +1141,7 @@ impl OcpSolver {
         &mut self,
         qp: &OcpQp,
         infeasibility_ratio: f64,
-        diverged: impl Fn(&Residuals) -> bool,
+        stall_ratio: f64,
     ) -> bool {
         for w in &mut self.work {
             for i in 0..w.nx1 {
@@ -1119,7 +1170,8 @@ impl OcpSolver {
                 w.dnu[i] -= w.nu_eq[i];
             }
         }
-        probe.finite && (probe.infeasible || diverged(&probe))
+        // Called only while the primal residual is large (the probe swaps multipliers only).
+        probe.finite && (probe.infeasible || probe.cert_ratio >= stall_ratio * (1.0 + probe.z_max))
     }
 
     /// Complementarity right-hand side `t∘λ − target` (no second-order term).

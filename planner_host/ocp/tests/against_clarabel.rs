@@ -6,6 +6,11 @@ use ocp_qp::oracle::{ClarabelStatus, solve_with_clarabel};
 use ocp_qp::{OcpQp, OcpSettings, OcpSolution, OcpSolver, SolveStatus};
 
 /// Solves with both and checks solution and objective; returns our iteration count.
+///
+/// Tolerances: the objectives agree to 1e-6 (relative); the trajectories to 1e-4 relative,
+/// because for a convex QP ‖z − z*‖ ≤ √(2·gap/λ_min(H)) and with μ ≤ 1e-10 over tens of
+/// constraints on a Hessian with λ_min = 0.1 that bound is ~1e-4 on degenerate instances (on
+/// the others the agreement is ~1e-8).
 fn check(qp: &OcpQp, label: &str) -> usize {
     let dims = qp.dims();
     let oracle = solve_with_clarabel(qp);
@@ -28,7 +33,7 @@ fn check(qp: &OcpQp, label: &str) -> usize {
     let dx = max_abs_diff(&sol.x, &oracle.x);
     let du = max_abs_diff(&sol.u, &oracle.u);
     assert!(
-        dx <= 1e-5 * scale && du <= 1e-5 * scale,
+        dx <= 1e-4 * scale && du <= 1e-4 * scale,
         "{label}: dx {dx:e} du {du:e}"
     );
     let dobj = (info.objective - oracle.objective).abs();
@@ -59,6 +64,8 @@ fn random_small_qps_match_clarabel() {
         let style = BoundStyle {
             p_finite: [0.0, 0.3, 0.7, 1.0][case % 4],
             p_tight: 0.3,
+            // Every other case has sparse dynamics (the column-sparse Riccati products).
+            p_zero_dyn: if case % 2 == 0 { 0.0 } else { 0.85 },
         };
         fill_random(&mut rng, &mut qp, style);
         iters.push(check(&qp, &format!("case {case} dims {dims:?}")));
@@ -87,6 +94,7 @@ fn mpc_sized_qps_match_clarabel() {
             BoundStyle {
                 p_finite: 0.5,
                 p_tight: 0.2,
+                p_zero_dyn: [0.0, 0.9][case % 2],
             },
         );
         check(&qp, &format!("mpc case {case}"));

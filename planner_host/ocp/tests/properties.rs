@@ -69,6 +69,7 @@ fn unconstrained_lqr_matches_dense_kkt_in_one_iteration() {
             BoundStyle {
                 p_finite: 0.0,
                 p_tight: 0.0,
+                p_zero_dyn: 0.0,
             },
         );
         let (x_ref, u_ref) = dense_kkt_solution(&qp);
@@ -154,6 +155,7 @@ fn infeasible_problems_are_reported_like_clarabel() {
             BoundStyle {
                 p_finite: 0.5,
                 p_tight: 0.0,
+                p_zero_dyn: 0.0,
             },
         );
         make_infeasible(&mut qp, how);
@@ -269,6 +271,7 @@ fn update_in_place_equals_fresh_construction() {
             BoundStyle {
                 p_finite: 0.6,
                 p_tight: 0.3,
+                p_zero_dyn: 0.0,
             },
         );
         let info = solver.solve(&qp, &mut sol);

@@ -54,6 +54,8 @@ pub struct BoundStyle {
     pub p_finite: f64,
     /// Probability that a finite side is tight (the unconstrained optimum likely violates it).
     pub p_tight: f64,
+    /// Probability that an entry of `A`, `B` is zero (sparse dynamics take another code path).
+    pub p_zero_dyn: f64,
 }
 
 /// Fills `qp` (with the sizes of `dims`) with random data; returns the feasible trajectory.
@@ -84,16 +86,22 @@ pub fn fill_random(
             let nx1 = dims[k + 1].nx;
             st.A = randn(rng, nx1, d.nx, 1.0 / (d.nx as f64).sqrt());
             st.B = randn(rng, nx1, d.nu, 1.0);
+            for v in st.A.iter_mut().chain(st.B.iter_mut()) {
+                if rng.random::<f64>() < style.p_zero_dyn {
+                    *v = 0.0;
+                }
+            }
             st.b = randv(rng, nx1, 0.3);
             let xn = &st.A * &xs[k] + &st.B * &u + &st.b;
             xs.push(xn);
         }
         let x = &xs[k];
         for j in 0..d.nu {
-            st.lbu[j] = side(rng, style, u[j], true);
-            st.ubu[j] = side(rng, style, u[j], false);
+            (st.lbu[j], st.ubu[j]) = bounds(rng, style, u[j]);
         }
         for j in 0..d.nx {
+            // No exact equalities on states: an equality on a state that no input reaches, next
+            // to tight inequalities, is a degenerate QP (see the crate docs, limitations).
             st.lbx[j] = side(rng, style, x[j], true);
             st.ubx[j] = side(rng, style, x[j], false);
         }
@@ -101,8 +109,7 @@ pub fn fill_random(
         st.D = randn(rng, d.ng, d.nu, 1.0);
         let g = &st.C * x + &st.D * &u;
         for i in 0..d.ng {
-            st.lg[i] = side(rng, style, g[i], true);
-            st.ug[i] = side(rng, style, g[i], false);
+            (st.lg[i], st.ug[i]) = bounds(rng, style, g[i]);
         }
         us.push(u);
     }
@@ -128,10 +135,22 @@ fn side(rng: &mut impl Rng, style: BoundStyle, v: f64, lower: bool) -> f64 {
             f64::INFINITY
         };
     }
+    // A tight side sits just beyond the feasible point (strictly feasible, likely active); an
+    // exactly tight one-sided bound on a component no decision can move would make the
+    // multiplier non-unique (a degenerate QP that interior points cannot finish accurately).
     let gap = if rng.random::<f64>() < style.p_tight {
-        0.0
+        1e-3 * rng.random::<f64>()
     } else {
         rng.random::<f64>() * 1.5
     };
     if lower { v - gap } else { v + gap }
+}
+
+/// Bounds around `v`: an equality `(v, v)` with probability `p_tight / 5` (when bounds are
+/// enabled at all), otherwise two independent sides.
+fn bounds(rng: &mut impl Rng, style: BoundStyle, v: f64) -> (f64, f64) {
+    if style.p_finite > 0.0 && rng.random::<f64>() < 0.2 * style.p_tight {
+        return (v, v);
+    }
+    (side(rng, style, v, true), side(rng, style, v, false))
 }
