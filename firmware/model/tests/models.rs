@@ -215,3 +215,87 @@ fn bad_urdf_is_a_clear_error() {
         Err(ModelError::NotAQuadruped(_))
     ));
 }
+
+/// Joints about −x/−y take the general rotation path (the built-ins only use the +x/+y fast
+/// paths); flipping every axis and negating every joint coordinate must give the same robot.
+#[test]
+fn general_axis_path_agrees_with_the_axis_aligned_one() {
+    use quad_model::{
+        ConfigVector, compute_foot_bias_accelerations, compute_foot_jacobians, crba,
+        jacobian_center_of_mass,
+    };
+    let flipped_text = GO1_URDF
+        .replace(r#"<axis xyz="1 0 0"/>"#, r#"<axis xyz="-1 0 0"/>"#)
+        .replace(r#"<axis xyz="0 1 0"/>"#, r#"<axis xyz="0 -1 0"/>"#);
+    assert_ne!(flipped_text, GO1_URDF);
+    let flipped = Model::from_urdf_str(&flipped_text).unwrap();
+    let model = Model::from_urdf_str(GO1_URDF).unwrap();
+    let mut q = ConfigVector::zeros();
+    let mut v = TangentVector::zeros();
+    let mut a = TangentVector::zeros();
+    let quat = Vector3::new(0.3_f64, -0.2, 0.5);
+    let w = (1.0 - quat.norm_squared()).sqrt();
+    q.fixed_rows_mut::<3>(3).copy_from(&quat);
+    q[6] = w;
+    for i in 0..18 {
+        v[i] = 0.3 * ((i as f64) * 1.7).sin();
+        a[i] = 2.0 * ((i as f64) * 0.9).cos();
+    }
+    for j in 0..NJ {
+        q[7 + j] = 0.4 * ((j as f64) * 2.3).sin() - 0.2;
+    }
+    // Negate the joint coordinates for the flipped model.
+    let (mut qf, mut vf, mut af) = (q, v, a);
+    for j in 0..NJ {
+        qf[7 + j] = -q[7 + j];
+        vf[6 + j] = -v[6 + j];
+        af[6 + j] = -a[6 + j];
+    }
+    let close = |x: &[f64], y: &[f64], what: &str| {
+        let err = x
+            .iter()
+            .zip(y)
+            .fold(0.0_f64, |m, (p, r)| m.max((p - r).abs()));
+        assert!(err < 1e-12, "{what}: {err:e}");
+    };
+    let (mut d, mut df) = (Data::new(&model), Data::new(&flipped));
+    let tau = *rnea(&model, &mut d, &q, &v, &a);
+    let mut tau_f = *rnea(&flipped, &mut df, &qf, &vf, &af);
+    for j in 0..NJ {
+        tau_f[6 + j] = -tau_f[6 + j];
+    }
+    close(tau.as_slice(), tau_f.as_slice(), "rnea");
+    let m = *crba(&model, &mut d, &q);
+    let mf = *crba(&flipped, &mut df, &qf);
+    // M_flipped = P·M·P with P = diag(1₆, −1₁₂).
+    for r in 0..18 {
+        for c in 0..18 {
+            let sign = if (r >= 6) != (c >= 6) { -1.0 } else { 1.0 };
+            assert!((m[(r, c)] - sign * mf[(r, c)]).abs() < 1e-12, "M[{r},{c}]");
+        }
+    }
+    compute_foot_jacobians(&model, &mut d, &q);
+    compute_foot_jacobians(&flipped, &mut df, &qf);
+    compute_foot_bias_accelerations(&model, &mut d, &q, &v);
+    compute_foot_bias_accelerations(&flipped, &mut df, &qf, &vf);
+    for leg in 0..4 {
+        close(
+            d.foot_position[leg].as_slice(),
+            df.foot_position[leg].as_slice(),
+            "foot position",
+        );
+        close(
+            d.foot_bias_acceleration[leg].as_slice(),
+            df.foot_bias_acceleration[leg].as_slice(),
+            "J̇v",
+        );
+        close(
+            (d.foot_jacobian[leg] * v).as_slice(),
+            (df.foot_jacobian[leg] * vf).as_slice(),
+            "J v",
+        );
+    }
+    let jc = *jacobian_center_of_mass(&model, &mut d, &q);
+    let jcf = *jacobian_center_of_mass(&flipped, &mut df, &qf);
+    close((jc * v).as_slice(), (jcf * vf).as_slice(), "J_com v");
+}
