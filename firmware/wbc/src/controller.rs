@@ -448,8 +448,8 @@ impl MraWbc {
                 command: RobotCommand::damping(0.0),
                 diagnostics: WbcDiagnostics {
                     status: WbcStatus::InvalidInput,
-                    qp: *QpSolver::<1, 0, 0>::default().info(),
-                    reference_qp: *QpSolver::<1, 0, 0>::default().info(),
+                    qp: QpInfo::UNSOLVED,
+                    reference_qp: QpInfo::UNSOLVED,
                     v_clf: 0.0,
                     psi_clf: 0.0,
                     clf_slack: 0.0,
@@ -644,7 +644,7 @@ impl MraWbc {
         let mut reference_reset = false;
         let mut eta_tilde = EtaVector::zeros();
         let mut mu_hat = TangentVector::zeros();
-        let mut reference_info = *QpSolver::<1, 0, 0>::default().info();
+        let mut reference_info = QpInfo::UNSOLVED;
         if self.adaptation_on {
             if self.reference_valid {
                 let eta_hat = Self::tracking_error(&self.q_hat, &self.v_hat, reference);

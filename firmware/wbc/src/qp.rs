@@ -81,6 +81,16 @@ pub struct QpInfo {
     pub active_inequalities: usize,
 }
 
+impl QpInfo {
+    /// The summary of a problem not solved (yet).
+    pub const UNSOLVED: QpInfo = QpInfo {
+        status: QpStatus::Unsolved,
+        iterations: 0,
+        objective: f64::INFINITY,
+        active_inequalities: 0,
+    };
+}
+
 /// The data of one QP, stored inline. Fill it in place every tick.
 #[derive(Clone, Debug)]
 pub struct QpProblem<const N: usize, const ME: usize, const MI: usize> {
@@ -194,12 +204,7 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
             inv_norm: [0.0; MI],
             eq_multipliers: SVector::zeros(),
             in_multipliers: SVector::zeros(),
-            info: QpInfo {
-                status: QpStatus::Unsolved,
-                iterations: 0,
-                objective: f64::INFINITY,
-                active_inequalities: 0,
-            },
+            info: QpInfo::UNSOLVED,
         }
     }
 
@@ -279,10 +284,14 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
     }
 
     fn data_is_finite(qp: &QpProblem<N, ME, MI>) -> bool {
-        // x·0 is 0 for every finite x and NaN for ±∞ and NaN, so one sum checks a whole slice
-        // (and vectorizes, unlike an early-exit search).
+        // A value is NaN or ±∞ iff all its exponent bits are set. OR-ing that test over the
+        // slice without an early exit is integer work the compiler vectorizes (an early-exit
+        // search, or a float sum with its serial dependency, costs several times more here).
         fn all_finite(values: &[f64]) -> bool {
-            values.iter().fold(0.0, |acc, v| acc + v * 0.0) == 0.0
+            const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+            !values
+                .iter()
+                .fold(false, |bad, v| bad | (v.to_bits() & EXPONENT == EXPONENT))
         }
         all_finite(qp.h.as_slice())
             && all_finite(qp.g.as_slice())
@@ -307,6 +316,7 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
         let u = self.r_mat.as_mut_slice();
         u.fill(0.0);
         let mut col_j = [0.0; N];
+        let mut inv_diag = [0.0; N];
         for j in 0..N {
             col_j[..j].copy_from_slice(&u[j * N..j * N + j]);
             let mut s = hs[j * N + j];
@@ -318,13 +328,16 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
             }
             let ujj = libm::sqrt(s);
             u[j * N + j] = ujj;
+            // One division per column; the rest are multiplications (divisions serialize).
+            let inv = 1.0 / ujj;
+            inv_diag[j] = inv;
             for i in (j + 1)..N {
                 let col_i = &mut u[i * N..i * N + j + 1];
                 let mut s = hs[i * N + j];
                 for k in 0..j {
                     s -= col_j[k] * col_i[k];
                 }
-                col_i[j] = s / ujj;
+                col_i[j] = s * inv;
             }
         }
         // J = U⁻¹, column c by back substitution with axpys on columns of U.
@@ -335,7 +348,7 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
             x[c] = 1.0;
             for k in (0..=c).rev() {
                 let col_k = &u[k * N..k * N + k + 1];
-                x[k] /= col_k[k];
+                x[k] *= inv_diag[k];
                 let xk = x[k];
                 for i in 0..k {
                     x[i] -= xk * col_k[i];
