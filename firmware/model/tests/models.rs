@@ -299,3 +299,66 @@ fn general_axis_path_agrees_with_the_axis_aligned_one() {
     let jcf = *jacobian_center_of_mass(&flipped, &mut df, &qf);
     close((jc * v).as_slice(), (jcf * vf).as_slice(), "J_com v");
 }
+
+/// A joint origin rotated about the joint's own axis by φ is the same robot with that joint's
+/// angle offset by φ; this exercises the non-identity placement path.
+#[test]
+fn rotated_joint_placement_equals_an_angle_offset() {
+    use quad_model::{ConfigVector, compute_foot_bias_accelerations, compute_foot_jacobians, crba};
+    let phi = 0.3;
+    let text = GO1_URDF.replace(
+        r#"<origin rpy="0 0 0" xyz="0.1881 -0.04675 0"/>"#,
+        &format!(r#"<origin rpy="{phi} 0 0" xyz="0.1881 -0.04675 0"/>"#),
+    );
+    assert_ne!(text, GO1_URDF);
+    let rotated = Model::from_urdf_str(&text).unwrap();
+    let model = Model::from_urdf_str(GO1_URDF).unwrap();
+    assert_ne!(rotated.joint(0).rotation, model.joint(0).rotation);
+    let mut q = ConfigVector::zeros();
+    q[6] = 1.0;
+    let mut v = TangentVector::zeros();
+    let mut a = TangentVector::zeros();
+    for i in 0..18 {
+        v[i] = 0.5 * ((i as f64) * 1.3).cos();
+        a[i] = 1.5 * ((i as f64) * 0.7).sin();
+    }
+    for j in 0..NJ {
+        q[7 + j] = 0.5 * ((j as f64) * 1.1).cos() - 0.3;
+    }
+    let mut q_offset = q;
+    q_offset[7] += phi;
+    let (mut d, mut dr) = (Data::new(&model), Data::new(&rotated));
+    let close = |x: &[f64], y: &[f64], what: &str| {
+        let err = x
+            .iter()
+            .zip(y)
+            .fold(0.0_f64, |m, (p, r)| m.max((p - r).abs()));
+        assert!(err < 1e-12, "{what}: {err:e}");
+    };
+    close(
+        rnea(&model, &mut d, &q_offset, &v, &a).as_slice(),
+        rnea(&rotated, &mut dr, &q, &v, &a).as_slice(),
+        "rnea",
+    );
+    close(
+        crba(&model, &mut d, &q_offset).as_slice(),
+        crba(&rotated, &mut dr, &q).as_slice(),
+        "crba",
+    );
+    compute_foot_jacobians(&model, &mut d, &q_offset);
+    compute_foot_jacobians(&rotated, &mut dr, &q);
+    compute_foot_bias_accelerations(&model, &mut d, &q_offset, &v);
+    compute_foot_bias_accelerations(&rotated, &mut dr, &q, &v);
+    for leg in 0..4 {
+        close(
+            d.foot_jacobian[leg].as_slice(),
+            dr.foot_jacobian[leg].as_slice(),
+            "foot Jacobian",
+        );
+        close(
+            d.foot_bias_acceleration[leg].as_slice(),
+            dr.foot_bias_acceleration[leg].as_slice(),
+            "J̇v",
+        );
+    }
+}
