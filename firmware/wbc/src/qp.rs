@@ -391,25 +391,41 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
     /// Appends the constraint whose d = Jᵀn is in `self.d`: rotates d₂ onto its first entry.
     fn add_constraint(&mut self, id: usize, multiplier: f64) -> bool {
         let q = self.q;
-        let js = self.j_mat.as_mut_slice();
-        for jc in ((q + 1)..N).rev() {
-            let a = self.d[jc - 1];
-            let b = self.d[jc];
-            if b == 0.0 {
-                continue;
+        // One Householder reflection H = I − τvvᵀ with H d₂ = β e₁, applied as J₂ ← J₂H. It
+        // does what the classic sequence of Givens rotations does with a third fewer flops, in
+        // two passes over contiguous columns.
+        let mut sigma = 0.0;
+        for k in (q + 1)..N {
+            sigma += self.d[k] * self.d[k];
+        }
+        if sigma > 0.0 {
+            let alpha = self.d[q];
+            let norm = libm::sqrt(alpha * alpha + sigma);
+            // β of the opposite sign to α, so v₀ = α − β does not cancel.
+            let beta = if alpha <= 0.0 { norm } else { -norm };
+            let v0 = alpha - beta;
+            let tau = 2.0 / (v0 * v0 + sigma);
+            let js = self.j_mat.as_mut_slice();
+            // w = J₂ v.
+            let mut w = [0.0; N];
+            for k in q..N {
+                let vk = if k == q { v0 } else { self.d[k] };
+                let col = &js[k * N..(k + 1) * N];
+                for i in 0..N {
+                    w[i] += col[i] * vk;
+                }
             }
-            let h = libm::hypot(a, b);
-            let (c, s) = (a / h, b / h);
-            self.d[jc - 1] = h;
-            self.d[jc] = 0.0;
-            let (left, right) = js.split_at_mut(jc * N);
-            let col0 = &mut left[(jc - 1) * N..jc * N];
-            let col1 = &mut right[..N];
-            for i in 0..N {
-                let t0 = col0[i];
-                let t1 = col1[i];
-                col0[i] = c * t0 + s * t1;
-                col1[i] = -s * t0 + c * t1;
+            // J₂ ← J₂ − τ w vᵀ.
+            for k in q..N {
+                let vk = tau * if k == q { v0 } else { self.d[k] };
+                let col = &mut js[k * N..(k + 1) * N];
+                for i in 0..N {
+                    col[i] -= w[i] * vk;
+                }
+            }
+            self.d[q] = beta;
+            for k in (q + 1)..N {
+                self.d[k] = 0.0;
             }
         }
         for i in 0..=q {
