@@ -10,6 +10,9 @@
 //!   the warm start (`WarmStart::PrimalDual`, default floor: the setting recommended for
 //!   SQP-RTI).
 //!
+//! Wall-clock percentiles include the machine's load; `cpu mean` is the thread's own CPU time
+//! per solve (Linux schedstat), the figure to compare across loads.
+//!
 //! Ends with one JSON line: `{"bench":"ocp", "<case>_<cold|warm>": {p50_us, …, iterations}}`.
 
 use ocp_qp::{OcpQp, OcpSettings, OcpSolution, OcpSolver, SolveStatus, WarmStart};
@@ -21,11 +24,20 @@ static ALLOCATOR: alloc_counter::CountingAllocator = alloc_counter::CountingAllo
 
 const SAMPLES: usize = 200;
 
+/// CPU time of the calling thread in seconds (Linux `schedstat`, nanoseconds on CPU), so that
+/// the figures can be read apart from the machine's load; `None` elsewhere.
+fn thread_cpu_s() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
 struct CaseResult {
     stats: LatencyStats,
     max_iterations: usize,
     mean_iterations: f64,
     allocations: u64,
+    cpu_mean_us: Option<f64>,
 }
 
 fn run(qp0: &OcpQp, warm: bool) -> CaseResult {
@@ -52,15 +64,22 @@ fn run(qp0: &OcpQp, warm: bool) -> CaseResult {
     );
     let mut samples = Vec::with_capacity(SAMPLES);
     let (mut max_it, mut sum_it, mut allocations) = (0, 0, 0);
+    let mut cpu_s = 0.0;
+    let mut cpu_ok = true;
     for s in 0..SAMPLES {
         // Deterministic small drift of the initial state (as between two MPC updates).
         let phase = s as f64 * 0.37;
         for i in 0..qp.x0.len() {
             qp.x0[i] = qp0.x0[i] + 0.01 * (phase + i as f64).sin();
         }
+        let c0 = thread_cpu_s();
         let t0 = Instant::now();
         let (info, allocs) = alloc_counter::count_allocations(|| solver.solve(&qp, &mut sol));
         samples.push(t0.elapsed().as_secs_f64() * 1e6);
+        match (c0, thread_cpu_s()) {
+            (Some(a), Some(b)) => cpu_s += b - a,
+            _ => cpu_ok = false,
+        }
         assert!(
             matches!(info.status, SolveStatus::Solved),
             "sample {s} ({}): {info:?}",
@@ -75,6 +94,7 @@ fn run(qp0: &OcpQp, warm: bool) -> CaseResult {
         max_iterations: max_it,
         mean_iterations: sum_it as f64 / SAMPLES as f64,
         allocations,
+        cpu_mean_us: cpu_ok.then_some(cpu_s / SAMPLES as f64 * 1e6),
     }
 }
 
@@ -98,9 +118,13 @@ fn main() {
         for warm in [false, true] {
             let r = run(qp, warm);
             let label = format!("{name}_{}", if warm { "warm" } else { "cold" });
+            let cpu = r
+                .cpu_mean_us
+                .map_or("null".to_string(), |v| format!("{v:.1}"));
             println!(
-                "{}  iterations mean {:.1} max {}  allocations {}",
+                "{}  cpu mean {} µs  iterations mean {:.1} max {}  allocations {}",
                 r.stats.describe(&label),
+                cpu,
                 r.mean_iterations,
                 r.max_iterations,
                 r.allocations
@@ -108,8 +132,9 @@ fn main() {
             fields.push((
                 label,
                 format!(
-                    "{{{},\"mean_iterations\":{:.2},\"max_iterations\":{},\"allocations\":{}}}",
+                    "{{{},\"cpu_mean_us\":{},\"mean_iterations\":{:.2},\"max_iterations\":{},\"allocations\":{}}}",
                     r.stats.json_fields(),
+                    cpu,
                     r.mean_iterations,
                     r.max_iterations,
                     r.allocations
