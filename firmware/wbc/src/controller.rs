@@ -58,7 +58,8 @@ pub struct WbcReference {
 }
 
 impl WbcReference {
-    /// Standing still at `q_opt` on four feet, each carrying a quarter of `weight_n`.
+    /// Standing still at `q_opt` on four feet, each carrying a quarter of `weight_n` (N); the
+    /// foot targets are zero (set them with [`WbcReference::with_footholds`]).
     pub fn standing(q_opt: ConfigVector, weight_n: f64) -> Self {
         Self {
             q_opt,
@@ -71,6 +72,14 @@ impl WbcReference {
             a_foot_d: [Vector3::zeros(); 4],
             p_proj: [Vector3::zeros(); 4],
         }
+    }
+
+    /// The same plan with `feet` (world) as the swing targets and projected footholds of every
+    /// leg (e.g. the measured stance feet), so that `foothold_error` means something.
+    pub fn with_footholds(mut self, feet: [Vector3<f64>; 4]) -> Self {
+        self.p_foot_d = feet;
+        self.p_proj = feet;
+        self
     }
 
     fn is_finite(&self) -> bool {

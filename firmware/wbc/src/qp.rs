@@ -20,8 +20,8 @@
 //!
 //! The representation follows Goldfarb & Idnani (1983): with H = L Lᵀ, a matrix J (initially
 //! L⁻ᵀ) and an upper-triangular R with Jᵀ N_A = [R; 0] for the active normals N_A, so that the
-//! primal step is z = J₂ J₂ᵀ n and the dual step r = R⁻¹ J₁ᵀ n. Adding and dropping constraints
-//! updates J and R by Givens rotations.
+//! primal step is z = J₂ J₂ᵀ n and the dual step r = R⁻¹ J₁ᵀ n. Adding a constraint updates J
+//! by one Householder reflection, dropping one restores R by Givens rotations.
 // Index loops mirror the linear-algebra notation of the method; iterator chains would hide it.
 #![allow(clippy::needless_range_loop)]
 

@@ -107,7 +107,9 @@ pub struct WbcSettings {
     pub stance_motor_kp: f64,
     /// See `stance_motor_kp`.
     pub stance_motor_kd: f64,
-    /// Motor PD gains for swing joints. Default 0, 0.
+    /// Motor PD gains for swing joints. Default 0, 0. A nonzero kp pulls towards q_opt's joint
+    /// angles, which must then be consistent with the swing-foot path (the WBC itself tracks
+    /// p_foot_d, not the swing-leg joints of q_opt).
     pub swing_motor_kp: f64,
     /// See `swing_motor_kp`.
     pub swing_motor_kd: f64,

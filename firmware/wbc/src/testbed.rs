@@ -205,14 +205,13 @@ impl Scenario {
         let mut settings = settings;
         settings.adaptation = adaptation;
         let wbc = MraWbc::new(&nominal, settings).expect("settings");
-        let mut reference = WbcReference::standing(q0, nominal.total_mass() * 9.81);
+        let reference = WbcReference::standing(q0, nominal.total_mass() * 9.81);
         let plant = Plant::new(truth, q0);
         let feet = {
             let mut p = Plant::new(nominal.clone(), q0);
             p.foot_positions()
         };
-        reference.p_foot_d = feet;
-        reference.p_proj = feet;
+        let reference = reference.with_footholds(feet);
         Self {
             plant,
             wbc,
