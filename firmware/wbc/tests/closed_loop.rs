@@ -317,3 +317,39 @@ fn exact_model_stands_still_on_every_robot() {
         assert!(eta.norm() < 1e-6, "{name}: drifted by {}", eta.norm());
     }
 }
+
+#[test]
+fn twenty_second_stand_stays_bounded_with_adaptation() {
+    // The paper's stand length: estimates stay inside their bounds, no tick fails, and the error
+    // stays settled after the estimates converge.
+    let mut s = Scenario::new(true, WbcSettings::default(), 21);
+    s.disturbance_n = 15.0;
+    let (mut late_worst, mut theta_worst): (f64, f64) = (0.0, 0.0);
+    while s.time() < 20.0 {
+        let out = s.step();
+        assert!(
+            matches!(
+                out.diagnostics.status,
+                WbcStatus::Ok | WbcStatus::ClfRelaxed
+            ),
+            "{:?}",
+            out.diagnostics.status
+        );
+        let a = s.wbc.adaptation_state();
+        assert!(a.beta_bound.normalized_norm_squared(&a.beta_hat) <= 1.0 + 1e-12);
+        assert!(a.alpha_bound.normalized_norm_squared(&a.alpha_hat) <= 1.0 + 1e-12);
+        theta_worst = theta_worst.max(
+            out.diagnostics
+                .theta_hat
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.abs())),
+        );
+        if s.time() > 10.0 {
+            late_worst = late_worst.max(s.base_position_error());
+        }
+    }
+    eprintln!(
+        "20 s stand: worst base error after 10 s {late_worst:.4} m, largest |θ̂| {theta_worst:.3}"
+    );
+    assert!(late_worst < 0.02, "base error {late_worst} after 10 s");
+}
