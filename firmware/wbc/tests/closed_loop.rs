@@ -353,3 +353,27 @@ fn twenty_second_stand_stays_bounded_with_adaptation() {
     );
     assert!(late_worst < 0.02, "base error {late_worst} after 10 s");
 }
+
+#[test]
+fn straight_stance_leg_yields_a_status_and_the_safe_command() {
+    // A stance leg with a straight knee has a singular 3 x 3 Jacobian: the stance condition
+    // cannot be turned into its joint accelerations, and the controller must say so.
+    let model = quad_model::Model::go1();
+    let mut wbc = MraWbc::new(&model, WbcSettings::default()).unwrap();
+    let q_opt = model.standing_configuration(0.3);
+    let reference = mra_wbc::WbcReference::standing(q_opt, model.total_mass() * 9.81);
+    let mut q = q_opt;
+    q[7 + 1] = 0.0; // FR thigh
+    q[7 + 2] = 0.0; // FR calf: straight leg
+    let out = *wbc.tick(&q, &quad_model::TangentVector::zeros(), &reference, DT);
+    assert_eq!(out.diagnostics.status, WbcStatus::SingularStanceLeg);
+    assert!(out.command.is_finite());
+    assert_eq!(out.tau, [0.0; 12]);
+    // The same leg in swing is fine: its joints are then free variables of the QP.
+    let mut swing = reference;
+    swing.contact[0] = false;
+    swing.f_opt[0] = nalgebra::Vector3::zeros();
+    let out = *wbc.tick(&q, &quad_model::TangentVector::zeros(), &swing, DT);
+    assert_ne!(out.diagnostics.status, WbcStatus::SingularStanceLeg);
+    assert!(out.tau.iter().all(|t| t.is_finite()));
+}
