@@ -305,6 +305,9 @@ struct StageWork {
     ba_idx: Vec<usize>,
     ba_val: Vec<f64>,
     ba_sparse: bool,
+    // Lower triangle of the stage Hessian [R Sᵀ; S Q] (z = [u; x], ld nz), copied once per
+    // solve; each factorisation starts from it.
+    h0: Vec<f64>,
     // [B A]ᵀ (nz × nx1), so that [B A]ᵀ·(P·[B A]) runs as a column-oriented product.
     bat: Vec<f64>,
     pba: Vec<f64>,
@@ -362,6 +365,7 @@ impl StageWork {
             dlam_u: z(nc),
             ba: z(nx1 * nz),
             bat: z(nx1 * nz),
+            h0: z(nz * nz),
             ba_ptr: vec![0; nz + 1],
             ba_idx: Vec::with_capacity(nx1 * nz),
             ba_val: Vec::with_capacity(nx1 * nz),
@@ -552,9 +556,9 @@ impl OcpSolver {
             // A pivot lost to rounding (slacks near 0 make W = λ/t huge) is retried with a
             // stronger pivot regularisation: the step is then inexact, which the next residual
             // evaluation corrects.
-            if !self.factorize(qp, s.reg)
-                && !self.factorize(qp, s.reg.max(1e-8))
-                && !self.factorize(qp, s.reg.max(1e-5))
+            if !self.factorize(s.reg)
+                && !self.factorize(s.reg.max(1e-8))
+                && !self.factorize(s.reg.max(1e-5))
             {
                 let status = if diverged(&res) {
                     SolveStatus::Infeasible
@@ -688,6 +692,30 @@ impl OcpSolver {
                     }
                 }
                 w.g_ptr[i + 1] = w.g_idx.len();
+            }
+            let m = &mut w.h0;
+            m.fill(0.0);
+            let nf = if k == 0 { nu } else { nz };
+            // Lower triangle of [R Sᵀ... ; S Q] in z = [u; x] order, ld = nz.
+            let r_s = st.R.as_slice();
+            for j in 0..nu {
+                for i in j..nu {
+                    m[j * nz + i] = r_s[j * nu + i];
+                }
+            }
+            if nf == nz {
+                let s_s = st.S.as_slice();
+                let q_s = st.Q.as_slice();
+                for j in 0..nu {
+                    for i in 0..nx {
+                        m[j * nz + nu + i] = s_s[i * nu + j];
+                    }
+                }
+                for j in 0..nx {
+                    for i in j..nx {
+                        m[(nu + j) * nz + nu + i] = q_s[j * nx + i];
+                    }
+                }
             }
             // [B A] as one nx1 × nz block.
             let nx1 = w.nx1;
@@ -978,40 +1006,19 @@ impl OcpSolver {
     }
 
     /// Builds the barrier-augmented Hessians and runs the matrix Riccati recursion.
-    fn factorize(&mut self, qp: &OcpQp, reg: f64) -> bool {
+    fn factorize(&mut self, reg: f64) -> bool {
         let kern = self.kernels;
         let n = self.work.len();
         let w_eq = 1.0 / self.settings.eq_reg;
         for k in (0..n).rev() {
             let (head, tail) = self.work.split_at_mut(k + 1);
             let w = &mut head[k];
-            let st = &qp.stages[k];
             let (nu, nx, nz, nx1) = (w.nu, w.nx, w.nz, w.nx1);
             // Stage 0 only factors its inputs: x_0 is fixed, so P_0 is never needed.
             let nf = if k == 0 { nu } else { nz };
             let m = &mut w.m;
-            m.fill(0.0);
-            // Lower triangle of [R Sᵀ... ; S Q] in z = [u; x] order, ld = nz.
-            let r_s = st.R.as_slice();
-            for j in 0..nu {
-                for i in j..nu {
-                    m[j * nz + i] = r_s[j * nu + i];
-                }
-            }
-            if nf == nz {
-                let s_s = st.S.as_slice();
-                let q_s = st.Q.as_slice();
-                for j in 0..nu {
-                    for i in 0..nx {
-                        m[j * nz + nu + i] = s_s[i * nu + j];
-                    }
-                }
-                for j in 0..nx {
-                    for i in j..nx {
-                        m[(nu + j) * nz + nu + i] = q_s[j * nx + i];
-                    }
-                }
-            }
+            // The stage Hessian (constant during a solve), then the barrier and Riccati terms.
+            m.copy_from_slice(&w.h0);
             // Barrier terms Gᵀ W G.
             for i in 0..w.nc {
                 let mut wt = 0.0;
