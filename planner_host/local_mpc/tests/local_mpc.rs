@@ -217,6 +217,7 @@ fn stepping_stone_touchdowns_stay_inside_their_regions() {
     let tol = h.mpc.settings().swing_height_tolerance_m;
     let mut checked = 0;
     let mut far_checked = 0;
+    let mut regions_used = std::collections::BTreeSet::new();
     for step in 0..30 {
         let info = h.update();
         assert_eq!(info.status, UpdateStatus::Solved, "step {step}: {info:?}");
@@ -243,6 +244,7 @@ fn stepping_stone_touchdowns_stay_inside_their_regions() {
                 td.target.p_proj
             );
             checked += 1;
+            regions_used.insert(td.target.region);
             if td.t_s - plan.t0_s() > 2.0 {
                 far_checked += 1;
             }
@@ -250,6 +252,11 @@ fn stepping_stone_touchdowns_stay_inside_their_regions() {
         h.advance();
     }
     assert!(checked > 100, "only {checked} touchdowns checked");
+    // The plans cross gaps: their touchdowns land on several different bars.
+    assert!(
+        regions_used.len() >= 3,
+        "touchdowns on regions {regions_used:?}"
+    );
     assert!(
         far_checked > 10,
         "the end of the horizon must hold touchdowns too ({far_checked})"

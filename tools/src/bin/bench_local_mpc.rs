@@ -27,6 +27,7 @@ const SPEED_M_S: f64 = 0.3;
 
 struct Run {
     update_us: Vec<f64>,
+    update_cpu_us: Vec<f64>,
     build_us: Vec<f64>,
     solve_us: Vec<f64>,
     footsteps_us: Vec<f64>,
@@ -92,6 +93,7 @@ fn run(model: &Model, intervals: usize, warmup: usize, updates: usize) -> Run {
     let hips: [Vector3<f64>; 4] = core::array::from_fn(|i| model.hip_position(Leg::ALL[i]));
     let mut out = Run {
         update_us: Vec::new(),
+        update_cpu_us: Vec::new(),
         build_us: Vec::new(),
         solve_us: Vec::new(),
         footsteps_us: Vec::new(),
@@ -120,14 +122,22 @@ fn run(model: &Model, intervals: usize, warmup: usize, updates: usize) -> Run {
             })
             .expect("footstep plan");
         let fs_us = t_fs.elapsed().as_secs_f64() * 1e6;
+        let cpu0 = thread_cpu_ns();
         let t_up = Instant::now();
         let info = mpc.update(t, &x, &target, &contacts);
         let up_us = t_up.elapsed().as_secs_f64() * 1e6;
+        let cpu_us = match (cpu0, thread_cpu_ns()) {
+            (Some(a), Some(b)) => Some(b.saturating_sub(a) as f64 * 1e-3),
+            _ => None,
+        };
         if info.status != UpdateStatus::Solved {
             out.failures += 1;
         }
         if i >= warmup {
             out.update_us.push(up_us);
+            if let Some(c) = cpu_us {
+                out.update_cpu_us.push(c);
+            }
             out.build_us.push(info.build_s * 1e6);
             out.solve_us.push(info.solve_s * 1e6);
             out.footsteps_us.push(fs_us);
@@ -144,6 +154,13 @@ fn run(model: &Model, intervals: usize, warmup: usize, updates: usize) -> Run {
     out
 }
 
+/// CPU time of the calling thread, ns (Linux `/proc/thread-self/schedstat`, first field). The
+/// machine is shared, so wall time includes preemption; on-CPU time is the load-robust figure.
+fn thread_cpu_ns() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    text.split_whitespace().next()?.parse().ok()
+}
+
 fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len().max(1) as f64
 }
@@ -157,10 +174,19 @@ fn main() {
 
     let mut main_run = run(&model, default_n, 10, 300);
     let update = LatencyStats::from_samples_us(&mut main_run.update_us);
+    let update_cpu = (!main_run.update_cpu_us.is_empty())
+        .then(|| LatencyStats::from_samples_us(&mut main_run.update_cpu_us));
     let build = LatencyStats::from_samples_us(&mut main_run.build_us);
     let solve = LatencyStats::from_samples_us(&mut main_run.solve_us);
     let footsteps = LatencyStats::from_samples_us(&mut main_run.footsteps_us);
     println!("{}", update.describe(&format!("update N={default_n}")));
+    if let Some(c) = &update_cpu {
+        // The kernel's accounting here is tick-quantized, so only the mean is meaningful.
+        println!(
+            "update N={default_n} on-CPU mean {:>9.3} µs (thread CPU time; preemption excluded)",
+            c.mean_us
+        );
+    }
     println!("{}", build.describe("  shift+linearize+QP write"));
     println!("{}", solve.describe("  QP solve (ocp_qp)"));
     println!("{}", footsteps.describe("footstep plan (terrain)"));
@@ -177,20 +203,28 @@ fn main() {
         &[12, 16, 24, 32, 48, 64]
     };
     for &n in sizes {
-        let mut r = run(&model, n, 5, 60);
+        let mut r = run(&model, n, 5, 100);
         let iters = mean(&r.qp_iterations);
         let s = LatencyStats::from_samples_us(&mut r.update_us);
+        let cpu_mean = if r.update_cpu_us.is_empty() {
+            f64::NAN
+        } else {
+            mean(&r.update_cpu_us)
+        };
         let sv = LatencyStats::from_samples_us(&mut r.solve_us);
         println!(
-            "{}  (solve p50 {:.0} µs, {:.1} IPM iterations, {} failed)",
+            "{}  (on-CPU mean {:.0} µs, solve p50 {:.0} µs, {:.1} IPM iterations, {} failed)",
             s.describe(&format!("update N={}", r.n)),
+            cpu_mean,
             sv.p50_us,
             iters,
             r.failures
         );
         scaling.push(format!(
-            "{{\"n\":{},\"p50_us\":{:.1},\"p99_us\":{:.1},\"max_us\":{:.1},\"solve_p50_us\":{:.1},\"qp_iterations\":{:.2},\"failures\":{}}}",
-            r.n, s.p50_us, s.p99_us, s.max_us, sv.p50_us, iters, r.failures
+            "{{\"n\":{},\"p50_us\":{:.1},\"p99_us\":{:.1},\"max_us\":{:.1},\"cpu_mean_us\":{},\"solve_p50_us\":{:.1},\"qp_iterations\":{:.2},\"failures\":{}}}",
+            r.n, s.p50_us, s.p99_us, s.max_us,
+            if cpu_mean.is_finite() { format!("{cpu_mean:.1}") } else { "null".to_string() },
+            sv.p50_us, iters, r.failures
         ));
     }
 
@@ -202,6 +236,10 @@ fn main() {
                 ("intervals", default_n.to_string()),
                 ("horizon_s", "3.0".to_string()),
                 ("update", format!("{{{}}}", update.json_fields())),
+                (
+                    "update_cpu_mean_us",
+                    update_cpu.map_or("null".to_string(), |c| format!("{:.1}", c.mean_us)),
+                ),
                 ("build", format!("{{{}}}", build.json_fields())),
                 ("solve", format!("{{{}}}", solve.json_fields())),
                 ("footsteps", format!("{{{}}}", footsteps.json_fields())),
