@@ -109,8 +109,8 @@ pub enum WbcStatus {
     /// A stance leg's Jacobian is singular (straight knee), so the stance condition cannot be
     /// turned into joint accelerations: the safe command was sent.
     SingularStanceLeg,
-    /// Input with NaN/∞, a non-unit quaternion or a bad dt: the safe command was sent and no
-    /// internal state was updated.
+    /// Input with NaN/∞, a quaternion whose norm is more than 10 % off (smaller drift is
+    /// normalized away) or a bad dt: the safe command was sent and no internal state was updated.
     InvalidInput,
 }
 
@@ -611,21 +611,30 @@ impl MraWbc {
         &self.output
     }
 
+    /// Quaternion (x, y, z, w) of `q` scaled to unit norm, if its norm is within 10 % of 1
+    /// (estimators and integrators drift slightly; anything further off is not a rotation).
+    fn normalized(q: &ConfigVector) -> Option<ConfigVector> {
+        let n2 = q[3] * q[3] + q[4] * q[4] + q[5] * q[5] + q[6] * q[6];
+        if !(n2 > 0.81 && n2 < 1.21) {
+            return None;
+        }
+        let inv = 1.0 / libm::sqrt(n2);
+        let mut out = *q;
+        for k in 3..7 {
+            out[k] *= inv;
+        }
+        Some(out)
+    }
+
     fn inputs_valid(
         q: &ConfigVector,
         v: &TangentVector,
         reference: &WbcReference,
         dt_s: f64,
     ) -> bool {
-        let unit = |q: &ConfigVector| {
-            let n2 = q[3] * q[3] + q[4] * q[4] + q[5] * q[5] + q[6] * q[6];
-            (n2 - 1.0).abs() < 1e-3
-        };
         q.iter().all(|x| x.is_finite())
             && v.iter().all(|x| x.is_finite())
             && reference.is_finite()
-            && unit(q)
-            && unit(&reference.q_opt)
             && dt_s.is_finite()
             && dt_s > 0.0
             && dt_s <= 0.1
@@ -645,6 +654,15 @@ impl MraWbc {
         if !Self::inputs_valid(q, v, reference, dt_s) {
             return self.fail(WbcStatus::InvalidInput, &reference.q_opt);
         }
+        let (Some(q_unit), Some(q_opt_unit)) =
+            (Self::normalized(q), Self::normalized(&reference.q_opt))
+        else {
+            return self.fail(WbcStatus::InvalidInput, &reference.q_opt);
+        };
+        let q = &q_unit;
+        let mut reference_unit = *reference;
+        reference_unit.q_opt = q_opt_unit;
+        let reference = &reference_unit;
         let eta = Self::tracking_error(q, v, reference);
         let eta_norm = eta.norm();
         let clf = ClfTerms::new(&self.p_mat, &eta);

@@ -264,6 +264,16 @@ fn bad_input_yields_a_status_and_a_safe_command() {
             "{name}: state must not change"
         );
     }
+    // A slightly denormalized quaternion (integration drift) is normalized, not rejected.
+    let mut q_drift = q;
+    for k in 3..7 {
+        q_drift[k] *= 1.004;
+    }
+    let out = *s.wbc.tick(&q_drift, &v, &r, DT);
+    assert!(matches!(
+        out.diagnostics.status,
+        WbcStatus::Ok | WbcStatus::ClfRelaxed
+    ));
     // Good input again: the controller carries on.
     let out = *s.wbc.tick(&q, &v, &r, DT);
     assert!(matches!(
