@@ -2,8 +2,11 @@
 //! (paper §III-B, after Grandia et al.), discretized for multiple shooting on a non-uniform grid.
 //!
 //! State `x = [p (world), Θ (ZYX Euler), v (world), ω (world), q_j]` (24, [`crate::layout`]).
-//! The whole robot's mass `m` sits at the base CoM `p + R·c` with the composite inertia `I_c`
-//! (base frame, nominal standing posture), so
+//! The whole robot's mass `m` and its composite inertia `I_c` (about the CoM, base frame, at the
+//! nominal standing posture) are lumped on the base: the moment arms of the forces are taken
+//! from the CoM `p + R·c`, while the translational equation is written for the base origin `p`
+//! itself (the CoM offset `c` of a Unitree robot is a few cm; the terms `ω̇ × Rc` and
+//! `ω × (ω × Rc)` it would add are neglected), so
 //!
 //! ```text
 //! v̇ = Σ F_i / m + g,   ω̇ = I_w⁻¹ (Σ (p_foot,i − p_com) × F_i − ω × I_w ω),   I_w = R I_c Rᵀ
