@@ -44,7 +44,9 @@ const FRICTION_ROWS: usize = 4;
 pub struct LocalMpcSettings {
     /// Horizon length `T`, s (paper: 3 s).
     pub horizon_s: f64,
-    /// Number of shooting intervals `N`.
+    /// Number of shooting intervals `N`. Choose it so the coarse intervals are shorter than a
+    /// swing (default: 8 × 25 ms, then 16 × 175 ms, for a trot's 0.2 s swings): every swing then
+    /// owns at least one interval midpoint, hence its own touchdown node.
     pub intervals: usize,
     /// Number of fine intervals at the start of the horizon.
     pub fine_intervals: usize,

@@ -224,7 +224,24 @@ fn stepping_stone_touchdowns_stay_inside_their_regions() {
         let plan = h.mpc.plan().unwrap();
         assert_contact_forces(plan, h.mpc.settings().mu, h.mpc.settings().f_z_max_n);
         assert_swing_heights_and_joint_limits(plan, &h.model, tol);
-        // Every touchdown over the whole 3 s plan lies inside its (shrunk) region, on its top.
+        // Every swing that lands within the horizon has its touchdown in the plan (the coarse
+        // intervals are shorter than a swing, so none falls between nodes)...
+        let first_mid = 0.5 * (plan.times_s[0] + plan.times_s[1]);
+        let landing: usize = (0..4)
+            .map(|leg| {
+                plan.contacts.swings[leg]
+                    .iter()
+                    // A swing ending before the first interval's midpoint has landed already.
+                    .filter(|s| s.touchdown_s > first_mid && s.touchdown_s <= plan.end_s())
+                    .count()
+            })
+            .sum();
+        assert_eq!(
+            plan.touchdowns.len(),
+            landing,
+            "step {step}: touchdowns missing from the plan"
+        );
+        // ...and every touchdown over the whole 3 s plan lies inside its (shrunk) region, on its top.
         for td in &plan.touchdowns {
             let v = td.target.violation(&td.p_foot.xy());
             assert!(
