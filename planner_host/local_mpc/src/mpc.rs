@@ -405,6 +405,12 @@ impl LocalMpc {
         self.settings.max_step = max_step;
     }
 
+    /// Makes `plan` the previous plan the next update is warm started from (e.g. to hand over
+    /// from another planner instance).
+    pub fn set_plan(&mut self, plan: LocalPlan) {
+        self.plan = Some(plan);
+    }
+
     /// Forgets the previous plan: the next update starts from the target.
     pub fn reset(&mut self) {
         self.plan = None;

@@ -202,6 +202,35 @@ fn update_in_place_equals_fresh_solve() {
 }
 
 #[test]
+fn update_in_place_equals_a_freshly_built_mpc() {
+    // An MPC whose QP, solver and buffers have been rewritten many times, and one built from
+    // scratch and handed the same previous plan, produce the same QP and the same plan.
+    let mut h = Harness::new(
+        flat_floor(),
+        0.0,
+        0.0,
+        Vector3::new(0.3, 0.1, 0.0),
+        LocalMpcSettings::default(),
+    );
+    for _ in 0..15 {
+        assert_eq!(h.update().status, UpdateStatus::Solved);
+        h.advance();
+    }
+    let previous = h.mpc.plan().unwrap().clone();
+    let mut fresh = LocalMpc::new(&h.model, LocalMpcSettings::default()).unwrap();
+    fresh.set_plan(previous);
+    assert_eq!(h.update().status, UpdateStatus::Solved);
+    let target = h.target;
+    let info = fresh.update(h.t, &h.x, &|t| target.at(t), &h.last_contacts);
+    assert_eq!(info.status, UpdateStatus::Solved);
+    assert_eq!(fresh.qp(), h.mpc.qp(), "QP data differ");
+    let (a, b) = (fresh.plan().unwrap(), h.mpc.plan().unwrap());
+    assert_eq!(a.states, b.states);
+    assert_eq!(a.forces, b.forces);
+    assert_eq!(a.joint_velocities, b.joint_velocities);
+}
+
+#[test]
 fn stepping_stone_touchdowns_stay_inside_their_regions() {
     // The paper's bars: 0.45 m wide, 0.15 m gaps, 0.6 m deep; the robot starts on the first bar.
     let bars = terrain::scenarios::SteppingBars::paper(-0.45, 8, -1.0, 1.0);
