@@ -111,11 +111,14 @@ impl Default for LocalMpcSettings {
             jacobian_damping: 1e-3,
             max_step: 10.0,
             // One QP per update is an inexact Newton step anyway: 1e-6 (relative) saves a
-            // third of the interior-point iterations against the solver's 1e-8 default.
+            // third of the interior-point iterations against the solver's 1e-8 default. The
+            // iteration cap bounds the worst case (typically 6-9 are needed); hitting it is
+            // reported and the previous plan kept.
             solver: OcpSettings {
                 tol_dual: 1e-6,
                 tol_primal: 1e-6,
                 tol_comp: 1e-6,
+                max_iter: 25,
                 ..OcpSettings::default()
             },
         }
