@@ -4,7 +4,10 @@
 //! the latched-fault check (any fault → damping), the finiteness check, command staleness,
 //! then shaping — targets clamped into the joint limits, gains into their ranges, feed-forward
 //! torque reduced so the hybrid torque Kp(q* − q) + Kd(q̇* − q̇) + τ predicted from the last
-//! measured state stays within the torque limit. A final finiteness check runs on the result.
+//! measured state stays within the torque limit as far as τ alone can do it: τ is itself kept
+//! within ±limit and targets and gains are not changed for this, so a predicted PD part larger
+//! than twice the limit is only partly offset (the motor's own saturation bounds the rest).
+//! A final finiteness check runs on the result.
 //!
 //! Faults (e-stop, power limit, joint outside its range, watchdog, stale controller, non-finite
 //! command) are **latched**: from then on only damping (Kd only, zero torque, zero Kp) is sent
