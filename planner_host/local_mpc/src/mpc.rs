@@ -45,8 +45,10 @@ pub struct LocalMpcSettings {
     /// Horizon length `T`, s (paper: 3 s).
     pub horizon_s: f64,
     /// Number of shooting intervals `N`. Choose it so the coarse intervals are shorter than a
-    /// swing (default: 8 × 25 ms, then 16 × 175 ms, for a trot's 0.2 s swings): every swing then
-    /// owns at least one interval midpoint, hence its own touchdown node.
+    /// swing (default: 3 × 25 ms, then 15 × 195 ms, for a trot's 0.2 s swings): every swing then
+    /// owns at least one interval midpoint, hence its own touchdown node. The cost grows about
+    /// linearly with `N` (see `bench_local_mpc`); 18 is the smallest that keeps that property
+    /// with the 3 s horizon.
     pub intervals: usize,
     /// Number of fine intervals at the start of the horizon.
     pub fine_intervals: usize,
@@ -91,8 +93,8 @@ impl Default for LocalMpcSettings {
     fn default() -> Self {
         Self {
             horizon_s: 3.0,
-            intervals: 24,
-            fine_intervals: 8,
+            intervals: 18,
+            fine_intervals: 3,
             fine_dt_s: 0.025,
             mu: 0.6,
             f_z_min_n: 0.0,

@@ -44,9 +44,9 @@ fn regions() -> SafeRegions {
 
 /// Runs `updates` closed-loop updates (after `warmup` untimed ones) with `intervals` nodes.
 fn run(model: &Model, intervals: usize, warmup: usize, updates: usize) -> Run {
+    // Same fine start as the default grid; N only changes how finely the rest is cut.
     let mut settings = LocalMpcSettings {
         intervals,
-        fine_intervals: (intervals / 3).min(8),
         ..LocalMpcSettings::default()
     };
     if let Ok(w) = std::env::var("LOCAL_MPC_WARM") {
@@ -200,7 +200,7 @@ fn main() {
     let sizes: &[usize] = if std::env::var("LOCAL_MPC_NO_SCALING").is_ok() {
         &[]
     } else {
-        &[12, 16, 24, 32, 48, 64]
+        &[12, 18, 24, 32, 48, 64]
     };
     for &n in sizes {
         let mut r = run(&model, n, 5, 100);
