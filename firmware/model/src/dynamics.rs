@@ -47,8 +47,8 @@ fn body_wrench(
     (fa + w.cross(&fv), na + w.cross(&nv) + v.cross(&fv))
 }
 
-/// RNEA body: fills `data.tau`. `with_velocity = false` treats `v` as zero (gravity only paths
-/// skip the velocity products).
+/// RNEA body: fills `data.tau`. `None` for `v` or `a` means zero (nonlinear effects and gravity
+/// share the code; the compiler specialises each inlined call).
 #[inline(always)]
 fn rnea_impl(
     model: &Model,

@@ -33,6 +33,11 @@
 //! kinematics it needs from `q` (so calls never depend on each other's order), writes its result
 //! into `data` and returns a reference to it.
 //!
+//! The algorithms never panic and never allocate (tests/allocation.rs counts). They do not
+//! validate `q`/`v` (a per-call check would tax every caller): finite inputs with a unit
+//! quaternion give finite results, so real-time callers check their state once per tick with
+//! [`is_valid_configuration`] and `is_finite` on `v`.
+//!
 //! ```
 //! use quad_model::{Data, Model, TangentVector, crba, rnea};
 //! let model = Model::go1();
