@@ -182,6 +182,10 @@ pub struct UpdateInfo {
     pub build_s: f64,
     /// Wall time spent in the QP solver, s.
     pub solve_s: f64,
+    /// Swings landing inside the horizon that no interval midpoint falls in: the grid is too
+    /// coarse for the gait there, so the MPC keeps that foot on the ground (see
+    /// [`LocalMpcSettings::intervals`]). Zero with the default grid and a trot's swings.
+    pub unresolved_swings: usize,
 }
 
 /// The per-robot local MPC.
@@ -467,6 +471,7 @@ impl LocalMpc {
             defect_inf_norm: 0.0,
             build_s: 0.0,
             solve_s: 0.0,
+            unresolved_swings: 0,
         };
         if !t_now_s.is_finite() || !x_measured.iter().all(|v| v.is_finite()) {
             return invalid("measured state or time not finite");
@@ -523,6 +528,7 @@ impl LocalMpc {
             defect_inf_norm: defect,
             build_s,
             solve_s,
+            unresolved_swings: self.unresolved_swings(contacts),
         };
         if info.status != SolveStatus::Solved {
             out.status = UpdateStatus::QpFailed(info.status);
@@ -558,6 +564,28 @@ impl LocalMpc {
             None => out.status = UpdateStatus::NonFinite,
         }
         out
+    }
+
+    /// Swings between the first and the last interval midpoint that contain no midpoint, i.e.
+    /// that no interval of the current grid models. (One that has landed before the first
+    /// midpoint, or lifts off after the last, is at the edge of the horizon, not a grid defect.)
+    fn unresolved_swings(&self, contacts: &ContactPlan) -> usize {
+        let n = self.settings.intervals;
+        let mid = |k: usize| 0.5 * (self.times[k] + self.times[k + 1]);
+        let (first, last) = (mid(0), mid(n - 1));
+        let mut count = 0;
+        for leg in 0..4 {
+            for sw in &contacts.swings[leg] {
+                if sw.touchdown_s <= first || sw.liftoff_s >= last {
+                    continue;
+                }
+                let modelled = (0..n).any(|k| sw.liftoff_s < mid(k) && mid(k) < sw.touchdown_s);
+                if !modelled {
+                    count += 1;
+                }
+            }
+        }
+        count
     }
 
     /// Fills `xs`, `us` for the current grid.

@@ -202,6 +202,25 @@ fn update_in_place_equals_fresh_solve() {
 }
 
 #[test]
+fn a_grid_too_coarse_for_the_gait_is_reported() {
+    // 3 fine + 6 coarse intervals of ~0.49 s: most 0.2 s swings fall between midpoints.
+    let settings = LocalMpcSettings {
+        intervals: 9,
+        ..LocalMpcSettings::default()
+    };
+    let mut h = Harness::new(
+        flat_floor(),
+        0.0,
+        0.0,
+        Vector3::new(0.3, 0.0, 0.0),
+        settings,
+    );
+    let info = h.update();
+    assert_eq!(info.status, UpdateStatus::Solved);
+    assert!(info.unresolved_swings > 0, "{info:?}");
+}
+
+#[test]
 fn update_in_place_equals_a_freshly_built_mpc() {
     // An MPC whose QP, solver and buffers have been rewritten many times, and one built from
     // scratch and handed the same previous plan, produce the same QP and the same plan.
@@ -250,6 +269,7 @@ fn stepping_stone_touchdowns_stay_inside_their_regions() {
     for step in 0..30 {
         let info = h.update();
         assert_eq!(info.status, UpdateStatus::Solved, "step {step}: {info:?}");
+        assert_eq!(info.unresolved_swings, 0, "step {step}");
         let plan = h.mpc.plan().unwrap();
         assert_contact_forces(plan, h.mpc.settings().mu, h.mpc.settings().f_z_max_n);
         assert_swing_heights_and_joint_limits(plan, &h.model, tol);
