@@ -30,5 +30,7 @@ fn a_simulated_robot_passes_the_hal_conformance_suite() {
         let report = run(&mut robot, &mut Stepper, 50).unwrap();
         assert_eq!(report.samples_checked, 50);
         assert!(report.delivery_checked);
+        // The stepper can withhold samples (no step, no new sample): that check must have run.
+        assert!(report.withholding_checked);
     }
 }
