@@ -113,6 +113,17 @@ int main(int argc, char** argv) {
   });
   std::printf(",");
   run("com", [&](size_t i) { sink += pin::centerOfMass(model, data, qs[i], false)[2]; });
+  // Order-independent checksums over all states, so bench_rbd can confirm both sides computed
+  // the same quantities on the same states (a permutation mistake would change them).
+  double sum_rnea = 0.0, sum_crba = 0.0, sum_com = 0.0;
+  for (size_t i = 0; i < n; ++i) {
+    sum_rnea += pin::rnea(model, data, qs[i], vs[i], as[i]).cwiseAbs().sum();
+    Eigen::MatrixXd m = pin::crba(model, data, qs[i]);
+    m.triangularView<Eigen::StrictlyLower>() = m.transpose().triangularView<Eigen::StrictlyLower>();
+    sum_crba += m.cwiseAbs().sum();
+    sum_com += pin::centerOfMass(model, data, qs[i], false).cwiseAbs().sum();
+  }
+  std::printf(",\"checksum\":{\"rnea\":%.17g,\"crba\":%.17g,\"com\":%.17g}", sum_rnea, sum_crba, sum_com);
   std::printf(",\"sink\":%g}\n", sink > 0 ? 1.0 : 0.0);
   return 0;
 }

@@ -210,6 +210,24 @@ fn main() {
                 .and_then(|v| v["p50_us"].as_f64())
                 .unwrap_or_else(|| fail(&format!("Pinocchio output lacks {name}")))
         };
+        // Same model, same states: order-independent sums over all states must agree.
+        let mut check = Data::new(&model);
+        let (mut sum_rnea, mut sum_crba, mut sum_com) = (0.0, 0.0, 0.0);
+        for c in &configs {
+            sum_rnea += rnea(&model, &mut check, &c.q, &c.v, &c.a).abs().sum();
+            sum_crba += crba(&model, &mut check, &c.q).abs().sum();
+            sum_com += center_of_mass(&model, &mut check, &c.q).abs().sum();
+        }
+        for (name, ours) in [("rnea", sum_rnea), ("crba", sum_crba), ("com", sum_com)] {
+            let theirs = pin["checksum"][name].as_f64().unwrap_or(f64::NAN);
+            let agree = (ours - theirs).abs() <= 1e-9 * theirs.abs().max(1.0);
+            if !agree {
+                fail(&format!(
+                    "{name} differs from Pinocchio on the benchmark states: {ours} vs {theirs}"
+                ));
+            }
+        }
+        println!("checksums over all states agree with Pinocchio (rnea, crba, com)");
         let ours = |name: &str| {
             results
                 .iter()
