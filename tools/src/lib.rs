@@ -30,7 +30,9 @@ impl LatencyStats {
         assert!(!samples_us.is_empty(), "no latency samples");
         samples_us.sort_by(|a, b| a.partial_cmp(b).expect("NaN latency sample"));
         let rank = |p: f64| {
-            let k = ((p / 100.0) * samples_us.len() as f64).ceil() as usize;
+            // The tolerance keeps binary rounding of p·n (0.999 · 1000 = 999.000…1) from
+            // moving a percentile up one rank.
+            let k = ((p / 100.0) * samples_us.len() as f64 - 1e-9).ceil() as usize;
             samples_us[k.clamp(1, samples_us.len()) - 1]
         };
         Self {
