@@ -82,17 +82,26 @@ impl WbcReference {
         self
     }
 
-    fn is_finite(&self) -> bool {
-        let v3 = |a: &[Vector3<f64>; 4]| a.iter().all(|v| v.iter().all(|x| x.is_finite()));
-        self.q_opt.iter().all(|x| x.is_finite())
-            && self.v_opt.iter().all(|x| x.is_finite())
-            && self.vdot_d.iter().all(|x| x.is_finite())
+    fn is_bounded(&self) -> bool {
+        let v3 = |a: &[Vector3<f64>; 4]| a.iter().all(|v| v.iter().all(|x| bounded(*x)));
+        self.q_opt.iter().all(|x| bounded(*x))
+            && self.v_opt.iter().all(|x| bounded(*x))
+            && self.vdot_d.iter().all(|x| bounded(*x))
             && v3(&self.f_opt)
             && v3(&self.p_foot_d)
             && v3(&self.v_foot_d)
             && v3(&self.a_foot_d)
             && v3(&self.p_proj)
     }
+}
+
+/// Largest magnitude accepted for any input entry (SI units: m, rad, m/s, N, ...). Far beyond
+/// any physical state, but small enough that squares in V = ηᵀPη, the QP data and the f32 motor
+/// command stay finite: a finite 1e300 would otherwise turn into ∞ and then NaN (0·∞) downstream.
+pub const MAX_INPUT_MAGNITUDE: f64 = 1e6;
+
+fn bounded(x: f64) -> bool {
+    x.abs() <= MAX_INPUT_MAGNITUDE
 }
 
 /// Outcome of a tick.
@@ -109,8 +118,9 @@ pub enum WbcStatus {
     /// A stance leg's Jacobian is singular (straight knee), so the stance condition cannot be
     /// turned into joint accelerations: the safe command was sent.
     SingularStanceLeg,
-    /// Input with NaN/∞, a quaternion whose norm is more than 10 % off (smaller drift is
-    /// normalized away) or a bad dt: the safe command was sent and no internal state was updated.
+    /// Input with NaN/∞ or an entry beyond [`MAX_INPUT_MAGNITUDE`], a quaternion whose norm is
+    /// more than 10 % off (smaller drift is normalized away) or a bad dt: the safe command was
+    /// sent, no internal state was updated and both QP summaries read `Unsolved`.
     InvalidInput,
 }
 
@@ -590,7 +600,8 @@ impl MraWbc {
         let mut command = RobotCommand::damping(self.settings.safe_kd as f32);
         for (j, m) in command.motors.iter_mut().enumerate() {
             let qj = q_opt[7 + j];
-            if qj.is_finite() {
+            // Only a sane target: a huge finite f64 would become ±∞ as f32.
+            if bounded(qj) {
                 *m = MotorCommand::servo(
                     qj as f32,
                     0.0,
@@ -609,6 +620,14 @@ impl MraWbc {
         self.output.command = command;
         self.output.diagnostics.status = status;
         &self.output
+    }
+
+    /// The safe command for input that cannot be used; the QP summaries of an earlier tick must
+    /// not be reported as this tick's.
+    fn reject_input(&mut self, q_opt: &ConfigVector) -> &WbcOutput {
+        self.output.diagnostics.qp = QpInfo::UNSOLVED;
+        self.output.diagnostics.reference_qp = QpInfo::UNSOLVED;
+        self.fail(WbcStatus::InvalidInput, q_opt)
     }
 
     /// Quaternion (x, y, z, w) of `q` scaled to unit norm, if its norm is within 10 % of 1
@@ -632,9 +651,10 @@ impl MraWbc {
         reference: &WbcReference,
         dt_s: f64,
     ) -> bool {
-        q.iter().all(|x| x.is_finite())
-            && v.iter().all(|x| x.is_finite())
-            && reference.is_finite()
+        // `bounded` is false for NaN and ±∞ too.
+        q.iter().all(|x| bounded(*x))
+            && v.iter().all(|x| bounded(*x))
+            && reference.is_bounded()
             && dt_s.is_finite()
             && dt_s > 0.0
             && dt_s <= 0.1
@@ -652,12 +672,12 @@ impl MraWbc {
         dt_s: f64,
     ) -> &WbcOutput {
         if !Self::inputs_valid(q, v, reference, dt_s) {
-            return self.fail(WbcStatus::InvalidInput, &reference.q_opt);
+            return self.reject_input(&reference.q_opt);
         }
         let (Some(q_unit), Some(q_opt_unit)) =
             (Self::normalized(q), Self::normalized(&reference.q_opt))
         else {
-            return self.fail(WbcStatus::InvalidInput, &reference.q_opt);
+            return self.reject_input(&reference.q_opt);
         };
         let q = &q_unit;
         let mut reference_unit = *reference;

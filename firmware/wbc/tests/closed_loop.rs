@@ -251,12 +251,29 @@ fn bad_input_yields_a_status_and_a_safe_command() {
             *w.tick(&q, &v, &r, DT)
         }),
     ));
+    cases.push((
+        "huge finite v",
+        Box::new(move |w| {
+            let mut v = v;
+            v[0] = 1e300;
+            *w.tick(&q, &v, &r, DT)
+        }),
+    ));
+    cases.push((
+        "huge finite joint angle in the plan",
+        Box::new(move |w| {
+            let mut r = r;
+            r.q_opt[7 + 4] = 1e300;
+            *w.tick(&q, &v, &r, DT)
+        }),
+    ));
     cases.push(("zero dt", Box::new(move |w| *w.tick(&q, &v, &r, 0.0))));
     cases.push(("nan dt", Box::new(move |w| *w.tick(&q, &v, &r, f64::NAN))));
     for (name, case) in &cases {
         let out = case(&mut s.wbc);
         assert_eq!(out.diagnostics.status, WbcStatus::InvalidInput, "{name}");
         assert!(out.command.is_finite(), "{name}");
+        assert_no_nan(&out, name);
         assert!(out.tau.iter().all(|t| *t == 0.0), "{name}");
         assert_eq!(
             s.wbc.adaptation_state().beta_hat,
@@ -302,6 +319,33 @@ fn bad_input_yields_a_status_and_a_safe_command() {
     ] {
         assert!(x.is_finite());
     }
+    assert_no_nan(&out, "far state");
+}
+
+/// No NaN anywhere in an output, diagnostics included (they are logged and plotted).
+fn assert_no_nan(out: &WbcOutput, what: &str) {
+    let d = &out.diagnostics;
+    let mut values: Vec<f64> = vec![
+        d.v_clf,
+        d.psi_clf,
+        d.clf_slack,
+        d.clf_rate,
+        d.eta_norm,
+        d.eta_tilde_norm,
+        d.qp.objective,
+        d.reference_qp.objective,
+    ];
+    values.extend(d.theta_hat);
+    values.extend(d.alpha_hat);
+    values.extend(d.beta_hat);
+    values.extend(d.mu);
+    values.extend(d.foothold_error);
+    values.extend(d.forces.iter().flat_map(|f| f.iter().copied()));
+    values.extend(out.tau);
+    assert!(
+        values.iter().all(|x| !x.is_nan()),
+        "{what}: NaN in the output {d:?}"
+    );
 }
 
 #[test]
