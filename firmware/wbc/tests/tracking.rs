@@ -97,3 +97,48 @@ fn clf_row_is_psi_at_the_solution() {
     }
     assert!(checked > 300);
 }
+
+#[test]
+fn clf_terms_are_the_papers_v_dot_with_explicit_d_and_g() {
+    // V̇ = ηᵀ(PD + DᵀP)η + 2ηᵀPGμ with D = [[0, I], [0, 0]] and G = [0; I] written out as
+    // matrices, independently of the shortcut ClfTerms takes; and V̇ is the time derivative of
+    // V = ηᵀPη along η̇ = Dη + Gμ (central difference, exact for a quadratic up to rounding).
+    let mut model = Model::go1();
+    model.add_base_point_mass(7.0, Vector3::zeros());
+    let wbc = MraWbc::new(&model, WbcSettings::default()).unwrap();
+    let p = wbc.p_mat();
+    let mut d_mat = SMatrix::<f64, 36, 36>::zeros();
+    let mut g_mat = SMatrix::<f64, 36, 18>::zeros();
+    for i in 0..18 {
+        d_mat[(i, 18 + i)] = 1.0;
+        g_mat[(18 + i, i)] = 1.0;
+    }
+    let mut rng = mra_wbc::testbed::SplitMix64(17);
+    for _ in 0..50 {
+        let eta = SMatrix::<f64, 36, 1>::from_fn(|_, _| rng.symmetric());
+        let mu = SMatrix::<f64, 18, 1>::from_fn(|_, _| 5.0 * rng.symmetric());
+        let v_dot = (eta.transpose() * (p * d_mat + d_mat.transpose() * p) * eta)[0]
+            + 2.0 * (eta.transpose() * p * g_mat * mu)[0];
+        let clf = ClfTerms::new(p, &eta);
+        let scale = 1.0 + v_dot.abs();
+        assert!((clf.v - eta.dot(&(p * eta))).abs() <= 1e-12 * (1.0 + clf.v));
+        assert!(
+            (clf.psi(&mu, 0.0) - v_dot).abs() <= 1e-10 * scale,
+            "Ψ(λ = 0) {} vs V̇ {v_dot}",
+            clf.psi(&mu, 0.0)
+        );
+        let lambda = 7.5;
+        assert!((clf.psi(&mu, lambda) - (v_dot + lambda * clf.v)).abs() <= 1e-10 * scale);
+        let eta_dot = d_mat * eta + g_mat * mu;
+        let v_at = |h: f64| {
+            let e = eta + eta_dot * h;
+            e.dot(&(p * e))
+        };
+        let h = 1e-4;
+        let fd = (v_at(h) - v_at(-h)) / (2.0 * h);
+        assert!(
+            (fd - v_dot).abs() <= 1e-6 * scale,
+            "finite difference {fd} vs {v_dot}"
+        );
+    }
+}
