@@ -160,8 +160,10 @@ fn warm_start_gives_the_same_solution_on_perturbed_problems() {
         it_warm += iw.iterations;
         it_cold += ic.iterations;
     }
+    eprintln!("iterations over 200 perturbed solves: warm {it_warm}, cold {it_cold}");
+    // Strictly fewer: a warm start that had no effect must fail this test.
     assert!(
-        it_warm <= it_cold,
-        "warm start took more iterations ({it_warm} vs {it_cold})"
+        it_warm < it_cold,
+        "warm start saved nothing ({it_warm} vs {it_cold} iterations)"
     );
 }
