@@ -431,3 +431,31 @@ fn straight_stance_leg_yields_a_status_and_the_safe_command() {
     assert_ne!(out.diagnostics.status, WbcStatus::SingularStanceLeg);
     assert!(out.tau.iter().all(|t| t.is_finite()));
 }
+
+#[test]
+fn iteration_bound_yields_a_status_and_torques_within_limits() {
+    // An iteration budget too small for the QP (6 equalities plus a couple of inequalities):
+    // the controller must report MaxIterations, keep the torques inside the limits and emit a
+    // finite command, never panic or NaN.
+    let mut settings = WbcSettings::default();
+    settings.qp.max_iterations = 2;
+    let mut s = Scenario::new(true, settings, 13);
+    s.disturbance_n = 15.0;
+    s.plan_front_right_swing((0.05, 0.2));
+    let mut hit = 0;
+    for _ in 0..200 {
+        let out = s.step();
+        let d = &out.diagnostics;
+        assert!(out.command.is_finite());
+        assert_no_nan(&out, "iteration bound");
+        if d.status == WbcStatus::MaxIterations {
+            hit += 1;
+            assert_eq!(d.qp.status, mra_wbc::qp::QpStatus::MaxIterations);
+            assert!(d.qp.iterations <= 2 + mra_wbc::formulation::N_EQ);
+            for (t, m) in out.tau.iter().zip(s.wbc.torque_bounds()) {
+                assert!(t.abs() <= *m, "torque {t} beyond {m}");
+            }
+        }
+    }
+    assert!(hit > 0, "the iteration bound was never reached");
+}
