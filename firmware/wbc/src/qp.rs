@@ -48,7 +48,9 @@ pub enum QpStatus {
 /// Solver settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct QpSettings {
-    /// Bound on active-set changes (each add or drop of a constraint is one iteration).
+    /// Bound on active-set changes (each add or drop of a constraint is one iteration). The ME
+    /// equalities are always added first (and counted), so a solve makes at most
+    /// max(`max_iterations`, ME) changes; the bound then stops the inequality phase.
     pub max_iterations: usize,
     /// A constraint counts as satisfied if its residual, relative to the norm of its normal
     /// (so in units of x), is above −`feasibility_tolerance`.
