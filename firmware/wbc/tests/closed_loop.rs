@@ -459,3 +459,52 @@ fn iteration_bound_yields_a_status_and_torques_within_limits() {
     }
     assert!(hit > 0, "the iteration bound was never reached");
 }
+
+#[test]
+fn hybrid_command_and_switching_adaptation_at_run_time() {
+    // The per-motor command carries q_opt's joints, v_opt's joint rates, the QP torque and the
+    // stance or swing gains by the leg's contact state; set_adaptation(false) zeroes θ̂ and
+    // skips the reference WBC, and switching back on re-seeds the reference model.
+    let mut settings = WbcSettings::default();
+    settings.stance_motor_kd = 0.5;
+    settings.swing_motor_kp = 3.0;
+    settings.swing_motor_kd = 0.25;
+    let mut s = Scenario::new(true, settings, 17);
+    s.plan_front_right_swing((0.5, 1.5));
+    s.reference.v_opt[6 + 4] = 0.1;
+    let mut out = s.step();
+    while s.time() < 1.0 {
+        out = s.step();
+    }
+    let r = s.reference;
+    assert!(!r.contact[0] && r.contact[1]);
+    for (j, m) in out.command.motors.iter().enumerate() {
+        assert_eq!(m.q, r.q_opt[7 + j] as f32);
+        assert_eq!(m.dq, r.v_opt[6 + j] as f32);
+        assert_eq!(m.tau, out.tau[j] as f32);
+        let (kp, kd) = if j < 3 { (3.0, 0.25) } else { (0.0, 0.5) };
+        assert_eq!((m.kp, m.kd), (kp, kd), "motor {j}");
+    }
+    let theta = out.diagnostics.theta_hat;
+    assert!(theta.iter().any(|t| *t != 0.0), "θ̂ should have adapted");
+    assert_eq!(
+        out.diagnostics.reference_qp.status,
+        mra_wbc::qp::QpStatus::Solved
+    );
+
+    s.wbc.set_adaptation(false);
+    let out = s.step();
+    assert!(!s.wbc.adaptation());
+    assert_eq!(out.diagnostics.theta_hat, [0.0; 6]);
+    assert_eq!(
+        out.diagnostics.reference_qp.status,
+        mra_wbc::qp::QpStatus::Unsolved
+    );
+    s.wbc.set_adaptation(true);
+    let out = s.step();
+    assert!(out.diagnostics.reference_reset);
+    assert_eq!(
+        out.diagnostics.reference_qp.status,
+        mra_wbc::qp::QpStatus::Solved
+    );
+}
