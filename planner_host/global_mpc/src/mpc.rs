@@ -103,7 +103,7 @@ pub enum MpcStatus {
     /// A QP failed (infeasible linearization, iteration limit, numerics); the plan is the previous
     /// one, shifted, or the last successful SQP iterate of this update.
     QpFailed(QpStatus),
-    /// The time or the measured state is not finite; nothing changed.
+    /// The time, the measured state or the target is not finite; nothing changed.
     InvalidInput,
 }
 
@@ -333,6 +333,8 @@ pub struct GlobalMpc {
     plan: PayloadTrajectory,
     has_plan: bool,
     ws: QpWorkspace,
+    /// Time of node 0 of the QP whose multipliers `ws` keeps for the warm start, s.
+    qp_t0_s: f64,
     a_k: Vec<MatA>,
     b_k: Vec<MatB>,
     defect: Vec<ErrorState>,
@@ -404,6 +406,7 @@ impl GlobalMpc {
             has_plan: false,
             ws: QpWorkspace::new(&stage_dims(n, NX, NU, N_HEIGHT_ROWS), settings.backend)
                 .map_err(|_| GlobalMpcError::InvalidSetting("backend (QP solver settings)"))?,
+            qp_t0_s: 0.0,
             a_k: vec![MatA::zeros(); n],
             b_k: vec![MatB::zeros(); n],
             defect: vec![ErrorState::zeros(); n],
@@ -432,6 +435,8 @@ impl GlobalMpc {
             self.h_val = vec![vec![0.0; rows]; n + 1];
             self.h_grad = vec![vec![SMatrix::zeros(); rows]; n + 1];
         }
+        // Barrier rows now mean other obstacles: their multipliers would mislead the solver.
+        self.ws.forget_duals();
         self.obstacles.clear();
         self.obstacles.extend_from_slice(obstacles);
         Ok(())
@@ -486,6 +491,7 @@ impl GlobalMpc {
     /// Forgets the plan; the next update starts from rest at the measured state.
     pub fn reset(&mut self) {
         self.has_plan = false;
+        self.ws.forget_duals();
     }
 
     /// Centre of collision sphere `s` for the payload state `x`.
@@ -510,7 +516,12 @@ impl GlobalMpc {
             step_norm: 0.0,
             violations: Vec::new(),
         };
-        if !t_s.is_finite() || !x0.is_finite() {
+        // A non-finite target would turn the whole reference (which `reference()` exposes) into
+        // NaN and only surface later as a numerical QP failure.
+        let target_finite = self
+            .target
+            .is_none_or(|t| t.position_xy.iter().all(|v| v.is_finite()) && t.yaw_rad.is_finite());
+        if !t_s.is_finite() || !x0.is_finite() || !target_finite {
             report.status = MpcStatus::InvalidInput;
             return report;
         }
@@ -543,9 +554,16 @@ impl GlobalMpc {
             }
         }
 
+        // The QP's multipliers follow the plan in time (resampled for the elapsed time, like the
+        // plan itself), so they match the nodes of the new linearization.
+        self.ws.shift_duals((t_s - self.qp_t0_s) / dt);
+        self.qp_t0_s = t_s;
         for _ in 0..self.settings.sqp_iterations {
             self.linearize(terrain);
             self.fill_qp(terrain);
+            // Every QP is linearized at the current plan, so its warm start is the zero step
+            // with the new QP's margins as slacks and the last QP's multipliers.
+            self.ws.prepare_warm_start();
             let (status, iterations) = self.ws.solve();
             report.sqp_iterations += 1;
             report.qp_iterations += iterations;

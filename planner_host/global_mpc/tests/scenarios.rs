@@ -324,6 +324,18 @@ fn start_inside_an_obstacle_gives_a_clear_status() {
         mpc.update(0.1, &bad, &FlatGround(0.0)).status,
         MpcStatus::InvalidInput
     );
+    // So is a non-finite target: no NaN reference is built, the plan stays finite.
+    let plan_before = mpc.trajectory().clone();
+    mpc.set_target(Target {
+        position_xy: Vector2::new(2.0, 0.0),
+        yaw_rad: f64::NAN,
+    });
+    assert_eq!(
+        mpc.update(0.1, &start(0.35), &FlatGround(0.0)).status,
+        MpcStatus::InvalidInput
+    );
+    assert!(mpc.reference().iter().all(PayloadState::is_finite));
+    assert_eq!(mpc.trajectory(), &plan_before);
 }
 
 #[test]
