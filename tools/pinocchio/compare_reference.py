@@ -1,8 +1,11 @@
 #!/usr/bin/env python3
 """Compares committed reference data with freshly generated data (see check_reference.sh).
 
-Metadata and inputs (q, v, a) must be identical; every output number must agree within
-1e-9 · max(1, max |fresh|) per quantity. Exits non-zero with the first mismatches listed.
+Metadata and inputs (q, v, a) must be identical; every output must agree within
+1e-10 · max |fresh| per quantity. That is ten times tighter than the Rust tests' 1e-9: the
+generator is deterministic (a rerun reproduces the file bit for bit), so the only honest
+difference is the last of the 11 stored digits, and a looser check would let a tampered or stale
+reference use up the tests' whole margin. Exits non-zero with the first mismatches listed.
 
 Usage: compare_reference.py COMMITTED_DIR FRESH_DIR
 """
@@ -10,7 +13,7 @@ import json
 import os
 import sys
 
-TOLERANCE = 1e-9
+TOLERANCE = 1e-10
 INPUTS = {"q", "v", "a", "case"}
 
 
@@ -45,7 +48,7 @@ def main():
                     if len(ref) != len(fresh):
                         problems.append(f"{robot} {section}[{i}].{key}: length {len(ref)} vs {len(fresh)}")
                         continue
-                    scale = max([1.0] + [abs(x) for x in fresh])
+                    scale = max([1e-300] + [abs(x) for x in fresh])
                     err = max(abs(a - b) for a, b in zip(ref, fresh)) / scale
                     worst = max(worst, err)
                     if err > TOLERANCE:
