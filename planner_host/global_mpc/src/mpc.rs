@@ -333,8 +333,6 @@ pub struct GlobalMpc {
     plan: PayloadTrajectory,
     has_plan: bool,
     ws: QpWorkspace,
-    /// Time of node 0 of the QP whose multipliers `ws` keeps for the warm start, s.
-    qp_t0_s: f64,
     a_k: Vec<MatA>,
     b_k: Vec<MatB>,
     defect: Vec<ErrorState>,
@@ -406,7 +404,6 @@ impl GlobalMpc {
             has_plan: false,
             ws: QpWorkspace::new(&stage_dims(n, NX, NU, N_HEIGHT_ROWS), settings.backend)
                 .map_err(|_| GlobalMpcError::InvalidSetting("backend (QP solver settings)"))?,
-            qp_t0_s: 0.0,
             a_k: vec![MatA::zeros(); n],
             b_k: vec![MatB::zeros(); n],
             defect: vec![ErrorState::zeros(); n],
@@ -435,8 +432,6 @@ impl GlobalMpc {
             self.h_val = vec![vec![0.0; rows]; n + 1];
             self.h_grad = vec![vec![SMatrix::zeros(); rows]; n + 1];
         }
-        // Barrier rows now mean other obstacles: their multipliers would mislead the solver.
-        self.ws.forget_duals();
         self.obstacles.clear();
         self.obstacles.extend_from_slice(obstacles);
         Ok(())
@@ -491,7 +486,6 @@ impl GlobalMpc {
     /// Forgets the plan; the next update starts from rest at the measured state.
     pub fn reset(&mut self) {
         self.has_plan = false;
-        self.ws.forget_duals();
     }
 
     /// Centre of collision sphere `s` for the payload state `x`.
@@ -554,16 +548,9 @@ impl GlobalMpc {
             }
         }
 
-        // The QP's multipliers follow the plan in time (resampled for the elapsed time, like the
-        // plan itself), so they match the nodes of the new linearization.
-        self.ws.shift_duals((t_s - self.qp_t0_s) / dt);
-        self.qp_t0_s = t_s;
         for _ in 0..self.settings.sqp_iterations {
             self.linearize(terrain);
             self.fill_qp(terrain);
-            // Every QP is linearized at the current plan, so its warm start is the zero step
-            // with the new QP's margins as slacks and the last QP's multipliers.
-            self.ws.prepare_warm_start();
             let (status, iterations) = self.ws.solve();
             report.sqp_iterations += 1;
             report.qp_iterations += iterations;
