@@ -124,7 +124,9 @@ pub enum WbcStatus {
     InvalidInput,
 }
 
-/// Per-tick diagnostics.
+/// Per-tick diagnostics. When the safe command was sent, the fields describing the solution
+/// (`mu`, `forces`, `psi_clf`, `clf_slack`, constraint activity) are zero; on rejected input both
+/// QP summaries are `Unsolved`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WbcDiagnostics {
     /// Outcome of the tick.
@@ -618,7 +620,17 @@ impl MraWbc {
         let command = self.safe_command(q_opt);
         self.output.tau = [0.0; 12];
         self.output.command = command;
-        self.output.diagnostics.status = status;
+        // No solution was applied: an earlier tick's μ, forces and constraint activity must not
+        // be read as this tick's.
+        let d = &mut self.output.diagnostics;
+        d.status = status;
+        d.mu = [0.0; NV];
+        d.forces = [Vector3::zeros(); N_LEGS];
+        d.psi_clf = 0.0;
+        d.clf_slack = 0.0;
+        d.torque_limits_active = 0;
+        d.friction_active = 0;
+        d.clf_active = false;
         &self.output
     }
 

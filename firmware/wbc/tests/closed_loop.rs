@@ -275,6 +275,15 @@ fn bad_input_yields_a_status_and_a_safe_command() {
         assert!(out.command.is_finite(), "{name}");
         assert_no_nan(&out, name);
         assert!(out.tau.iter().all(|t| *t == 0.0), "{name}");
+        // Nothing of the last solved tick is reported as this one's.
+        let d = &out.diagnostics;
+        assert_eq!(d.mu, [0.0; 18], "{name}");
+        assert!(d.forces.iter().all(|f| f.norm() == 0.0), "{name}");
+        assert_eq!(d.qp.status, mra_wbc::qp::QpStatus::Unsolved, "{name}");
+        assert_eq!(
+            (d.torque_limits_active, d.friction_active, d.clf_active),
+            (0, 0, false)
+        );
         assert_eq!(
             s.wbc.adaptation_state().beta_hat,
             theta_before,
