@@ -376,6 +376,69 @@ fn violations_of_a_plan_are_listed_not_hidden() {
         }
     )));
     assert!(found.iter().all(|v| v.value < 0.0 && v.node >= 1));
+    // The same plan over ground 1 m lower puts both robots above h_max, over ground 0.5 m higher
+    // below h_min: each robot's height bound is reported at every node.
+    let n = mpc.settings().horizon_nodes;
+    for (ground, want_max) in [(-1.0, true), (0.5, false)] {
+        let found = mpc.check_current_plan(&FlatGround(ground));
+        for robot in 0..2 {
+            let hits = found
+                .iter()
+                .filter(|v| match v.constraint {
+                    ConstraintId::RobotHeightMax { robot: r } => want_max && r == robot,
+                    ConstraintId::RobotHeightMin { robot: r } => !want_max && r == robot,
+                    _ => false,
+                })
+                .count();
+            assert_eq!(hits, n, "ground {ground}: robot {robot}");
+        }
+    }
+}
+
+/// The QP's robot-height rows are the linearization of the rod geometry `p_z(p_b, q_b ⊗ Exp(δθ))`:
+/// checked against central differences at a rolled, pitched and yawed rod (a level rod leaves the
+/// rotation part zero, so the scenarios above cannot catch a wrong sign there).
+#[test]
+fn robot_height_rows_match_finite_differences_of_the_rod_geometry() {
+    let (inertia, geometry) = team();
+    let settings = GlobalMpcSettings {
+        sqp_iterations: 1,
+        ..Default::default()
+    };
+    let mut mpc = GlobalMpc::new(settings, inertia, geometry, &[]).unwrap();
+    let q0 = UnitQuaternion::from_euler_angles(0.3, -0.1, 0.4);
+    let x0 = PayloadState::at_rest(Vector3::new(0.2, -0.1, 0.35), q0);
+    mpc.update(0.0, &x0, &FlatGround(0.0));
+    // Without a previous plan every node is linearized at the resting start; no obstacles, so
+    // the two height rows are the first rows of C.
+    let stage = &mpc.last_qp().stages[1];
+    let (h_min, h_max) = (
+        mpc.settings().robot_height_min_m,
+        mpc.settings().robot_height_max_m,
+    );
+    let h = 1e-6;
+    for robot in 0..2 {
+        let row = stage.C.row(robot);
+        assert_eq!((row[0], row[1], row[2]), (0.0, 0.0, 1.0), "robot {robot}");
+        for c in 0..3 {
+            let mut d = Vector3::zeros();
+            d[c] = h;
+            let z = |d: Vector3<f64>| {
+                geometry
+                    .robot_position(&x0.p, &(q0 * UnitQuaternion::from_scaled_axis(d)), robot)
+                    .z
+            };
+            let fd = (z(d) - z(-d)) / (2.0 * h);
+            assert!(
+                (row[3 + c] - fd).abs() < 1e-7,
+                "robot {robot}, dz/dtheta_{c}: {} vs finite difference {fd}",
+                row[3 + c]
+            );
+        }
+        let z0 = geometry.robot_position(&x0.p, &q0, robot).z;
+        assert!((stage.lg[robot] - (h_min - z0)).abs() < 1e-12);
+        assert!((stage.ug[robot] - (h_max - z0)).abs() < 1e-12);
+    }
 }
 
 #[test]
