@@ -48,9 +48,12 @@ pub struct Data {
     pub o_r_body: [Matrix3<f64>; N_BODIES],
     /// Body origins in the world frame, m. Filled by [`crate::forward_kinematics`].
     pub o_p_body: [Vector3<f64>; N_BODIES],
-    /// Base ← body rotation of every body. Filled by every algorithm that needs kinematics.
+    /// Base ← body rotation of every body. Filled by [`crate::forward_kinematics`], the foot
+    /// Jacobian and bias-acceleration functions, [`crate::crba`] and the three CoM/centroidal
+    /// functions; not by [`crate::rnea`], [`crate::nonlinear_effects`] or
+    /// [`crate::compute_generalized_gravity`], whose recursion works body to body.
     pub b_r_body: [Matrix3<f64>; N_BODIES],
-    /// Body origins in the base frame, m. Filled by every algorithm that needs kinematics.
+    /// Body origins in the base frame, m. Filled by the same functions as [`Data::b_r_body`].
     pub b_p_body: [Vector3<f64>; N_BODIES],
 
     // Work buffers.
