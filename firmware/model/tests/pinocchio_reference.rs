@@ -6,7 +6,9 @@
 //! permuted from Pinocchio's joint order (FL, FR, RL, RR) into Unitree's (FR, FL, RR, RL);
 //! tools/pinocchio/check_reference.sh regenerates it and fails if it no longer matches.
 //!
-//! Tolerance: for each quantity, `max |ours − pinocchio| ≤ 1e-9 · max(1, max |pinocchio|)`.
+//! Tolerance: for each quantity, `max |ours − pinocchio| ≤ 1e-9 · max |pinocchio|` (relative
+//! to the quantity's largest entry, with no floor, so small quantities such as foot positions or
+//! CoM Jacobian products are held to the same relative standard as torques).
 
 use nalgebra::{SMatrix, Vector3};
 use quad_model::{
@@ -48,7 +50,10 @@ fn numbers(case: &Value, key: &str) -> Vec<f64> {
 
 /// Asserts the tolerance and returns the scaled error (for the summary line).
 fn check(what: &str, case: usize, ours: &[f64], reference: &[f64]) -> f64 {
-    let scale = reference.iter().fold(1.0_f64, |m, x| m.max(x.abs()));
+    // The tiny floor only keeps an all-zero quantity from dividing by zero.
+    let scale = reference
+        .iter()
+        .fold(f64::MIN_POSITIVE, |m, x| m.max(x.abs()));
     check_scaled(what, case, ours, reference, scale)
 }
 
@@ -182,7 +187,10 @@ fn compare(model: &Model, robot: &str, label: &str) {
         let tau: Vec<f64> = numbers(case, "tau");
         let nle: Vec<f64> = numbers(case, "nle");
         let ma: Vec<f64> = tau.iter().zip(&nle).map(|(t, n)| t - n).collect();
-        let scale = tau.iter().chain(&nle).fold(1.0_f64, |m, x| m.max(x.abs()));
+        let scale = tau
+            .iter()
+            .chain(&nle)
+            .fold(f64::MIN_POSITIVE, |m, x| m.max(x.abs()));
         *w = w.max(check_scaled(
             &format!("{label} M·a"),
             i,
