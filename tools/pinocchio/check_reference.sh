@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates quad_model's Pinocchio reference data into a temporary folder and compares it with
 # the committed data (firmware/model/tests/data): inputs must be identical, outputs equal within
-# 1e-10 relative (ten times tighter than the tests, see compare_reference.py). Fails loudly on any mismatch, so stale data cannot hide behind passing tests.
+# 2e-10 relative (five times tighter than the tests, see compare_reference.py). Fails loudly on any mismatch, so stale data cannot hide behind passing tests.
 # Uses $PYTHON (the project's venv python) when set, else creates/finds it with
 # tools/setup/python_env.sh.
 set -euo pipefail

@@ -2,10 +2,10 @@
 """Compares committed reference data with freshly generated data (see check_reference.sh).
 
 Metadata and inputs (q, v, a) must be identical; every output must agree within
-1e-10 · max |fresh| per quantity. That is ten times tighter than the Rust tests' 1e-9: the
-generator is deterministic (a rerun reproduces the file bit for bit), so the only honest
-difference is the last of the 11 stored digits, and a looser check would let a tampered or stale
-reference use up the tests' whole margin. Exits non-zero with the first mismatches listed.
+2e-10 · max |fresh| per quantity. That is five times tighter than the Rust tests' 1e-9: the
+generator is deterministic (a rerun here reproduces the file bit for bit); elsewhere the last of
+the 11 stored digits may flip (at most 1e-10 relative), and a looser check would let a tampered or
+stale reference use up the tests' whole margin. Exits non-zero with the first mismatches listed.
 
 Usage: compare_reference.py COMMITTED_DIR FRESH_DIR
 """
@@ -13,7 +13,7 @@ import json
 import os
 import sys
 
-TOLERANCE = 1e-10
+TOLERANCE = 2e-10
 INPUTS = {"q", "v", "a", "case"}
 
 

@@ -19,8 +19,8 @@ products with the case's random acceleration `a` (M·a is tau − nle; J·a, J_c
 which keeps the files small while every case still exercises every matrix.
 
 Inputs other than the quaternion are rounded (4-5 decimals) *before* Pinocchio sees them, so the
-stored text is exact; outputs carry 11 significant digits (rounding 5e-12 relative, far below the
-tests' 1e-9). integrate/difference are recorded for the first LIE_CASES cases.
+stored text is exact; outputs carry 11 significant digits (rounding at most 5e-11 relative, 20
+times below the tests' 1e-9). integrate/difference are recorded for the first LIE_CASES cases.
 
 Usage: generate_reference.py OUT_DIR   (writes OUT_DIR/{a1,go1}.json)
 """
