@@ -142,3 +142,38 @@ fn clf_terms_are_the_papers_v_dot_with_explicit_d_and_g() {
         );
     }
 }
+
+#[test]
+fn default_lambda_is_the_configured_fraction_of_the_pd_decay_rate() {
+    // Under the PD law V̇ = −ηᵀQ_Lη, so V decays at least at min ηᵀQ_Lη / ηᵀPη. P and Q_L are
+    // block diagonal in (e_k, ė_k), so the minimum is over the 2 x 2 blocks; sampled finely over
+    // the directions of each block, it must equal λ / 0.8 (the default fraction) and never be
+    // below it.
+    let mut model = Model::go1();
+    model.add_base_point_mass(7.0, Vector3::zeros());
+    let settings = WbcSettings::default();
+    assert_eq!(settings.clf_rate, mra_wbc::ClfRate::FractionOfPd(0.8));
+    let wbc = MraWbc::new(&model, settings.clone()).unwrap();
+    let p = wbc.p_mat();
+    let pd_rate = wbc.clf_rate() / 0.8;
+    let mut sampled_min = f64::INFINITY;
+    for k in 0..18 {
+        let (p_ee, p_ed, p_dd) = (p[(k, k)], p[(k, 18 + k)], p[(18 + k, 18 + k)]);
+        let (q1, q2) = (settings.q_l_pos[k], settings.q_l_vel[k]);
+        for s in 0..20_000 {
+            let angle = core::f64::consts::PI * s as f64 / 20_000.0;
+            let (a, b) = (angle.cos(), angle.sin());
+            let ratio =
+                (q1 * a * a + q2 * b * b) / (p_ee * a * a + 2.0 * p_ed * a * b + p_dd * b * b);
+            assert!(
+                ratio >= pd_rate * (1.0 - 1e-12),
+                "coordinate {k}: {ratio} < {pd_rate}"
+            );
+            sampled_min = sampled_min.min(ratio);
+        }
+    }
+    assert!(
+        (sampled_min - pd_rate).abs() <= 1e-6 * pd_rate,
+        "sampled PD rate {sampled_min} vs {pd_rate}"
+    );
+}
