@@ -3,6 +3,10 @@
 //! Each [`GlobalMpc::update`] shifts the previous plan to the new time (warm start), pins node 0 to
 //! the measured state, rebuilds the reference, linearizes dynamics, cost and constraints around the
 //! plan and solves one QP per SQP iteration (`sqp_iterations` of them, 1 = real-time iteration).
+//! The QP is warm started consistently with that shift: its unknowns are the step from the
+//! (shifted) plan, so the start is the zero step, with the slacks of the new QP's constraints at
+//! that point and the previous QP's multipliers resampled for the elapsed time like the plan
+//! (`QpWorkspace::shift_duals`); this roughly halves the interior-point iterations per update.
 //! After the step, every constraint is evaluated on the **nonlinear** functions at every node and
 //! each violation is listed in the report: a linearization that looked feasible does not hide a
 //! real collision.
@@ -333,6 +337,8 @@ pub struct GlobalMpc {
     plan: PayloadTrajectory,
     has_plan: bool,
     ws: QpWorkspace,
+    /// Time of node 0 of the QP whose multipliers `ws` keeps for the warm start, s.
+    qp_t0_s: f64,
     a_k: Vec<MatA>,
     b_k: Vec<MatB>,
     defect: Vec<ErrorState>,
@@ -404,6 +410,7 @@ impl GlobalMpc {
             has_plan: false,
             ws: QpWorkspace::new(&stage_dims(n, NX, NU, N_HEIGHT_ROWS), settings.backend)
                 .map_err(|_| GlobalMpcError::InvalidSetting("backend (QP solver settings)"))?,
+            qp_t0_s: 0.0,
             a_k: vec![MatA::zeros(); n],
             b_k: vec![MatB::zeros(); n],
             defect: vec![ErrorState::zeros(); n],
@@ -432,6 +439,8 @@ impl GlobalMpc {
             self.h_val = vec![vec![0.0; rows]; n + 1];
             self.h_grad = vec![vec![SMatrix::zeros(); rows]; n + 1];
         }
+        // Barrier rows now mean other obstacles: their multipliers would mislead the solver.
+        self.ws.forget_duals();
         self.obstacles.clear();
         self.obstacles.extend_from_slice(obstacles);
         Ok(())
@@ -486,6 +495,7 @@ impl GlobalMpc {
     /// Forgets the plan; the next update starts from rest at the measured state.
     pub fn reset(&mut self) {
         self.has_plan = false;
+        self.ws.forget_duals();
     }
 
     /// Centre of collision sphere `s` for the payload state `x`.
@@ -548,9 +558,16 @@ impl GlobalMpc {
             }
         }
 
+        // The QP's multipliers follow the plan in time (resampled for the elapsed time, like the
+        // plan itself), so they match the nodes of the new linearization.
+        self.ws.shift_duals((t_s - self.qp_t0_s) / dt);
+        self.qp_t0_s = t_s;
         for _ in 0..self.settings.sqp_iterations {
             self.linearize(terrain);
             self.fill_qp(terrain);
+            // Every QP is linearized at the current plan, so its warm start is the zero step
+            // with the new QP's margins as slacks and the last QP's multipliers.
+            self.ws.prepare_warm_start();
             let (status, iterations) = self.ws.solve();
             report.sqp_iterations += 1;
             report.qp_iterations += iterations;
