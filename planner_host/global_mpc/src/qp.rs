@@ -22,15 +22,17 @@ impl Default for QpBackend {
     /// [`QpWorkspace::prepare_warm_start`]) floored at 1e-3 (the barrier rows' slacks are
     /// millimetres to metres: 1e-2 kept too many of them far from the boundary), a lower initial
     /// barrier for the rows without multipliers (`mu0` 10: the payload QP's multipliers are
-    /// small, its forces a few newtons) and 1e-6 tolerances, ample for a real-time iteration
-    /// whose linearization error is larger. On the bench's course this takes about 3.2
-    /// interior-point iterations per update, against 7.4 solving every QP cold.
+    /// small, its forces a few newtons) and 1e-5 tolerances, ample for a real-time iteration
+    /// whose linearization error is larger (the plans move by a fraction of a millimetre against
+    /// 1e-6). On the bench's course this takes about 2.6 interior-point iterations per update,
+    /// against 3.2 at 1e-6 and 7.4 solving every QP cold (mu0 100 gave the same count: with
+    /// multipliers carried over it only seeds rows that had none).
     fn default() -> Self {
         QpBackend::Ocp(OcpSettings {
             mu0: 10.0,
-            tol_dual: 1e-6,
-            tol_primal: 1e-6,
-            tol_comp: 1e-6,
+            tol_dual: 1e-5,
+            tol_primal: 1e-5,
+            tol_comp: 1e-5,
             warm_start: WarmStart::PrimalDual,
             warm_start_floor: 1e-3,
             ..OcpSettings::default()
