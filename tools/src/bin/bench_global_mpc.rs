@@ -4,7 +4,8 @@
 //! (the machine may be shared: wall time includes preemption) and ends with one JSON line.
 //!
 //! Options for tuning the QP settings: `--mu0 X`, `--floor X` (warm-start floor of slacks and
-//! multipliers), `--tol X` (all three tolerances), `--cold` (no warm start).
+//! multipliers), `--tol X` (all three tolerances), `--cold` (no warm start), `--update-only`
+//! (skip the cold QP re-solve, e.g. to profile the update alone).
 
 use std::time::Instant;
 
@@ -23,7 +24,9 @@ fn thread_cpu_ns() -> Option<u64> {
 
 fn main() {
     let mut settings = GlobalMpcSettings::default();
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let update_only = args.iter().any(|a| a == "--update-only");
+    args.retain(|a| a != "--update-only");
     if let global_mpc::QpBackend::Ocp(qp) = &mut settings.backend {
         let mut i = 0;
         while i < args.len() {
@@ -138,22 +141,27 @@ fn main() {
             }
             ipm_iterations += report.qp_iterations;
             max_ipm_iterations = max_ipm_iterations.max(report.qp_iterations);
-            let qp = mpc.last_qp();
-            let start = Instant::now();
-            let _ = solver.solve(qp, &mut solution);
-            qp_latencies.push(start.elapsed().as_secs_f64() * 1e6);
+            if !update_only {
+                let qp = mpc.last_qp();
+                let start = Instant::now();
+                let _ = solver.solve(qp, &mut solution);
+                qp_latencies.push(start.elapsed().as_secs_f64() * 1e6);
+            }
         }
         x = mpc.trajectory().sample(t + dt).unwrap_or(x);
     }
     let stats = LatencyStats::from_samples_us(&mut latencies);
-    let qp_stats = LatencyStats::from_samples_us(&mut qp_latencies);
+    let qp_stats =
+        (!qp_latencies.is_empty()).then(|| LatencyStats::from_samples_us(&mut qp_latencies));
     let mean_ipm = ipm_iterations as f64 / samples as f64;
     let cpu_mean = cpu_us.iter().sum::<f64>() / cpu_us.len().max(1) as f64;
     println!("{}", stats.describe("global_mpc update (1 SQP it)"));
     // schedstat advances at context switches and ticks, so single deltas are coarse; the mean
     // over all samples is what it measures well.
     println!("on-CPU mean per update: {cpu_mean:.1} µs");
-    println!("{}", qp_stats.describe("cold QP re-solve (for scale)"));
+    if let Some(q) = &qp_stats {
+        println!("{}", q.describe("cold QP re-solve (for scale)"));
+    }
     println!("interior-point iterations per update: mean {mean_ipm:.1}, max {max_ipm_iterations}");
     println!("horizon {nodes} nodes, 4 obstacles, {failures} non-solved updates, backend ocp_qp");
     println!(
@@ -163,7 +171,12 @@ fn main() {
             &[
                 ("update", format!("{{{}}}", stats.json_fields())),
                 ("update_cpu_mean_us", format!("{cpu_mean:.1}")),
-                ("qp_cold_resolve", format!("{{{}}}", qp_stats.json_fields())),
+                (
+                    "qp_cold_resolve",
+                    qp_stats
+                        .as_ref()
+                        .map_or("null".into(), |q| format!("{{{}}}", q.json_fields())),
+                ),
                 ("mean_ipm_iterations", format!("{mean_ipm:.2}")),
                 ("max_ipm_iterations", max_ipm_iterations.to_string()),
                 ("nodes", nodes.to_string()),
