@@ -591,6 +591,8 @@ impl GlobalMpc {
                 .all(|v| v.iter().all(|e| e.is_finite()));
             if !finite {
                 report.status = MpcStatus::QpFailed(QpStatus::NumericalError);
+                // Nor may its multipliers seed the next QP.
+                self.ws.forget_duals();
                 break;
             }
             let mut step = 0.0f64;
