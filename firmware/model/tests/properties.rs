@@ -7,6 +7,7 @@
 
 use nalgebra::Vector3;
 use proptest::prelude::*;
+use proptest::test_runner::FileFailurePersistence;
 use quad_model::{
     ConfigVector, Data, Model, NV, TangentVector, compute_centroidal_momentum_matrix,
     compute_foot_bias_accelerations, compute_foot_jacobians, compute_generalized_gravity, crba,
@@ -51,7 +52,14 @@ prop_compose! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    // Regressions live beside this file (tests/properties.proptest-regressions); naming that
+    // place explicitly spares proptest's default lookup, which searches for a lib.rs next to an
+    // integration test and warns on every run before falling back to the same file.
+    #![proptest_config(ProptestConfig {
+        cases: 64,
+        failure_persistence: Some(Box::new(FileFailurePersistence::WithSource("proptest-regressions"))),
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn mass_matrix_is_symmetric_positive_definite(q in config()) {
