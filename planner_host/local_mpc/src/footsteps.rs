@@ -74,7 +74,8 @@ pub struct FootstepInput<'a> {
     pub t_now_s: f64,
     /// Planning window, s (the MPC horizon).
     pub horizon_s: f64,
-    /// Measured foot positions (world), m.
+    /// Measured foot contact points (soles, world, as [`crate::LocalMpc::leg_kinematics`] gives
+    /// them), m.
     pub feet: &'a [Vector3<f64>; 4],
     /// Measured base velocity (world), m/s.
     pub v: Vector3<f64>,

@@ -46,12 +46,18 @@ impl RobotKinematics {
         self.q.fixed_rows_mut::<12>(7).copy_from(q_j);
     }
 
-    /// Feet (base frame) and leg Jacobians at joint angles `q_j`.
+    /// Feet (contact points, base frame) and leg Jacobians at joint angles `q_j`.
+    ///
+    /// The model's foot point is the foot sphere's centre; the MPC works with the contact point
+    /// [`Model::foot_radius`] below it (along the base z axis, i.e. the world's while the base is
+    /// level), because the footholds and swing paths it must meet lie on the terrain surface. The
+    /// offset is constant in the base frame, so the Jacobian is the centre's.
     pub fn legs(&mut self, q_j: &SVector<f64, 12>, damping: f64) -> LegKinematics {
         self.set_joints(q_j);
         quad_model::forward_kinematics(&self.model, &mut self.data, &self.q);
         quad_model::compute_foot_jacobians(&self.model, &mut self.data, &self.q);
-        let h = core::array::from_fn(|i| self.data.foot_position[i]);
+        let sole = Vector3::new(0.0, 0.0, self.model.foot_radius());
+        let h = core::array::from_fn(|i| self.data.foot_position[i] - sole);
         let jac = core::array::from_fn(|i| {
             self.data.foot_jacobian[i]
                 .fixed_view::<3, 3>(0, 6 + 3 * i)

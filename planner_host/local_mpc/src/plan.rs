@@ -42,7 +42,7 @@ pub struct LocalPlan {
     pub joint_velocities: Vec<SVector<f64, 12>>,
     /// Contact mode of each interval as the MPC modelled it (N).
     pub modes: Vec<[bool; 4]>,
-    /// Foot positions (world) at each node (N + 1).
+    /// Foot contact points (soles, world) at each node (N + 1), m.
     pub feet: Vec<[Vector3<f64>; 4]>,
     /// Every touchdown within the horizon.
     pub touchdowns: Vec<PlannedTouchdown>,
@@ -66,7 +66,9 @@ pub struct PlanSample {
     pub f_opt: [Vector3<f64>; 4],
     /// Contact flag per leg (from the contact schedule).
     pub contact: [bool; 4],
-    /// Desired foot position (world): the swing path, or the planned stance foot, m.
+    /// Desired foot position (world): the swing path, or the planned stance foot, m. Like every
+    /// foot position of the plan, it is the contact point (sole) on the terrain surface; the
+    /// robot model's foot point (`quad_model` foot-sphere centre) is `Model::foot_radius` above.
     pub p_foot_d: [Vector3<f64>; 4],
     /// Desired foot velocity (world), m/s.
     pub v_foot_d: [Vector3<f64>; 4],
