@@ -85,7 +85,8 @@ pub struct LocalMpcSettings {
     /// An SQP state step whose largest component (m, rad, m/s, rad/s) exceeds this is treated
     /// as divergence.
     pub max_step: f64,
-    /// Settings of the OCP QP solver.
+    /// Settings of the OCP QP solver. The default starts each QP cold: the SQP is warm started
+    /// through its linearization point (the shifted previous plan), not through the QP.
     pub solver: OcpSettings,
 }
 
@@ -511,9 +512,10 @@ impl LocalMpc {
         // 3. Linearize and write the QP.
         let defect = self.build_qp(contacts);
         // 4. Solve once, check, apply.
-        // The linearization point already holds the previous step, so the QP's primal warm
-        // start is zero; the previous inequality multipliers and slacks (same stage layout) stay
-        // for a primal-dual warm start.
+        // The linearization point already holds the previous step (that is the RTI warm
+        // start), so the QP's primal guess is zero. The QP itself starts cold with the default
+        // solver settings; with `WarmStart::PrimalDual` the previous inequality multipliers and
+        // slacks (same stage layout) left in `solution` are reused.
         for v in self.solution.x.iter_mut().chain(self.solution.u.iter_mut()) {
             v.fill(0.0);
         }
