@@ -79,10 +79,11 @@ pub struct PlanSample {
 }
 
 impl LocalPlan {
-    /// Interval index `k` with `t_k ≤ t < t_{k+1}` (clamped) and the fraction within it.
+    /// Interval index `k` with `t_k ≤ t < t_{k+1}` (clamped) and the fraction within it. A
+    /// non-finite `t_s` reads the start of the plan, so no NaN time turns into a NaN reference.
     fn locate(&self, t_s: f64) -> (usize, f64) {
         let n = self.times_s.len() - 1;
-        if t_s <= self.times_s[0] {
+        if t_s.is_nan() || t_s <= self.times_s[0] {
             return (0, 0.0);
         }
         if t_s >= self.times_s[n] {

@@ -527,6 +527,18 @@ fn plan_sample_gives_a_consistent_wbc_reference() {
         t += 0.00125;
     }
     assert!(swing_samples > 100);
+    // A bad clock reading must not turn into a NaN reference for the WBC.
+    for t in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let s = plan.sample(t);
+        assert!(
+            s.q_opt
+                .iter()
+                .chain(s.v_opt.iter())
+                .chain(s.vdot_d.iter())
+                .all(|v| v.is_finite()),
+            "sample({t}) not finite"
+        );
+    }
 }
 
 #[test]
