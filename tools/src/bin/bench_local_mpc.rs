@@ -32,6 +32,9 @@ struct Run {
     solve_us: Vec<f64>,
     footsteps_us: Vec<f64>,
     qp_iterations: Vec<f64>,
+    /// Largest multiple-shooting gap of each update's linearization point (mixed units: m,
+    /// rad, m/s, rad/s): how far the shifted previous plan is from being dynamically consistent.
+    defects: Vec<f64>,
     failures: usize,
     n: usize,
 }
@@ -98,6 +101,7 @@ fn run(model: &Model, intervals: usize, warmup: usize, updates: usize) -> Run {
         solve_us: Vec::new(),
         footsteps_us: Vec::new(),
         qp_iterations: Vec::new(),
+        defects: Vec::new(),
         failures: 0,
         n: intervals,
     };
@@ -143,6 +147,7 @@ fn run(model: &Model, intervals: usize, warmup: usize, updates: usize) -> Run {
             out.footsteps_us.push(fs_us);
             out.qp_iterations
                 .push(info.qp.map_or(0.0, |q| q.iterations as f64));
+            out.defects.push(info.defect_inf_norm);
         }
         // Advance the prediction model by the first interval of the (latest) plan.
         let Some(plan) = mpc.plan() else { continue };
@@ -191,9 +196,10 @@ fn main() {
     println!("{}", solve.describe("  QP solve (ocp_qp)"));
     println!("{}", footsteps.describe("footstep plan (terrain)"));
     println!(
-        "  mean QP iterations {:.1}, failed updates {}",
+        "  mean QP iterations {:.1}, failed updates {}, mean largest shooting gap {:.3}",
         mean(&main_run.qp_iterations),
-        main_run.failures
+        main_run.failures,
+        mean(&main_run.defects)
     );
 
     let mut scaling = Vec::new();
@@ -205,6 +211,7 @@ fn main() {
     for &n in sizes {
         let mut r = run(&model, n, 5, 100);
         let iters = mean(&r.qp_iterations);
+        let defect = mean(&r.defects);
         let s = LatencyStats::from_samples_us(&mut r.update_us);
         let cpu_mean = if r.update_cpu_us.is_empty() {
             f64::NAN
@@ -213,18 +220,19 @@ fn main() {
         };
         let sv = LatencyStats::from_samples_us(&mut r.solve_us);
         println!(
-            "{}  (on-CPU mean {:.0} µs, solve p50 {:.0} µs, {:.1} IPM iterations, {} failed)",
+            "{}  (on-CPU mean {:.0} µs, solve p50 {:.0} µs, {:.1} IPM iterations, {} failed, mean gap {:.3})",
             s.describe(&format!("update N={}", r.n)),
             cpu_mean,
             sv.p50_us,
             iters,
-            r.failures
+            r.failures,
+            defect
         );
         scaling.push(format!(
-            "{{\"n\":{},\"p50_us\":{:.1},\"p99_us\":{:.1},\"max_us\":{:.1},\"cpu_mean_us\":{},\"solve_p50_us\":{:.1},\"qp_iterations\":{:.2},\"failures\":{}}}",
+            "{{\"n\":{},\"p50_us\":{:.1},\"p99_us\":{:.1},\"max_us\":{:.1},\"cpu_mean_us\":{},\"solve_p50_us\":{:.1},\"qp_iterations\":{:.2},\"failures\":{},\"mean_defect\":{:.4}}}",
             r.n, s.p50_us, s.p99_us, s.max_us,
             if cpu_mean.is_finite() { format!("{cpu_mean:.1}") } else { "null".to_string() },
-            sv.p50_us, iters, r.failures
+            sv.p50_us, iters, r.failures, defect
         ));
     }
 
@@ -248,6 +256,7 @@ fn main() {
                     format!("{:.2}", mean(&main_run.qp_iterations))
                 ),
                 ("failed_updates", main_run.failures.to_string()),
+                ("mean_defect", format!("{:.4}", mean(&main_run.defects))),
                 ("target_p99_us", "5000".to_string()),
                 ("scaling", format!("[{}]", scaling.join(","))),
             ],
