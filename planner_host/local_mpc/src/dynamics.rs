@@ -17,7 +17,9 @@
 //! reaction force `F_i` (world), a swing leg's slot its joint velocities `q̇_i`. The other half of
 //! `u_r = [F, q̇_j]` is eliminated exactly: a swing leg's force is zero, and a stance leg's joint
 //! velocities follow from "stance foot stationary", `v + ω × (R h_i) + R J_i q̇_i = 0`, solved for
-//! `q̇_i` with the leg Jacobian. That halves the input dimension and removes 12 equality rows per
+//! `q̇_i` with the leg Jacobian (exact up to the damping of its inverse, see [`LegKinematics`]:
+//! the residual foot velocity is about `damping² / σ_min(J_i)²` of the base's, ~1e-4 with the
+//! default 1 mm for a bent leg). That halves the input dimension and removes 12 equality rows per
 //! stage, which is what makes a 24-state, 3 s horizon fit the 5 ms budget.
 //!
 //! Discretization over `dt` with the input held: `p` and `v` integrate the constant acceleration

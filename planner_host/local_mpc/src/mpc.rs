@@ -48,7 +48,10 @@ pub struct LocalMpcSettings {
     /// swing (default: 3 × 25 ms, then 15 × 195 ms, for a trot's 0.2 s swings): every swing then
     /// owns at least one interval midpoint, hence its own touchdown node. The cost grows about
     /// linearly with `N` (see `bench_local_mpc`); 18 is the smallest that keeps that property
-    /// with the 3 s horizon.
+    /// with the 3 s horizon. The price of coarse intervals is plan quality far out: one mode
+    /// per ~0.2 s interval and one SQP iteration per re-laid grid leave multiple-shooting gaps
+    /// ([`UpdateInfo::defect_inf_norm`], mostly angular velocity) of ~3 at N = 18 against ~1 at
+    /// N = 24 (the bench prints them), so the coarse tail is a rough preview.
     pub intervals: usize,
     /// Number of fine intervals at the start of the horizon.
     pub fine_intervals: usize,
@@ -75,7 +78,8 @@ pub struct LocalMpcSettings {
     /// Half-width of the band the swing foot's height must stay in around the path, m.
     pub swing_height_tolerance_m: f64,
     /// Most half-planes per touchdown region the QP has rows for (`H`); a region with more keeps
-    /// the ones closest to binding at its foothold.
+    /// the ones closest to binding at its foothold (of its first 16) and the others are not
+    /// enforced, so `H` should cover the regions' edge count (4 for the boxes' rectangles).
     pub max_half_planes: usize,
     /// Base height of the nominal standing posture (for the joint regularization and the
     /// composite inertia), m.
