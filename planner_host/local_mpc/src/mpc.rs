@@ -420,7 +420,8 @@ impl LocalMpc {
     }
 
     /// Makes `plan` the previous plan the next update is warm started from (e.g. to hand over
-    /// from another planner instance).
+    /// from another planner instance). A plan whose lists do not match its node times makes
+    /// the updates report [`UpdateStatus::InvalidInput`] until [`LocalMpc::reset`].
     pub fn set_plan(&mut self, plan: LocalPlan) {
         self.plan = Some(plan);
     }
@@ -483,6 +484,10 @@ impl LocalMpc {
         }
         if contacts.validate().is_err() {
             return invalid("contact plan malformed");
+        }
+        // A plan handed over by `set_plan` is indexed per node when shifted: check its shape.
+        if self.plan.as_ref().is_some_and(|p| !p.is_well_formed()) {
+            return invalid("previous plan malformed (reset() to start from the target)");
         }
         let n = self.settings.intervals;
         // 1. Grid, modes, targets.

@@ -211,6 +211,19 @@ impl LocalPlan {
         out
     }
 
+    /// The per-node and per-interval lists have the lengths the accessors index with (a plan
+    /// made by the MPC always has; one handed over through `set_plan` might not).
+    pub(crate) fn is_well_formed(&self) -> bool {
+        let nodes = self.times_s.len();
+        nodes >= 2
+            && self.states.len() == nodes
+            && self.feet.len() == nodes
+            && self.inputs.len() == nodes - 1
+            && self.forces.len() == nodes - 1
+            && self.joint_velocities.len() == nodes - 1
+            && self.modes.len() == nodes - 1
+    }
+
     /// True when every number in the plan is finite.
     pub fn is_finite(&self) -> bool {
         self.states.iter().all(|x| x.iter().all(|v| v.is_finite()))

@@ -475,6 +475,42 @@ fn failures_keep_the_previous_plan_and_never_produce_nan() {
     // And the MPC recovers on the next good update.
     h.mpc.set_divergence_limit(10.0);
     assert_eq!(h.update().status, UpdateStatus::Solved);
+
+    // The QP's iteration cap: reported as such, the previous plan kept.
+    let kept = h.mpc.plan().unwrap().clone();
+    let mut capped_settings = LocalMpcSettings::default();
+    capped_settings.solver.max_iter = 1;
+    let mut capped = LocalMpc::new(&h.model, capped_settings).unwrap();
+    capped.set_plan(kept.clone());
+    let info = capped.update(
+        h.t,
+        &h.x.clone(),
+        &|t| target.at(t),
+        &h.last_contacts.clone(),
+    );
+    assert_eq!(
+        info.status,
+        UpdateStatus::QpFailed(ocp_qp::SolveStatus::MaxIterations),
+        "{info:?}"
+    );
+    assert_eq!(capped.plan().unwrap().states, kept.states);
+
+    // A malformed handed-over plan is a status, not a panic; reset() recovers.
+    let mut truncated = kept;
+    truncated.states.truncate(1);
+    h.mpc.set_plan(truncated);
+    let info = h.mpc.update(
+        h.t,
+        &h.x.clone(),
+        &|t| target.at(t),
+        &h.last_contacts.clone(),
+    );
+    assert!(
+        matches!(info.status, UpdateStatus::InvalidInput(_)),
+        "{info:?}"
+    );
+    h.mpc.reset();
+    assert_eq!(h.update().status, UpdateStatus::Solved);
 }
 
 #[test]
