@@ -334,6 +334,29 @@ impl LocalMpc {
         if s.swing_height_tolerance_m.is_nan() || s.swing_height_tolerance_m < 0.0 {
             return Err(LocalMpcError::InvalidSetting("swing_height_tolerance_m"));
         }
+        // A negative or NaN weight makes the QP non-convex or NaN: refuse it here rather than
+        // report a failed QP at every update.
+        let non_negative = |v: f64| v.is_finite() && v >= 0.0;
+        if !s.w_base.iter().all(|w| non_negative(*w)) {
+            return Err(LocalMpcError::InvalidSetting("w_base"));
+        }
+        let weights = [
+            (s.w_joint, "w_joint"),
+            (s.w_force, "w_force"),
+            (s.w_joint_velocity, "w_joint_velocity"),
+            (s.w_swing_foot, "w_swing_foot"),
+            (s.terminal_weight_s, "terminal_weight_s"),
+            (s.jacobian_damping, "jacobian_damping"),
+        ];
+        if let Some((_, name)) = weights.iter().find(|(w, _)| !non_negative(*w)) {
+            return Err(LocalMpcError::InvalidSetting(name));
+        }
+        if !positive(s.nominal_base_height_m) {
+            return Err(LocalMpcError::InvalidSetting("nominal_base_height_m"));
+        }
+        if s.max_step.is_nan() || s.max_step <= 0.0 {
+            return Err(LocalMpcError::InvalidSetting("max_step"));
+        }
         let mut kinematics = RobotKinematics::new(model);
         let q_stand = model.standing_configuration(s.nominal_base_height_m);
         let q_j_nominal: SVector<f64, 12> = q_stand.fixed_rows::<12>(7).into_owned();

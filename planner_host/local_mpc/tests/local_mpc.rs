@@ -126,6 +126,51 @@ fn feet_are_contact_points_on_the_terrain_surface() {
     assert!(touchdowns > 0);
 }
 
+#[test]
+fn bad_settings_are_rejected_at_construction() {
+    let model = go1();
+    let bad = [
+        LocalMpcSettings {
+            horizon_s: f64::NAN,
+            ..LocalMpcSettings::default()
+        },
+        LocalMpcSettings {
+            intervals: 0,
+            ..LocalMpcSettings::default()
+        },
+        LocalMpcSettings {
+            mu: -0.1,
+            ..LocalMpcSettings::default()
+        },
+        LocalMpcSettings {
+            w_force: -1.0,
+            ..LocalMpcSettings::default()
+        },
+        LocalMpcSettings {
+            w_base: [f64::NAN; 12],
+            ..LocalMpcSettings::default()
+        },
+        LocalMpcSettings {
+            nominal_base_height_m: 0.0,
+            ..LocalMpcSettings::default()
+        },
+        LocalMpcSettings {
+            max_step: f64::NAN,
+            ..LocalMpcSettings::default()
+        },
+    ];
+    for (i, s) in bad.into_iter().enumerate() {
+        assert!(
+            matches!(
+                LocalMpc::new(&model, s),
+                Err(LocalMpcError::InvalidSetting(_))
+            ),
+            "setting set {i} accepted"
+        );
+    }
+    assert!(LocalMpc::new(&model, LocalMpcSettings::default()).is_ok());
+}
+
 /// Largest absolute difference between two stage-vector lists.
 fn max_diff(a: &[nalgebra::DVector<f64>], b: &[nalgebra::DVector<f64>]) -> f64 {
     a.iter()
