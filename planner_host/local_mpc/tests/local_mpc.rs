@@ -171,6 +171,44 @@ fn bad_settings_are_rejected_at_construction() {
     assert!(LocalMpc::new(&model, LocalMpcSettings::default()).is_ok());
 }
 
+#[test]
+fn lumped_inertia_is_the_composite_of_the_bodies() {
+    // Independent of the CRBA route the MPC takes: sum every body's mass, CoM and rotated
+    // inertia (parallel-axis theorem) at the nominal posture, base at the origin and level.
+    let model = go1();
+    let mpc = LocalMpc::new(&model, LocalMpcSettings::default()).unwrap();
+    let mut q = model.standing_configuration(mpc.settings().nominal_base_height_m);
+    q.fixed_rows_mut::<3>(0).fill(0.0);
+    let mut data = quad_model::Data::new(&model);
+    quad_model::forward_kinematics(&model, &mut data, &q);
+    let bodies = model.bodies();
+    let mass: f64 = bodies.iter().map(|b| b.mass).sum();
+    let com_of = |b: usize| data.o_p_body[b] + data.o_r_body[b] * bodies[b].com;
+    let com = (0..bodies.len())
+        .map(|b| com_of(b) * bodies[b].mass)
+        .fold(Vector3::zeros(), |a, c| a + c)
+        / mass;
+    let mut inertia = nalgebra::Matrix3::zeros();
+    for (b, body) in bodies.iter().enumerate() {
+        let r = data.o_r_body[b];
+        let d = com_of(b) - com;
+        inertia += r * body.inertia * r.transpose()
+            + body.mass * (nalgebra::Matrix3::identity() * d.norm_squared() - d * d.transpose());
+    }
+    let p = mpc.params();
+    assert!((p.mass_kg - mass).abs() < 1e-9, "{} vs {mass}", p.mass_kg);
+    assert!(
+        (p.com_base - com).norm() < 1e-9,
+        "{:?} vs {com:?}",
+        p.com_base
+    );
+    assert!(
+        (p.inertia_base - inertia).norm() < 1e-9,
+        "{:?} vs {inertia:?}",
+        p.inertia_base
+    );
+}
+
 /// Largest absolute difference between two stage-vector lists.
 fn max_diff(a: &[nalgebra::DVector<f64>], b: &[nalgebra::DVector<f64>]) -> f64 {
     a.iter()
