@@ -15,6 +15,34 @@
 //! A QP that is not solved, a non-finite step or one larger than the divergence limit leaves the
 //! previous plan (and its guess) untouched and is reported in [`UpdateInfo::status`].
 //!
+//! # Multiple-shooting gaps under the real-time iteration (measured diagnosis)
+//!
+//! [`UpdateInfo::defect_inf_norm`] (the largest gap `Φ(x̄_k, ū_k) − x̄_{k+1}` of the point each
+//! QP is linearized at) stays at ~3 (mostly ω, rad/s) with the default grid, update after update.
+//! That is *not* an inconsistency between the shooting map and its linearization: repeating the
+//! update at a fixed time and state (a full SQP on one problem, test `shooting_gaps`) closes the
+//! gaps about quadratically, e.g. 3.0 → 0.79 → 0.068 → 5.5e-3 → 6.8e-4 → 2.1e-5 → 1.8e-6 →
+//! 2.2e-7, and the resulting plan has gaps < 1e-7 under [`LocalMpc::predict`]. The gaps in the
+//! QP are exact, the step is applied in full (`max_step` only rejects, it never scales), and
+//! the midpoint/Euler map is the one the finite differences differentiate.
+//!
+//! What re-opens them is the warm start of step 2 on a grid that moves with `t_now` (25 ms per
+//! update against 195 ms coarse intervals). Measured on the flat-ground trot (gaps per node):
+//! right after its step a plan's largest gap is ~0.6-1.2 (the second-order remainder of a step
+//! of ~0.4, mostly swing and stance joint angles, through the lever arms `h_i(q_j) × F_i`
+//! integrated over 195 ms); after the shift the coarse nodes carry ~0.5 each (linear
+//! interpolation of the states across the old nodes, one old interval's input held over a span
+//! that straddles two) and one or two nodes ~1-3.4: the coarse intervals whose midpoint crossed
+//! a liftoff or touchdown, so their contact mode (and the meaning of the input slot) changed
+//! under states that were integrated with the other mode. With a uniform grid advanced by
+//! exactly one interval per update (shift = re-indexing, no interpolation), the interior gaps
+//! are the previous plan's (≤ 0.03 mostly) and the largest, ~3, sits in the last interval,
+//! whose end state is the old plan's end held constant. Averaging the old inputs over each
+//! shifted span instead of reading one lowered the shifted gaps only to ~2.3 while the
+//! post-step remainder grew to ~2.7, so it is not used. Closing the gaps for real needs coarse
+//! nodes that stay put in absolute time between updates (only the junction after the fine
+//! part re-laid), or a second SQP iteration, which the 5 ms budget does not allow at N = 18.
+//!
 //! QP rows of stage k, per leg `i` (block of `5 + H` rows, `H` = max half-planes per region):
 //! `[0..4)` friction pyramid `|F_x|, |F_y| ≤ μ F_z` (stance intervals), `4` swing-foot height
 //! band around the swing path (`t_k` inside a swing), `[5..5+H)` touchdown region half-planes
@@ -51,7 +79,8 @@ pub struct LocalMpcSettings {
     /// with the 3 s horizon. The price of coarse intervals is plan quality far out: one mode
     /// per ~0.2 s interval and one SQP iteration per re-laid grid leave multiple-shooting gaps
     /// ([`UpdateInfo::defect_inf_norm`], mostly angular velocity) of ~3 at N = 18 against ~1 at
-    /// N = 24 (the bench prints them), so the coarse tail is a rough preview.
+    /// N = 24 (the bench prints them), so the coarse tail is a rough preview. The gaps come from
+    /// re-laying the grid at every update, not from the model (see the module docs).
     pub intervals: usize,
     /// Number of fine intervals at the start of the horizon.
     pub fine_intervals: usize,
