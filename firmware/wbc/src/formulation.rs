@@ -278,12 +278,14 @@ fn minus_jacobian_column(terms: &RigidBodyTerms, r: usize) -> [f64; 12] {
 
 /// Resets `qp` to the empty problem of this layout (all inequalities disabled).
 pub fn formulate_clear(qp: &mut WbcQp) {
-    qp.h.fill(0.0);
-    qp.g.fill(0.0);
-    qp.a_eq.fill(0.0);
-    qp.b_eq.fill(0.0);
-    qp.c_in.fill(0.0);
-    qp.d_in.fill(f64::NEG_INFINITY);
+    // Slice fills become memsets; nalgebra's element-wise `fill` walks a strided iterator and
+    // costs several microseconds per tick on these ~12 KB.
+    qp.h.as_mut_slice().fill(0.0);
+    qp.g.as_mut_slice().fill(0.0);
+    qp.a_eq.as_mut_slice().fill(0.0);
+    qp.b_eq.as_mut_slice().fill(0.0);
+    qp.c_in.as_mut_slice().fill(0.0);
+    qp.d_in.as_mut_slice().fill(f64::NEG_INFINITY);
 }
 
 /// Contact: a stance foot does not accelerate, J_i(ν̈_ff + μ) + J̇_i v = 0, which fixes the leg's

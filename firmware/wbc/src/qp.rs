@@ -251,8 +251,8 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
     }
 
     fn finish(&mut self, status: QpStatus, iterations: usize, qp: &QpProblem<N, ME, MI>) -> QpInfo {
-        self.eq_multipliers.fill(0.0);
-        self.in_multipliers.fill(0.0);
+        self.eq_multipliers.as_mut_slice().fill(0.0);
+        self.in_multipliers.as_mut_slice().fill(0.0);
         let mut n_in = 0;
         for k in 0..self.q {
             let id = self.active[k];
@@ -274,7 +274,7 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
         }
         if !matches!(status, QpStatus::Solved | QpStatus::MaxIterations) {
             // Never hand out a half-updated point: callers that ignore the status get zeros.
-            self.x.fill(0.0);
+            self.x.as_mut_slice().fill(0.0);
         }
         self.info = QpInfo {
             status,
@@ -373,7 +373,7 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
             }
             self.d[k] = s;
         }
-        self.z.fill(0.0);
+        self.z.as_mut_slice().fill(0.0);
         for k in q..N {
             let dk = self.d[k];
             let col = &js[k * N..(k + 1) * N];
@@ -498,7 +498,7 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
         self.active = [NONE; N];
         self.u = [0.0; N];
         self.is_active = [false; MI];
-        self.r_mat.fill(0.0);
+        self.r_mat.as_mut_slice().fill(0.0);
         if !Self::data_is_finite(qp) {
             return self.finish(QpStatus::InvalidInput, 0, qp);
         }
