@@ -42,6 +42,12 @@
 //! post-step remainder grew to ~2.7, so it is not used. Closing the gaps for real needs coarse
 //! nodes that stay put in absolute time between updates (only the junction after the fine
 //! part re-laid), or a second SQP iteration, which the 5 ms budget does not allow at N = 18.
+//! A trial of the former in `bench_local_mpc` (coarse nodes at multiples of the coarse interval,
+//! a junction interval of (0, 195] ms after the fine part, the horizon then 2.8-3.0 s) brought
+//! the mean largest gap from 2.86 to 0.56 and the QP iterations from 8.1 to 7.4, but 5 of 310
+//! QPs failed (infeasible or out of iterations) around the updates where the anchor node rolls
+//! over, so it is not in this version: it needs that roll-over handled, and a grid that is no
+//! longer a fixed set of offsets ([`LocalMpc::offsets`]).
 //!
 //! QP rows of stage k, per leg `i` (block of `5 + H` rows, `H` = max half-planes per region):
 //! `[0..4)` friction pyramid `|F_x|, |F_y| ≤ μ F_z` (stance intervals), `4` swing-foot height
