@@ -252,16 +252,23 @@ impl Reduction {
 /// Adds w·(rᵀx + c)² to the cost (H += 2w rrᵀ, g += 2wc r), skipping the zero entries of r.
 fn add_squared(qp: &mut WbcQp, row: &ReducedRow, c: f64, w: f64) {
     let w2 = 2.0 * w;
-    for i in 0..N_X {
-        let ri = row[i];
-        if ri == 0.0 {
-            continue;
+    // Most rows touch only a few of the 19 slots (μ_b and one leg): gather the nonzero ones
+    // once, so the rank-one update costs nnz² instead of 19² tests. Same additions, same order.
+    let mut nz = [0usize; N_X];
+    let mut n_nz = 0;
+    for (k, r) in row.iter().enumerate() {
+        if *r != 0.0 {
+            nz[n_nz] = k;
+            n_nz += 1;
         }
-        for j in 0..N_X {
-            let rj = row[j];
-            if rj != 0.0 {
-                qp.h[(i, j)] += w2 * ri * rj;
-            }
+    }
+    let nz = &nz[..n_nz];
+    let h = qp.h.as_mut_slice();
+    for &i in nz {
+        let ri = row[i];
+        for &j in nz {
+            // Column-major: (i, j) is at j·N_X + i.
+            h[j * N_X + i] += w2 * ri * row[j];
         }
         qp.g[i] += w2 * c * ri;
     }

@@ -539,7 +539,12 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
         }
 
         for i in 0..MI {
-            let nn = qp.c_in.column(i).norm();
+            // Disabled rows are never ranked: skip their norms.
+            let nn = if qp.d_in[i].is_finite() {
+                qp.c_in.column(i).norm()
+            } else {
+                0.0
+            };
             self.inv_norm[i] = if nn > 0.0 { 1.0 / nn } else { 0.0 };
         }
         let warm = self.settings.warm_start;
