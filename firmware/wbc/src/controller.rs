@@ -771,8 +771,10 @@ impl MraWbc {
         // Adaptation laws (before deciding the command, so a failed QP still adapts the
         // estimates only from valid signals; the law does not depend on the QP).
         if self.adaptation_on {
-            let p_eta_tilde = self.p_mat * eta_tilde;
-            let gt_p_base = Vector6::from_fn(|k, _| p_eta_tilde[NV + k]);
+            // Only the six floating-base rows of GᵀPη̃ enter the law: form just those rows of
+            // Pη̃ instead of the whole 36 x 36 product.
+            let gt_p_base =
+                Vector6::from_fn(|k, _| self.p_mat.row(NV + k).transpose().dot(&eta_tilde));
             self.adaptation.update(&gt_p_base, eta_norm, dt_s);
             // Reference model step: ν̈̂ = ν̈_d + μ̂_nom.
             let mut v_next = self.v_hat;
