@@ -336,12 +336,41 @@ pub fn formulate_contact(terms: &RigidBodyTerms, targets: &TaskTargets) -> Reduc
 
 /// Cost μᵀW_μμ (minimal correction of the planned acceleration), over all 18 rows of μ.
 pub fn formulate_mu_cost(qp: &mut WbcQp, settings: &WbcSettings, red: &Reduction) {
-    let zero_f = [0.0; 12];
+    // μ_k in x is a unit row (base rows, swing joints) or, for a stance joint, row a of K_i on
+    // μ_b plus k_i[a]. Those rows are added directly instead of through `reduce` and
+    // `add_squared` (18 rows of 19 built and scanned every tick): the same products, added to
+    // the same entries in the same order, so H and g are bit-identical.
+    let h = qp.h.as_mut_slice();
     for k in 0..NV {
-        let mut a = [0.0; NV];
-        a[k] = 1.0;
-        let (row, c) = red.reduce(&a, &zero_f, 0.0);
-        add_squared(qp, &row, c, settings.w_mu[k]);
+        let w2 = 2.0 * settings.w_mu[k];
+        let unit_slot = if k < 6 {
+            Some(X_BASE + k)
+        } else {
+            let (i, a) = ((k - 6) / 3, (k - 6) % 3);
+            if red.contact[i] {
+                let k_row = &red.k_mat[i];
+                let c = red.k_vec[i][a];
+                for p in 0..6 {
+                    let ri = k_row[(a, p)];
+                    if ri == 0.0 {
+                        continue;
+                    }
+                    for q in 0..6 {
+                        let rj = k_row[(a, q)];
+                        if rj != 0.0 {
+                            h[(X_BASE + q) * N_X + X_BASE + p] += w2 * ri * rj;
+                        }
+                    }
+                    qp.g[X_BASE + p] += w2 * c * ri;
+                }
+                None
+            } else {
+                Some(X_LEG + 3 * i + a)
+            }
+        };
+        if let Some(s) = unit_slot {
+            h[s * N_X + s] += w2;
+        }
     }
 }
 
