@@ -310,22 +310,23 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
     /// memory (this factorization is a fifth of the solve at this size).
     fn factor(&mut self, h: &SMatrix<f64, N, N>) -> bool {
         let hs = h.as_slice();
-        let mut max_diag: f64 = 0.0;
-        for k in 0..N {
-            max_diag = max_diag.max(hs[k * N + k].abs());
-        }
-        let floor = 1e-14 * max_diag.max(f64::MIN_POSITIVE);
         let u = self.r_mat.as_mut_slice();
         u.fill(0.0);
         let mut col_j = [0.0; N];
         let mut inv_diag = [0.0; N];
         for j in 0..N {
             col_j[..j].copy_from_slice(&u[j * N..j * N + j]);
-            let mut s = hs[j * N + j];
+            let h_jj = hs[j * N + j];
+            let mut s = h_jj;
             for k in 0..j {
                 s -= col_j[k] * col_j[k];
             }
-            if s.is_nan() || s <= floor {
+            // The pivot is judged against its own diagonal entry, not against the largest one:
+            // the WBC Hessian spans ~14 decades (base rows blown up by a stance elimination
+            // through a near-straight knee next to 1e-3 force weights), and a global floor
+            // 1e-14·max H_kk rejected such positive-definite matrices as not convex. A pivot
+            // that lost all but 1e-14 of its own entry to cancellation is the true breakdown.
+            if s.is_nan() || h_jj <= 0.0 || s <= 1e-14 * h_jj {
                 return false;
             }
             let ujj = libm::sqrt(s);
