@@ -28,6 +28,9 @@ cargo clippy --quiet --workspace --all-targets -- -D warnings
 step "reference data still reproduces from Pinocchio"
 bash tools/pinocchio/check_reference.sh
 
+step "doc tests"
+cargo test --quiet --workspace --doc
+
+# Last, so the run closes on nextest's summary of every test.
 step "tests"
 cargo nextest run --workspace --no-fail-fast
-cargo test --quiet --workspace --doc
