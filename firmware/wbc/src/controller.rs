@@ -230,14 +230,7 @@ impl WbcStage {
     }
 
     fn terms(&self) -> RigidBodyTerms<'_> {
-        RigidBodyTerms {
-            mass_matrix: &self.data.m,
-            nle: &self.data.nle,
-            foot_jacobian: &self.data.foot_jacobian,
-            foot_bias_acceleration: &self.data.foot_bias_acceleration,
-            foot_position: &self.data.foot_position,
-            foot_velocity: &self.data.foot_velocity,
-        }
+        rigid_body_terms(&self.data)
     }
 
     fn solve(
@@ -257,14 +250,8 @@ impl WbcStage {
             v_foot_d: &reference.v_foot_d,
             a_foot_d: &reference.a_foot_d,
         };
-        let terms = RigidBodyTerms {
-            mass_matrix: &self.data.m,
-            nle: &self.data.nle,
-            foot_jacobian: &self.data.foot_jacobian,
-            foot_bias_acceleration: &self.data.foot_bias_acceleration,
-            foot_position: &self.data.foot_position,
-            foot_velocity: &self.data.foot_velocity,
-        };
+        // A borrow of `data` alone, so `qp` can be borrowed mutably beside it.
+        let terms = rigid_body_terms(&self.data);
         self.reduction = formulate_wbc(
             &mut self.qp,
             settings,
@@ -868,5 +855,18 @@ impl MraWbc {
         }
         self.output.tau = tau;
         &self.output
+    }
+}
+
+/// The rigid-body terms of the WBC formulation, read from a model's `Data` after
+/// `update_model` filled it.
+fn rigid_body_terms(data: &Data) -> RigidBodyTerms<'_> {
+    RigidBodyTerms {
+        mass_matrix: &data.m,
+        nle: &data.nle,
+        foot_jacobian: &data.foot_jacobian,
+        foot_bias_acceleration: &data.foot_bias_acceleration,
+        foot_position: &data.foot_position,
+        foot_velocity: &data.foot_velocity,
     }
 }
