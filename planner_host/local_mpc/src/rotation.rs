@@ -10,20 +10,8 @@ use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 /// `R(Θ) = Rz(ψ)·Ry(θ)·Rx(φ)`: base frame to world.
 pub fn rotation_zyx(theta: &Vector3<f64>) -> Matrix3<f64> {
-    let (sr, cr) = theta[0].sin_cos();
-    let (sp, cp) = theta[1].sin_cos();
-    let (sy, cy) = theta[2].sin_cos();
-    Matrix3::new(
-        cy * cp,
-        cy * sp * sr - sy * cr,
-        cy * sp * cr + sy * sr,
-        sy * cp,
-        sy * sp * sr + cy * cr,
-        sy * sp * cr - cy * sr,
-        -sp,
-        cp * sr,
-        cp * cr,
-    )
+    // URDF's roll-pitch-yaw is the same ZYX convention.
+    quad_model::spatial::rpy_to_matrix(&[theta[0], theta[1], theta[2]])
 }
 
 /// The orientation as a unit quaternion (for the Pinocchio configuration `q`).
