@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Regenerates quad_model's Pinocchio reference data into a temporary folder and compares it with
-# the committed data (firmware/model/tests/data): inputs must be identical, outputs equal within
-# 2e-10 relative (five times tighter than the tests, see compare_reference.py). Fails loudly on any mismatch, so stale data cannot hide behind passing tests.
+# Regenerates quad_model's Pinocchio reference data into a temporary folder from the committed
+# inputs (firmware/model/tests/data/inputs, drawn once by draw_inputs.py) and compares it with the
+# committed data (firmware/model/tests/data): the inputs must come back identical, the outputs equal
+# within 2e-10 relative (five times tighter than the tests, see compare_reference.py). Fails loudly
+# on any mismatch, so stale data cannot hide behind passing tests.
 # Uses $PYTHON (the project's venv python) when set, else creates/finds it with
 # tools/setup/python_env.sh.
 set -euo pipefail
@@ -14,3 +16,23 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 "$PYTHON" "$here/generate_reference.py" "$tmp"
 "$PYTHON" "$here/compare_reference.py" "$root/firmware/model/tests/data" "$tmp"
+
+# The comparison must also fail when it should: a copy of the fresh data with one output moved by
+# 1e-8 relative (the tests' own tolerance is 1e-9) has to be refused.
+mkdir "$tmp/stale"
+"$PYTHON" - "$tmp" <<'PY'
+import json, os, sys
+tmp = sys.argv[1]
+for robot in ("a1", "go1"):
+    with open(os.path.join(tmp, f"{robot}.json")) as f:
+        doc = json.load(f)
+    if robot == "go1":
+        doc["cases"][17]["nle"][4] *= 1 + 1e-8
+    with open(os.path.join(tmp, "stale", f"{robot}.json"), "w") as f:
+        json.dump(doc, f)
+PY
+if "$PYTHON" "$here/compare_reference.py" "$tmp/stale" "$tmp" >/dev/null 2>&1; then
+  echo "check_reference: the comparison accepted stale data (one output off by 1e-8 relative)" >&2
+  exit 1
+fi
+echo "check_reference: stale data (one output off by 1e-8) is refused"

@@ -2,7 +2,8 @@
 """Generates the Pinocchio reference data that quad_model's tests compare against.
 
 For A1 and Go1 (URDFs of the pip package example-robot-data, loaded by Pinocchio with a free-flyer
-root joint) it draws seeded random configurations, velocities and accelerations and records what
+root joint) it reads the committed inputs (configurations, velocities and accelerations in
+firmware/model/tests/data/inputs/ROBOT.json, drawn once by draw_inputs.py) and records what
 Pinocchio computes: RNEA, nonlinear effects, gravity, foot positions, velocities and classical
 accelerations at zero joint acceleration (J̇·v), foot Jacobians, CoM, its Jacobian, the centroidal
 momentum matrix, and integrate/difference on the configuration manifold.
@@ -18,8 +19,9 @@ CoM Jacobian, A_g) are stored for the first FULL_CASES cases, and for all cases 
 products with the case's random acceleration `a` (M·a is tau − nle; J·a, J_c·a, A_g·a are stored),
 which keeps the files small while every case still exercises every matrix.
 
-Inputs other than the quaternion are rounded (4-5 decimals) *before* Pinocchio sees them, so the
-stored text is exact; outputs carry 11 significant digits (rounding at most 5e-11 relative, 20
+Inputs are data, not a computation to repeat: they are read from the inputs file and written back
+unchanged, so the result does not depend on this machine's numpy or vector unit; outputs carry 11
+significant digits (rounding at most 5e-11 relative, 20
 times below the tests' 1e-9). integrate/difference are recorded for the first LIE_CASES cases.
 
 Usage: generate_reference.py OUT_DIR   (writes OUT_DIR/{a1,go1}.json)
@@ -35,10 +37,9 @@ import pinocchio as pin
 
 LEGS = ["FR", "FL", "RR", "RL"]
 PARTS = ["hip", "thigh", "calf"]
-CASES = 100
 FULL_CASES = 3
 LIE_CASES = 20
-SEED = {"a1": 20260501, "go1": 20260502}
+INPUTS_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "firmware", "model", "tests", "data", "inputs")
 
 
 def urdf_path(robot):
@@ -52,6 +53,22 @@ def urdf_path(robot):
         if os.path.isfile(path):
             return path
     sys.exit(f"generate_reference: {robot}.urdf not found under {sorted(roots)}; install example-robot-data")
+
+
+def read_inputs(robot):
+    """The committed (q, v, a) of every case, as float arrays (JSON numbers read back exactly)."""
+    path = os.path.join(INPUTS_DIR, f"{robot}.json")
+    if not os.path.isfile(path):
+        sys.exit(f"generate_reference: {path} missing; draw it once with draw_inputs.py")
+    with open(path) as f:
+        doc = json.load(f)
+    draws = []
+    for i, case in enumerate(doc["cases"]):
+        q, v, a = (np.array(case[k], dtype=float) for k in ("q", "v", "a"))
+        if q.shape != (19,) or v.shape != (18,) or a.shape != (18,):
+            sys.exit(f"generate_reference: {path} case {i}: q/v/a must have 19/18/18 entries")
+        draws.append((q, v, a))
+    return draws
 
 
 def num(x):
@@ -80,15 +97,12 @@ def main():
         # perm_v[k] = Pinocchio's v index of our tangent index k (base identical); same for q.
         perm_v = list(range(6))
         perm_q = list(range(7))
-        lower, upper = [], []
         for leg in LEGS:
             for part in PARTS:
                 jid = model.getJointId(f"{leg}_{part}_joint")
                 assert jid < model.njoints, f"{leg}_{part}_joint missing"
                 perm_v.append(model.joints[jid].idx_v)
                 perm_q.append(model.joints[jid].idx_q)
-                lower.append(model.lowerPositionLimit[model.joints[jid].idx_q])
-                upper.append(model.upperPositionLimit[model.joints[jid].idx_q])
         perm_v = np.array(perm_v)
         perm_q = np.array(perm_q)
         feet = [model.getFrameId(f"{leg}_foot") for leg in LEGS]
@@ -109,21 +123,9 @@ def main():
         def from_pin_v(v):
             return np.asarray(v)[perm_v]
 
-        rng = np.random.default_rng(SEED[robot])
+        draws = read_inputs(robot)
         cases, full = [], []
-        draws = []
-        for _ in range(CASES):
-            quat = rng.normal(size=4)
-            quat /= np.linalg.norm(quat)
-            q = np.concatenate([
-                np.round(rng.uniform(-1.0, 1.0, 3), 4),
-                quat,
-                np.round(rng.uniform(np.array(lower), np.array(upper)), 5),
-            ])
-            v = np.round(rng.uniform(-2.0, 2.0, 18), 4)
-            a = np.round(rng.uniform(-5.0, 5.0, 18), 4)
-            draws.append((q, v, a))
-        for i in range(CASES):
+        for i in range(len(draws)):
             q, v, a = draws[i]
             qp, vp, ap = to_pin_q(q), to_pin_v(v), to_pin_v(a)
             tau = from_pin_v(pin.rnea(model, data, qp, vp, ap))
@@ -149,7 +151,7 @@ def main():
             m = np.triu(m) + np.triu(m, 1).T
             m = m[np.ix_(perm_v, perm_v)]
 
-            q_next = draws[(i + 1) % CASES][0]
+            q_next = draws[(i + 1) % len(draws)][0]
             integ = from_pin_q(pin.integrate(model, qp, vp))
             diff = from_pin_v(pin.difference(model, qp, to_pin_q(q_next)))
 

@@ -1,35 +1,42 @@
 #!/usr/bin/env bash
-# Fetches (once) the MuJoCo 3.17.0 shared library and headers from the official Python wheel into
-# .deps/mujoco, adds the libmujoco.so link mujoco-rs links against, and prints the library folder.
-# Callers export MUJOCO_DYNAMIC_LINK_DIR and LD_LIBRARY_PATH to it.
+# Fetches (once) the MuJoCo shared library and headers from the official Python wheel, at the
+# version tools/setup/pins.txt gives, into .deps/mujoco, adds the libmujoco.so link mujoco-rs links
+# against, and prints the library folder. Callers export MUJOCO_DYNAMIC_LINK_DIR and
+# LD_LIBRARY_PATH to it.
 set -euo pipefail
-root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+root=$(cd "$here/../.." && pwd)
+source "$here/pins.sh"
+version=$(pin_version wheel mujoco)
 dest="$root/.deps/mujoco"
 lib="$dest/lib"
-if [ ! -f "$lib/libmujoco.so.3.17.0" ] || [ ! -L "$lib/libmujoco.so" ]; then
+if [ ! -f "$lib/libmujoco.so.$version" ] || [ "$(readlink "$lib/libmujoco.so" 2>/dev/null)" != "libmujoco.so.$version" ]; then
   tmp=$(mktemp -d)
   trap 'rm -rf "$tmp"' EXIT
   python3 -m pip download --quiet --disable-pip-version-check --no-deps --only-binary=:all: \
-    -d "$tmp" mujoco==3.17.0 >&2
-  wheel=$(ls "$tmp"/mujoco-3.17.0-*.whl)
-  python3 - "$wheel" "$dest" <<'PY'
+    -d "$tmp" "mujoco==$version" >&2
+  wheel=$(ls "$tmp"/mujoco-"$version"-*.whl)
+  rm -rf "$dest"
+  python3 - "$wheel" "$dest" "$version" <<'PY'
 import sys, zipfile, os
-wheel, dest = sys.argv[1], sys.argv[2]
+wheel, dest, version = sys.argv[1], sys.argv[2], sys.argv[3]
+library = f"mujoco/libmujoco.so.{version}"
 os.makedirs(os.path.join(dest, "lib"), exist_ok=True)
 with zipfile.ZipFile(wheel) as z:
-    for name in z.namelist():
-        if name == "mujoco/libmujoco.so.3.17.0":
-            with open(os.path.join(dest, "lib", "libmujoco.so.3.17.0"), "wb") as f:
+    names = z.namelist()
+    if library not in names:
+        sys.exit(f"mujoco.sh: {library} is not in {os.path.basename(wheel)}")
+    for name in names:
+        if name == library:
+            with open(os.path.join(dest, "lib", os.path.basename(library)), "wb") as f:
                 f.write(z.read(name))
-        elif name.startswith("mujoco/include/"):
+        elif name.startswith("mujoco/include/") and not name.endswith("/"):
             out = os.path.join(dest, "include", name[len("mujoco/include/"):])
-            if name.endswith("/"):
-                continue
             os.makedirs(os.path.dirname(out), exist_ok=True)
             with open(out, "wb") as f:
                 f.write(z.read(name))
 PY
-  ln -sfn libmujoco.so.3.17.0 "$lib/libmujoco.so"
+  ln -sfn "libmujoco.so.$version" "$lib/libmujoco.so"
 fi
-test -f "$lib/libmujoco.so.3.17.0"
+test -f "$lib/libmujoco.so.$version"
 echo "$lib"

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Makes sure the Rust tools the test command uses are there, at the versions tools/setup/pins.txt
+# gives: the rustfmt and clippy components and the bare-metal target (through rustup), and
+# cargo-nextest. A cargo-nextest of the pinned version already on PATH is used as it is; otherwise
+# the pinned version is built once with `cargo install --locked` into .deps/cargo (a few minutes)
+# and reused from there. Prints the folder to put first on PATH (empty when none is needed).
+set -euo pipefail
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+root=$(cd "$here/../.." && pwd)
+source "$here/pins.sh"
+
+if ! command -v cargo >/dev/null || ! command -v rustup >/dev/null; then
+  echo "rust_tools.sh: cargo and rustup are needed (https://rustup.rs)" >&2
+  exit 1
+fi
+
+installed_components=$(rustup component list --installed)
+while read -r component _; do
+  if ! grep -q "^$component-" <<<"$installed_components"; then
+    echo "rust_tools.sh: adding the $component component" >&2
+    rustup component add "$component" >&2
+  fi
+done < <(pin_list rustup)
+
+installed_targets=$(rustup target list --installed)
+while read -r target _; do
+  if ! grep -qx "$target" <<<"$installed_targets"; then
+    echo "rust_tools.sh: adding the $target target" >&2
+    rustup target add "$target" >&2
+  fi
+done < <(pin_list target)
+
+nextest_version=$(pin_version cargo cargo-nextest)
+nextest_ok() { # $1: a cargo-nextest binary
+  [ -x "$1" ] && "$1" nextest --version 2>/dev/null | grep -q "^cargo-nextest $nextest_version "
+}
+local_bin="$root/.deps/cargo/bin"
+if nextest_ok "$(command -v cargo-nextest || true)"; then
+  echo ""
+elif nextest_ok "$local_bin/cargo-nextest"; then
+  echo "$local_bin"
+else
+  echo "rust_tools.sh: building cargo-nextest $nextest_version into .deps/cargo (once)" >&2
+  cargo install --quiet --locked --root "$root/.deps/cargo" cargo-nextest --version "=$nextest_version" >&2
+  nextest_ok "$local_bin/cargo-nextest" || { echo "rust_tools.sh: cargo-nextest $nextest_version did not install" >&2; exit 1; }
+  echo "$local_bin"
+fi
