@@ -1,20 +1,24 @@
 #!/usr/bin/env bash
 # The project's test command: sets up everything it needs on a fresh machine (Python reference
-# environment, MuJoCo library, bare-metal target), then runs every check. Exits non-zero on the
-# first failure; nothing is skipped silently.
+# environment, MuJoCo library, Rust components, bare-metal target, cargo-nextest; every version from
+# tools/setup/pins.txt), then runs every check. A second run reuses what the first installed.
+# Exits non-zero on the first failure; nothing is skipped silently.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
 
 step() { printf '\n==> %s\n' "$*"; }
 
-step "set-up: Python reference environment (Pinocchio), MuJoCo library, bare-metal target"
+step "set-up: Python reference environment (Pinocchio), MuJoCo library, Rust tools (versions: tools/setup/pins.txt)"
 PYTHON=$(bash tools/setup/python_env.sh)
 export PYTHON
 MUJOCO_DYNAMIC_LINK_DIR=$(bash tools/setup/mujoco.sh)
 export MUJOCO_DYNAMIC_LINK_DIR
 export LD_LIBRARY_PATH="$MUJOCO_DYNAMIC_LINK_DIR${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
-rustup target add thumbv7em-none-eabihf >/dev/null 2>&1 || rustup target add thumbv7em-none-eabihf
+tool_bin=$(bash tools/setup/rust_tools.sh)
+if [ -n "$tool_bin" ]; then
+  export PATH="$tool_bin:$PATH"
+fi
 
 step "format"
 cargo fmt --all --check

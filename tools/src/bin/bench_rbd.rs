@@ -343,7 +343,7 @@ fn run_pinocchio(configs: &[Sample], samples: usize, batch: usize) -> serde_json
                     "--target",
                 ])
                 .arg(cache.join("eigen"))
-                .arg("cmeel-eigen==3.4.1"),
+                .arg(format!("cmeel-eigen=={}", pinned_wheel(&root, "cmeel-eigen"))),
             "pip install cmeel-eigen",
         );
     }
@@ -427,4 +427,16 @@ fn run_pinocchio(configs: &[Sample], samples: usize, batch: usize) -> serde_json
         .unwrap_or_else(|| fail("bench_pinocchio printed nothing"));
     serde_json::from_str(line)
         .unwrap_or_else(|e| fail(&format!("bench_pinocchio output {line:?}: {e}")))
+}
+
+/// The version `tools/setup/pins.txt` (the project's one list of installed versions) gives a wheel.
+fn pinned_wheel(root: &Path, name: &str) -> String {
+    let path = root.join("tools/setup/pins.txt");
+    let text = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| fail(&format!("read {}: {e}", path.display())));
+    text.lines()
+        .map(|line| line.split_whitespace().collect::<Vec<_>>())
+        .find(|words| words.len() >= 3 && words[0] == "wheel" && words[1] == name)
+        .map(|words| words[2].to_string())
+        .unwrap_or_else(|| fail(&format!("no 'wheel {name}' line in {}", path.display())))
 }
