@@ -228,6 +228,7 @@ mod generic {
 }
 
 #[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)] // The AVX2/FMA intrinsics and their raw-pointer loads are unsafe by nature.
 mod avx2 {
     // Each entry point compiles the shared bodies with AVX2+FMA enabled.
     // The AVX2 gemm below replaces the portable body of the same name.
@@ -347,6 +348,7 @@ macro_rules! dispatch {
         {
             if $self.avx2 {
                 // SAFETY: `avx2` is only true when the CPU reported AVX2 and FMA at construction.
+                #[allow(unsafe_code)]
                 return unsafe { avx2::$name($($arg),*) };
             }
         }

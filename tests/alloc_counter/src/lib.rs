@@ -40,6 +40,8 @@ fn bump() {
 
 // SAFETY: every method forwards to `System` unchanged; the counter is a thread-local `Cell`
 // with const initialisation, which itself never allocates.
+// A global allocator is an `unsafe` trait by definition; every method forwards to `System`.
+#[allow(unsafe_code)]
 unsafe impl GlobalAlloc for CountingAllocator {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         bump();

@@ -343,7 +343,10 @@ fn run_pinocchio(configs: &[Sample], samples: usize, batch: usize) -> serde_json
                     "--target",
                 ])
                 .arg(cache.join("eigen"))
-                .arg(format!("cmeel-eigen=={}", pinned_wheel(&root, "cmeel-eigen"))),
+                .arg(format!(
+                    "cmeel-eigen=={}",
+                    pinned_wheel(&root, "cmeel-eigen")
+                )),
             "pip install cmeel-eigen",
         );
     }
