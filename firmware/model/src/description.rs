@@ -107,7 +107,7 @@ pub struct RobotDescription {
     /// The 12 actuated joints, index `3·leg + joint`.
     pub joints: &'static [JointRecord; 12],
     /// Foot point (centre of the foot sphere, the URDF foot link's origin) in each calf frame, m.
-    pub foot_in_calf: [[f64; 3]; 4],
+    pub foot_in_calf: [[f64; 3]; crate::N_LEGS],
     /// Radius of the foot sphere, m.
     pub foot_radius: f64,
 }

@@ -83,7 +83,7 @@ pub const NQ: usize = 19;
 pub const NV: usize = 18;
 /// Number of actuated joints.
 pub const NJ: usize = 12;
-/// Number of legs.
+/// Legs of a quadruped, in Unitree's order FR, FL, RR, RL.
 pub const N_LEGS: usize = 4;
 
 /// `q` = [base position, world (3) | quaternion x, y, z, w (4) | joint angles (12)].

@@ -65,26 +65,32 @@ use nalgebra::{SMatrix, SVector, Vector3};
 use crate::qp::QpProblem;
 use crate::settings::{ClfMode, NV, WbcSettings};
 
+/// Legs of the model (the one definition is `quad_model`'s; re-exported for the layout below).
+pub use quad_model::N_LEGS;
+/// Actuated joints of the model (`quad_model`'s), one torque-limit pair each.
+pub use quad_model::NJ;
+
+// The layout below is derived from the model's sizes, so it cannot drift from them: 19
+// variables, 6 equalities, 50 inequalities for the Unitree quadrupeds.
+
 /// Number of decision variables.
-pub const N_X: usize = 19;
+pub const N_X: usize = X_SLACK + 1;
 /// Number of equality rows.
 pub const N_EQ: usize = 6;
 /// Number of inequality rows.
-pub const N_IN: usize = 50;
+pub const N_IN: usize = ROW_SLACK + 1;
 /// Offset of μ_b in x.
 pub const X_BASE: usize = 0;
 /// Offset of the first leg slot in x (leg i at `X_LEG + 3 i`).
 pub const X_LEG: usize = 6;
 /// Index of the CLF slack δ in x.
-pub const X_SLACK: usize = 18;
-/// First friction row.
-pub const ROW_FRICTION: usize = 24;
-/// CLF row.
-pub const ROW_CLF: usize = 48;
+pub const X_SLACK: usize = X_LEG + 3 * N_LEGS;
+/// First friction row (after a lower and an upper torque limit per joint).
+pub const ROW_FRICTION: usize = 2 * NJ;
+/// CLF row (after six friction-pyramid and normal-force rows per leg).
+pub const ROW_CLF: usize = ROW_FRICTION + 6 * N_LEGS;
 /// Slack sign row.
-pub const ROW_SLACK: usize = 49;
-/// Number of legs.
-pub const N_LEGS: usize = 4;
+pub const ROW_SLACK: usize = ROW_CLF + 1;
 /// Number of η coordinates.
 pub const N_ETA: usize = 2 * NV;
 
@@ -175,7 +181,7 @@ pub struct Reduction {
     /// k_i = −J_{i,leg}⁻¹(J_i ν̈_ff + J̇_i v) of stance legs.
     pub k_vec: [Vector3<f64>; N_LEGS],
     /// τ₀ = M_j ν̈_ff + C_j, the torques at μ = 0, F = 0.
-    pub tau0: [f64; 12],
+    pub tau0: [f64; NJ],
     /// A stance leg whose 3 x 3 Jacobian block is (numerically) singular: then no QP is built.
     pub singular_leg: Option<usize>,
 }
@@ -186,7 +192,7 @@ impl Default for Reduction {
             contact: [true; N_LEGS],
             k_mat: [SMatrix::zeros(); N_LEGS],
             k_vec: [Vector3::zeros(); N_LEGS],
-            tau0: [0.0; 12],
+            tau0: [0.0; NJ],
             singular_leg: None,
         }
     }
@@ -195,7 +201,7 @@ impl Default for Reduction {
 impl Reduction {
     /// Maps the linear function a_μᵀμ + b_Fᵀ F + c over the full (μ, F) onto x: returns the row r
     /// and constant c' with a_μᵀμ + b_Fᵀ F + c = rᵀx + c'.
-    pub fn reduce(&self, a_mu: &[f64; NV], b_f: &[f64; 12], c: f64) -> (ReducedRow, f64) {
+    pub fn reduce(&self, a_mu: &[f64; NV], b_f: &[f64; 3 * N_LEGS], c: f64) -> (ReducedRow, f64) {
         let mut row = ReducedRow::zeros();
         let mut constant = c;
         row.fixed_rows_mut::<6>(X_BASE).copy_from_slice(&a_mu[..6]);
@@ -279,7 +285,7 @@ fn mass_row(terms: &RigidBodyTerms, r: usize) -> [f64; NV] {
 }
 
 /// Row r of Σ J_iᵀF_i over the full F, negated (the dynamics move it to the left-hand side).
-fn minus_jacobian_column(terms: &RigidBodyTerms, r: usize) -> [f64; 12] {
+fn minus_jacobian_column(terms: &RigidBodyTerms, r: usize) -> [f64; 3 * N_LEGS] {
     core::array::from_fn(|k| -terms.foot_jacobian[k / 3][(k % 3, r)])
 }
 
@@ -401,7 +407,7 @@ pub fn formulate_swing_foot_task(
     targets: &TaskTargets,
     red: &Reduction,
 ) {
-    let zero_f = [0.0; 12];
+    let zero_f = [0.0; 3 * N_LEGS];
     for i in 0..N_LEGS {
         if red.contact[i] {
             continue;
@@ -445,9 +451,9 @@ pub fn formulate_torque_limits(
     qp: &mut WbcQp,
     terms: &RigidBodyTerms,
     red: &Reduction,
-    tau_max: &[f64; 12],
+    tau_max: &[f64; NJ],
 ) {
-    for jnt in 0..12 {
+    for jnt in 0..NJ {
         let r = 6 + jnt;
         let (row, c0) = red.reduce(
             &mass_row(terms, r),
@@ -508,7 +514,7 @@ pub fn formulate_clf(
         return;
     }
     let a: [f64; NV] = core::array::from_fn(|k| 2.0 * clf.gt_p_eta[k]);
-    let (row, c0) = red.reduce(&a, &[0.0; 12], clf.drift + lambda * clf.v);
+    let (row, c0) = red.reduce(&a, &[0.0; 3 * N_LEGS], clf.drift + lambda * clf.v);
     let scale = row.norm();
     if scale.is_nan() || scale <= 1e-12 {
         // Ψ does not depend on x: the row is δ ≥ Ψ (or nothing when it holds anyway).
@@ -531,7 +537,7 @@ pub fn formulate_clf(
 }
 
 /// τ = τ₀ + M_j μ − Σ J_{i,j}ᵀF_i from a solution x.
-pub fn joint_torques(terms: &RigidBodyTerms, red: &Reduction, x: &SVector<f64, N_X>) -> [f64; 12] {
+pub fn joint_torques(terms: &RigidBodyTerms, red: &Reduction, x: &SVector<f64, N_X>) -> [f64; NJ] {
     let mu = red.full_mu(x);
     let forces = red.full_forces(x);
     core::array::from_fn(|jnt| {
@@ -558,7 +564,7 @@ pub fn formulate_wbc(
     targets: &TaskTargets,
     clf: &ClfTerms,
     lambda: f64,
-    tau_max: &[f64; 12],
+    tau_max: &[f64; NJ],
 ) -> Reduction {
     formulate_clear(qp);
     let red = formulate_contact(terms, targets);

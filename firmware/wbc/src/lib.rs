@@ -63,3 +63,8 @@ pub mod testbed;
 
 pub use controller::{MraWbc, WbcDiagnostics, WbcError, WbcOutput, WbcReference, WbcStatus};
 pub use settings::{ClfMode, ClfRate, WbcSettings};
+
+// The HAL carries its own leg and motor counts (it does not depend on the model crate); this
+// crate joins the two, so this is where they are held equal.
+const _: () = assert!(hal::NUM_LEGS == quad_model::N_LEGS);
+const _: () = assert!(hal::NUM_MOTORS == quad_model::NJ);

@@ -4,8 +4,9 @@
 use crate::adaptation::{Matrix6, ProjectionBound};
 use crate::qp::QpSettings;
 
-/// Number of tangent (velocity) coordinates: 6 floating-base + 12 joints.
-pub const NV: usize = 18;
+/// Number of tangent (velocity) coordinates, 6 floating-base + 12 joints: the model's own, so
+/// every per-coordinate setting has exactly one entry per coordinate of `quad_model`'s `v`.
+pub use quad_model::NV;
 
 /// How the CLF condition Ψ_clf = V̇ + λV ≤ 0 enters the QP.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -97,7 +97,7 @@ fn sentinel_state() -> RobotState {
         m.q = 1000.0 + i as f32;
         m.tau_est = -7.0;
     }
-    s.foot_force = [1.5; 4];
+    s.foot_force = [1.5; crate::NUM_LEGS];
     s
 }
 

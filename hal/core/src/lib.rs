@@ -22,7 +22,7 @@
 //!
 //! let mut robot = SafetyLayer::new(MockHal::<8, 4>::new(1_250_000), SafetyConfig::go1()).unwrap();
 //! let mut standing = RobotState::default();
-//! for leg in 0..4 {
+//! for leg in 0..hal::NUM_LEGS {
 //!     standing.motors[3 * leg + 1].q = 0.8; // thigh, rad
 //!     standing.motors[3 * leg + 2].q = -1.5; // calf, rad
 //! }

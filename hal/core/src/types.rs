@@ -4,10 +4,16 @@
 //! single precision or less; widening to `f64` happens in the model/WBC crates. Arrays are fixed
 //! size so a whole sample or command is `Copy` and lives on the stack of a real-time loop.
 
-/// Number of actuated joints of a quadruped: 4 legs × (hip, thigh, calf).
-pub const NUM_MOTORS: usize = 12;
+/// Number of actuated joints of a quadruped: [`NUM_LEGS`] legs × (hip, thigh, calf).
+///
+/// The same number as `quad_model::NJ`; hal stays independent of the model crate, so the two are
+/// tied by a compile-time assertion in `mra_wbc`, the crate that sees both.
+pub const NUM_MOTORS: usize = NUM_LEGS * 3;
 
-/// Number of legs (foot-force channels).
+/// Number of legs (foot-force channels), in Unitree's order FR, FL, RR, RL.
+///
+/// The same number as `quad_model::N_LEGS`, tied to it by a compile-time assertion in `mra_wbc`
+/// (hal does not depend on the model crate).
 pub const NUM_LEGS: usize = 4;
 
 /// Motor control mode.
