@@ -9,7 +9,8 @@
 //! | [`formulation`] | the WBC QP, one `formulate_*` per physical requirement; decision layout |
 //! | [`qp`] | the dense Goldfarb–Idnani QP solver (fixed-size, warm start, status) |
 //! | [`adaptation`] | θ̂ = α̂‖η‖ + β̂ with the projected adaptation laws |
-//! | [`controller`] | [`MraWbc`]: reference model + reference WBC, adaptive WBC, hybrid motor command |
+//! | [`messages`] | what a tick takes and returns: [`WbcReference`], [`WbcOutput`], [`WbcDiagnostics`], [`WbcStatus`], [`WbcError`] |
+//! | [`controller`] | [`MraWbc`]: the tick wiring reference model + reference WBC, adaptation, adaptive WBC, hybrid motor command |
 //! | [`settings`] | [`WbcSettings`] with documented defaults and tuning hints |
 //! | [`testbed`] | a pinned-feet rigid-body plant and the payload stand scenario (tests, benchmarks) |
 //!
@@ -27,7 +28,7 @@
 //!   Any QP without a solution (and any bad input) yields the *safe command*: zero torque with a
 //!   motor PD towards q_opt's joints ([`WbcSettings::safe_kp`], [`WbcSettings::safe_kd`]).
 //! - **Adaptation**: θ̂ acts on the 6 floating-base rows as in the paper; its joint rows are
-//!   completed so stance feet stay put ([`controller::adaptive_acceleration`]), otherwise the
+//!   completed so stance feet stay put ([`adaptation::adaptive_acceleration`]), otherwise the
 //!   μ-cost would cancel it. The reference model is the nominal robot's *state*, driven by the
 //!   reference WBC and integrated at the loop rate, so jumps of the plan do not appear as η̃.
 //! - **Solver**: Goldfarb–Idnani dual active set on inline storage; the warm start orders the
@@ -54,14 +55,20 @@
 extern crate std;
 
 pub mod adaptation;
+mod command;
 pub mod controller;
 pub mod formulation;
+mod law;
 pub mod lyapunov;
+pub mod messages;
 pub mod qp;
+mod reference_model;
 pub mod settings;
+mod stage;
 pub mod testbed;
 
-pub use controller::{MraWbc, WbcDiagnostics, WbcError, WbcOutput, WbcReference, WbcStatus};
+pub use controller::MraWbc;
+pub use messages::{WbcDiagnostics, WbcError, WbcOutput, WbcReference, WbcStatus};
 pub use settings::{ClfMode, ClfRate, WbcSettings};
 
 // The HAL carries its own leg and motor counts (it does not depend on the model crate); this

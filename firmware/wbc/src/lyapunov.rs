@@ -47,6 +47,29 @@ pub fn lyapunov_block(
     Ok((p_ee, p_ed, p_dd))
 }
 
+/// The decay rate of V = ηᵀPη that the PD law μ = −K_P e − K_D ė itself guarantees (1/s), for
+/// diagonal gains and Q_L over n coordinates: per coordinate the smallest root λ of
+/// det(Q − λP) = 0 (the smallest generalized eigenvalue of (Q, P), so −V̇ = ηᵀQη ≥ λV), then the
+/// minimum over coordinates. The slices must have equal lengths.
+pub fn pd_decay_rate(
+    k_p: &[f64],
+    k_d: &[f64],
+    q_pos: &[f64],
+    q_vel: &[f64],
+) -> Result<f64, LyapunovError> {
+    let mut rate = f64::INFINITY;
+    for (i, &k_p_i) in k_p.iter().enumerate() {
+        let (p_ee, p_ed, p_dd) = lyapunov_block(k_p_i, k_d[i], q_pos[i], q_vel[i])?;
+        let (q1, q2) = (q_pos[i], q_vel[i]);
+        let a = p_ee * p_dd - p_ed * p_ed;
+        let b = q1 * p_dd + q2 * p_ee;
+        let c = q1 * q2;
+        let disc = libm::sqrt((b * b - 4.0 * a * c).max(0.0));
+        rate = rate.min((b - disc) / (2.0 * a));
+    }
+    Ok(rate)
+}
+
 /// A_m = [[0, I], [−diag(k_p), −diag(k_d)]] for n coordinates (M = 2n).
 pub fn assemble_a_m<const M: usize>(k_p: &[f64], k_d: &[f64]) -> SMatrix<f64, M, M> {
     let n = M / 2;

@@ -1,7 +1,8 @@
 //! Settings of the MRA-WBC, with defaults, units and tuning hints; validated once in
-//! [`crate::MraWbc::new`].
+//! [`crate::MraWbc::new`] (by `WbcSettings::validate`).
 
 use crate::adaptation::{Matrix6, ProjectionBound};
+use crate::messages::WbcError;
 use crate::qp::QpSettings;
 
 /// Number of tangent (velocity) coordinates, 6 floating-base + 12 joints: the model's own, so
@@ -175,4 +176,77 @@ impl Default for WbcSettings {
             qp: QpSettings::default(),
         }
     }
+}
+
+impl WbcSettings {
+    /// Checks every weight, limit and gain once, before the controller is built: each must be
+    /// finite and of the sign its meaning requires (the Lyapunov equation is checked where P is
+    /// solved). The error names the first offending setting.
+    pub(crate) fn validate(&self) -> Result<(), WbcError> {
+        let s = self;
+        if !s.w_mu.iter().all(|w| finite_positive(*w)) {
+            return Err(WbcError::InvalidSetting("w_mu"));
+        }
+        if !finite_positive(s.w_force) {
+            return Err(WbcError::InvalidSetting("w_force"));
+        }
+        if !finite_nonnegative(s.w_foot)
+            || !finite_nonnegative(s.foot_kp)
+            || !finite_nonnegative(s.foot_kd)
+        {
+            return Err(WbcError::InvalidSetting("w_foot/foot_kp/foot_kd"));
+        }
+        if !finite_positive(s.friction) {
+            return Err(WbcError::InvalidSetting("friction"));
+        }
+        if !(finite_nonnegative(s.f_normal_min)
+            && s.f_normal_max.is_finite()
+            && s.f_normal_max > s.f_normal_min)
+        {
+            return Err(WbcError::InvalidSetting("f_normal_min/f_normal_max"));
+        }
+        if !(finite_positive(s.torque_limit_fraction) && s.torque_limit_fraction <= 1.0) {
+            return Err(WbcError::InvalidSetting("torque_limit_fraction"));
+        }
+        if let ClfMode::Soft { linear, quadratic } = s.clf_mode
+            && !(finite_nonnegative(linear) && finite_positive(quadratic))
+        {
+            return Err(WbcError::InvalidSetting("clf_mode"));
+        }
+        let gamma_sym = (s.gamma - s.gamma.transpose()).amax() <= 1e-12 * s.gamma.amax();
+        if !gamma_sym || !s.gamma.iter().all(|g| g.is_finite()) || s.gamma.cholesky().is_none() {
+            return Err(WbcError::InvalidSetting(
+                "gamma (must be symmetric positive definite)",
+            ));
+        }
+        if !s.alpha_bound.is_valid() || !s.beta_bound.is_valid() {
+            return Err(WbcError::InvalidSetting("alpha_bound/beta_bound"));
+        }
+        if !finite_positive(s.reference_reset_threshold) {
+            return Err(WbcError::InvalidSetting("reference_reset_threshold"));
+        }
+        let motor = [
+            s.stance_motor_kp,
+            s.stance_motor_kd,
+            s.swing_motor_kp,
+            s.swing_motor_kd,
+            s.safe_kp,
+            s.safe_kd,
+        ];
+        if !motor.iter().all(|g| finite_nonnegative(*g)) {
+            return Err(WbcError::InvalidSetting("motor gains"));
+        }
+        if s.qp.max_iterations == 0 || !finite_positive(s.qp.feasibility_tolerance) {
+            return Err(WbcError::InvalidSetting("qp"));
+        }
+        Ok(())
+    }
+}
+
+fn finite_positive(v: f64) -> bool {
+    v.is_finite() && v > 0.0
+}
+
+fn finite_nonnegative(v: f64) -> bool {
+    v.is_finite() && v >= 0.0
 }

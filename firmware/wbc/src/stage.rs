@@ -1,0 +1,148 @@
+//! One WBC solve: the nominal model's kinematics and dynamics at a state, the QP formulated
+//! from them and the plan, and its solution.
+//!
+//! The controller holds two of these (the adaptive WBC at the measured state, the reference WBC
+//! at the reference model's state), each with its own data and warm start, so the two solves of
+//! a tick never disturb each other.
+
+use nalgebra::Vector3;
+use quad_model::{
+    ConfigVector, Data, Model, N_LEGS, NJ, TangentVector, compute_foot_bias_accelerations,
+    compute_foot_jacobians, crba, nonlinear_effects,
+};
+
+use crate::formulation::{
+    ClfTerms, N_EQ, N_IN, N_X, ROW_CLF, ROW_FRICTION, Reduction, RigidBodyTerms, TaskTargets,
+    WbcQp, formulate_wbc,
+};
+use crate::law::ControlLaw;
+use crate::messages::WbcReference;
+use crate::qp::{QpInfo, QpSolver, QpStatus};
+use crate::settings::WbcSettings;
+
+/// Everything one WBC solve needs besides the law: model data and its QP.
+#[derive(Clone, Debug)]
+pub(crate) struct WbcStage {
+    /// Kinematics and dynamics of the nominal model at the state of the last solve.
+    pub data: Data,
+    /// The QP of the last solve.
+    pub qp: WbcQp,
+    /// Its solver (and warm start).
+    pub solver: QpSolver<N_X, N_EQ, N_IN>,
+    /// The eliminations that map x back to (μ, F, τ).
+    pub reduction: Reduction,
+}
+
+/// Which constraints of a solution are active, as reported in the diagnostics.
+pub(crate) struct ConstraintActivity {
+    /// Bit j: joint j's torque limit.
+    pub torque_limits: u16,
+    /// Bit i: a friction-pyramid or normal-force row of leg i.
+    pub friction: u8,
+    /// The CLF row.
+    pub clf: bool,
+}
+
+impl WbcStage {
+    pub fn new(model: &Model, settings: &WbcSettings) -> Self {
+        Self {
+            data: Data::new(model),
+            qp: WbcQp::new(),
+            solver: QpSolver::new(settings.qp),
+            reduction: Reduction::default(),
+        }
+    }
+
+    /// Kinematics and dynamics of the nominal model at (q, v).
+    pub fn update_model(&mut self, model: &Model, q: &ConfigVector, v: &TangentVector) {
+        compute_foot_jacobians(model, &mut self.data, q);
+        compute_foot_bias_accelerations(model, &mut self.data, q, v);
+        crba(model, &mut self.data, q);
+        nonlinear_effects(model, &mut self.data, q, v);
+    }
+
+    /// The rigid-body terms `update_model` computed.
+    pub fn terms(&self) -> RigidBodyTerms<'_> {
+        rigid_body_terms(&self.data)
+    }
+
+    /// Formulates the QP around the feed-forward acceleration `vdot_ff` with the CLF `clf` and
+    /// solves it (after `update_model`). A singular stance leg is reported as invalid input
+    /// without a solve.
+    pub fn solve(
+        &mut self,
+        law: &ControlLaw,
+        reference: &WbcReference,
+        vdot_ff: &TangentVector,
+        clf: &ClfTerms,
+    ) -> QpInfo {
+        let targets = TaskTargets {
+            vdot_feedforward: vdot_ff,
+            f_opt: &reference.f_opt,
+            contact: &reference.contact,
+            p_foot_d: &reference.p_foot_d,
+            v_foot_d: &reference.v_foot_d,
+            a_foot_d: &reference.a_foot_d,
+        };
+        // A borrow of `data` alone, so `qp` can be borrowed mutably beside it.
+        let terms = rigid_body_terms(&self.data);
+        self.reduction = formulate_wbc(
+            &mut self.qp,
+            &law.settings,
+            &terms,
+            &targets,
+            clf,
+            law.lambda,
+            &law.tau_max,
+        );
+        if self.reduction.singular_leg.is_some() {
+            return QpInfo {
+                status: QpStatus::InvalidInput,
+                iterations: 0,
+                objective: f64::INFINITY,
+                active_inequalities: 0,
+            };
+        }
+        self.solver.solve(&self.qp)
+    }
+
+    /// The constraints active at the last solution.
+    pub fn constraint_activity(&self) -> ConstraintActivity {
+        let solver = &self.solver;
+        let mut torque_limits = 0;
+        for j in 0..NJ {
+            if solver.inequality_active(2 * j) || solver.inequality_active(2 * j + 1) {
+                torque_limits |= 1 << j;
+            }
+        }
+        let mut friction = 0;
+        for i in 0..N_LEGS {
+            if (0..6).any(|k| solver.inequality_active(ROW_FRICTION + 6 * i + k)) {
+                friction |= 1 << i;
+            }
+        }
+        ConstraintActivity {
+            torque_limits,
+            friction,
+            clf: solver.inequality_active(ROW_CLF),
+        }
+    }
+
+    /// ‖p_foot − p_proj‖ per leg (m) at the state of `update_model`.
+    pub fn foothold_error(&self, p_proj: &[Vector3<f64>; N_LEGS]) -> [f64; N_LEGS] {
+        core::array::from_fn(|i| (self.data.foot_position[i] - p_proj[i]).norm())
+    }
+}
+
+/// The rigid-body terms of the WBC formulation, read from a model's `Data` after
+/// `update_model` filled it.
+fn rigid_body_terms(data: &Data) -> RigidBodyTerms<'_> {
+    RigidBodyTerms {
+        mass_matrix: &data.m,
+        nle: &data.nle,
+        foot_jacobian: &data.foot_jacobian,
+        foot_bias_acceleration: &data.foot_bias_acceleration,
+        foot_position: &data.foot_position,
+        foot_velocity: &data.foot_velocity,
+    }
+}
