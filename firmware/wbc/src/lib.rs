@@ -12,7 +12,7 @@
 //! | [`messages`] | what a tick takes and returns: [`WbcReference`], [`WbcOutput`], [`WbcDiagnostics`], [`WbcStatus`], [`WbcError`] |
 //! | [`controller`] | [`MraWbc`]: the tick wiring reference model + reference WBC, adaptation, adaptive WBC, hybrid motor command |
 //! | [`settings`] | [`WbcSettings`] with documented defaults and tuning hints |
-//! | [`testbed`] | a pinned-feet rigid-body plant and the payload stand scenario (tests, benchmarks) |
+//! | `testbed` | a pinned-feet rigid-body plant and the payload stand scenario (tests, benchmarks; feature `testbed`, off by default) |
 //!
 //! # Decisions (where the paper leaves room)
 //!
@@ -65,6 +65,7 @@ pub mod qp;
 mod reference_model;
 pub mod settings;
 mod stage;
+#[cfg(feature = "testbed")]
 pub mod testbed;
 
 pub use controller::MraWbc;

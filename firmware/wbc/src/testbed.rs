@@ -1,6 +1,7 @@
 //! A simple rigid-body plant and a stand scenario, for tests, benchmarks and examples of the
 //! controller (not used by the real-time loop; no_std like the rest of the crate so that it
-//! needs nothing the firmware lacks).
+//! needs nothing the firmware lacks). Built only with the `testbed` feature: the crate's own
+//! tests get it through a dev-dependency on the crate itself, `tools`' `bench_wbc` enables it.
 //!
 //! [`Plant`] is the true robot (quad_model dynamics) with stance feet pinned to the ground by a
 //! bilateral constraint: [M Jcᵀ; Jc 0] [a; −λ] = [Bᵀτ + τ_ext − C; −J̇c v − Baumgarte], integrated
