@@ -85,9 +85,11 @@ pub struct MotorState {
 /// Inertial measurement of the trunk IMU.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Imu {
-    /// Orientation of the IMU (body) frame in the world, unit quaternion (w, x, y, z) — the order
-    /// Unitree sends; note the model crates use (x, y, z, w).
-    pub quaternion_wxyz: [f32; 4],
+    /// Orientation of the IMU (body) frame in the world, unit quaternion in the project's one
+    /// order **(x, y, z, w)**, scalar last — the order of `quad_model`'s `q[3..7]`, so it is
+    /// copied into the model's configuration without reordering. Backends whose source uses
+    /// another order convert at their boundary (Unitree's wire and MuJoCo are (w, x, y, z)).
+    pub quaternion_xyzw: [f32; 4],
     /// Angular velocity in the body frame, rad/s.
     pub gyroscope: [f32; 3],
     /// Specific force (proper acceleration) in the body frame, m/s².
@@ -98,7 +100,7 @@ impl Default for Imu {
     /// Identity orientation, at rest, no gravity reading (an IMU-less backend reports this).
     fn default() -> Self {
         Imu {
-            quaternion_wxyz: [1.0, 0.0, 0.0, 0.0],
+            quaternion_xyzw: [0.0, 0.0, 0.0, 1.0],
             gyroscope: [0.0; 3],
             accelerometer: [0.0; 3],
         }
@@ -131,7 +133,7 @@ impl RobotState {
                 && m.dq.is_finite()
                 && m.tau_est.is_finite()
                 && m.temperature_c.is_finite()
-        }) && self.imu.quaternion_wxyz.iter().all(|x| x.is_finite())
+        }) && self.imu.quaternion_xyzw.iter().all(|x| x.is_finite())
             && self.imu.gyroscope.iter().all(|x| x.is_finite())
             && self.imu.accelerometer.iter().all(|x| x.is_finite())
             && self.foot_force.iter().all(|x| x.is_finite())

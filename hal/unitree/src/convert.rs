@@ -3,6 +3,10 @@
 //!
 //! The receivers are `no_std` and allocation-free so the same code validates packets in the UDP
 //! backend, in a simulator serving the wire format, and under the fuzzer.
+//!
+//! Quaternion order: the wire carries the IMU orientation as (w, x, y, z), the HAL as the
+//! project's (x, y, z, w); [`hal_quaternion_from_wire`] and [`wire_quaternion_from_hal`] are the
+//! only conversion, used in both directions.
 
 use crate::wire::{self, CodecError, LowCmd, LowState, Robot, WireMotorCmd};
 use hal::{MotorCommand, MotorMode, NUM_MOTORS, RobotCommand, RobotState};
@@ -65,7 +69,7 @@ impl LowState {
     /// Overwrites the fields [`RobotState`] carries, leaving the others alone.
     pub fn set_robot_state(&mut self, state: &RobotState) {
         self.tick = state.tick as u32;
-        self.imu.quaternion = state.imu.quaternion_wxyz;
+        self.imu.quaternion = wire_quaternion_from_hal(state.imu.quaternion_xyzw);
         self.imu.gyroscope = state.imu.gyroscope;
         self.imu.accelerometer = state.imu.accelerometer;
         for (w, m) in self.motor_state.iter_mut().zip(state.motors.iter()) {
@@ -107,7 +111,7 @@ impl LowState {
             m.mode = MotorMode::from_byte(w.mode);
             m.fault = 0;
         }
-        s.imu.quaternion_wxyz = self.imu.quaternion;
+        s.imu.quaternion_xyzw = hal_quaternion_from_wire(self.imu.quaternion);
         s.imu.gyroscope = self.imu.gyroscope;
         s.imu.accelerometer = self.imu.accelerometer;
         for (f, w) in s.foot_force.iter_mut().zip(self.foot_force.iter()) {
@@ -119,6 +123,20 @@ impl LowState {
         *out = s;
         Ok(())
     }
+}
+
+/// The HAL's IMU quaternion, (x, y, z, w), from the wire's (w, x, y, z) (legged_sdk's
+/// `IMU::quaternion`, scalar first). The one place the two orders meet for Unitree robots.
+pub const fn hal_quaternion_from_wire(wxyz: [f32; 4]) -> [f32; 4] {
+    let [w, x, y, z] = wxyz;
+    [x, y, z, w]
+}
+
+/// The wire's IMU quaternion, (w, x, y, z), from the HAL's (x, y, z, w); the inverse of
+/// [`hal_quaternion_from_wire`].
+pub const fn wire_quaternion_from_hal(xyzw: [f32; 4]) -> [f32; 4] {
+    let [x, y, z, w] = xyzw;
+    [w, x, y, z]
 }
 
 /// Rounds half away from zero (`f32::round` is not in `core`); the `as` casts that follow
@@ -330,7 +348,68 @@ const _: () = assert!(NUM_MOTORS <= wire::MOTOR_SLOTS);
 
 #[cfg(test)]
 mod tests {
-    use super::widen_tick;
+    use super::{hal_quaternion_from_wire, widen_tick, wire_quaternion_from_hal};
+    use crate::wire::{LowState, Robot, encode_low_state};
+    use crate::{LowStateReceiver, crc};
+    use hal::RobotState;
+
+    /// `v` rotated by the unit quaternion (x, y, z, w): v + 2w(u × v) + 2u × (u × v), u = (x, y, z).
+    fn rotate_xyzw(q: [f32; 4], v: [f32; 3]) -> [f32; 3] {
+        let cross = |a: [f32; 3], b: [f32; 3]| {
+            [
+                a[1] * b[2] - a[2] * b[1],
+                a[2] * b[0] - a[0] * b[2],
+                a[0] * b[1] - a[1] * b[0],
+            ]
+        };
+        let (u, w) = ([q[0], q[1], q[2]], q[3]);
+        let uv = cross(u, v);
+        let uuv = cross(u, uv);
+        core::array::from_fn(|k| v[k] + 2.0 * w * uv[k] + 2.0 * uuv[k])
+    }
+
+    /// Bytes 22..38 of a Go1 LowState: the IMU quaternion, four f32 in the wire's (w, x, y, z).
+    const GO1_QUATERNION: core::ops::Range<usize> = 22..38;
+
+    #[test]
+    fn a_rotation_on_the_wire_is_the_same_rotation_in_the_hal_and_back() {
+        // 90° about z, written on the wire scalar first: the body x axis points along world y.
+        let h = core::f32::consts::FRAC_1_SQRT_2;
+        let wire_wxyz = [h, 0.0, 0.0, h];
+        let mut packet = [0u8; 807];
+        encode_low_state(Robot::Go1, &LowState::default(), &mut packet).unwrap();
+        for (k, x) in wire_wxyz.iter().enumerate() {
+            let at = GO1_QUATERNION.start + 4 * k;
+            packet[at..at + 4].copy_from_slice(&x.to_le_bytes());
+        }
+        crc::seal(&mut packet);
+
+        let mut state = RobotState::default();
+        LowStateReceiver::new(Robot::Go1)
+            .accept(&packet, 0, &mut state)
+            .unwrap();
+        assert_eq!(state.imu.quaternion_xyzw, [0.0, 0.0, h, h]);
+        let x_axis = rotate_xyzw(state.imu.quaternion_xyzw, [1.0, 0.0, 0.0]);
+        for (got, want) in x_axis.iter().zip([0.0, 1.0, 0.0]) {
+            assert!((got - want).abs() < 1e-6, "{x_axis:?}");
+        }
+
+        // The robot side writes the same bytes for that state.
+        let mut echoed = [0u8; 807];
+        encode_low_state(Robot::Go1, &LowState::from_robot_state(&state), &mut echoed).unwrap();
+        assert_eq!(echoed[GO1_QUATERNION], packet[GO1_QUATERNION]);
+    }
+
+    #[test]
+    fn quaternion_conversions_are_inverse_permutations() {
+        // Distinct components, so any other permutation would show.
+        let wire_wxyz = [0.9, 0.1, -0.2, 0.3];
+        assert_eq!(hal_quaternion_from_wire(wire_wxyz), [0.1, -0.2, 0.3, 0.9]);
+        assert_eq!(
+            wire_quaternion_from_hal(hal_quaternion_from_wire(wire_wxyz)),
+            wire_wxyz
+        );
+    }
 
     #[test]
     fn tick_widening_counts_wraps_and_keeps_order() {

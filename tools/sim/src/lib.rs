@@ -9,6 +9,7 @@
 //! protocol on loopback, for the unchanged Unitree backend.
 //!
 //! Layout: [`scenario`] (the description, validated once), [`robot`] (kinds and their numbers),
+//! [`convention`] (MuJoCo's (w, x, y, z) quaternions to the project's (x, y, z, w)),
 //! [`mjcf`] (MJCF text generation), [`world`] (stepping, motor model, sensors, ground truth),
 //! [`udp`] (loopback Unitree wire serving), [`stand`] (the MRA-WBC team-stand comparison run by
 //! `src/bin/stand.rs` and its test).
@@ -32,6 +33,7 @@
 //! into the binaries' rpath, so they also run without `LD_LIBRARY_PATH`.
 #![warn(missing_docs)]
 
+pub mod convention;
 pub mod mjcf;
 pub mod robot;
 pub mod scenario;

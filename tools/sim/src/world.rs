@@ -20,6 +20,7 @@
 //! the last physics step's forward pass, i.e. they describe
 //! the state one physics step (0.625 ms by default) before the end of the tick.
 
+use crate::convention::{mujoco_from_xyzw, rotation_from_mujoco, xyzw, xyzw_from_mujoco};
 use crate::mjcf;
 use crate::robot::{self, RobotKind};
 use crate::scenario::{Scenario, ScenarioError};
@@ -221,7 +222,8 @@ impl World {
             let qpos = data.qpos_mut();
             for (s, spec) in slots.iter().zip(scenario.robots.iter()) {
                 qpos[s.qpos_root..s.qpos_root + 3].copy_from_slice(&spec.base_position);
-                qpos[s.qpos_root + 3..s.qpos_root + 7].copy_from_slice(&[1.0, 0.0, 0.0, 0.0]);
+                qpos[s.qpos_root + 3..s.qpos_root + 7]
+                    .copy_from_slice(&mujoco_from_xyzw([0.0, 0.0, 0.0, 1.0]));
                 for j in 0..12 {
                     qpos[s.qpos_j[j]] = spec.joint_positions[j];
                 }
@@ -444,12 +446,7 @@ impl World {
             m.mode = self.commands[i].motors[j].mode;
         }
         let qr = s.qpos_root;
-        let quat = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-            qpos[qr + 3],
-            qpos[qr + 4],
-            qpos[qr + 5],
-            qpos[qr + 6],
-        ));
+        let quat = rotation_from_mujoco(&qpos[qr + 3..qr + 7]);
         let quat = if sn.quat_std_rad > 0.0 {
             let d = nalgebra::Vector3::new(
                 noise(sn.quat_std_rad),
@@ -460,7 +457,7 @@ impl World {
         } else {
             quat
         };
-        state.imu.quaternion_wxyz = [quat.w as f32, quat.i as f32, quat.j as f32, quat.k as f32];
+        state.imu.quaternion_xyzw = xyzw(&quat).map(|x| x as f32);
         let vr = s.qvel_root;
         for k in 0..3 {
             // MuJoCo's free-joint angular velocity is already in the body frame, like a gyro.
@@ -489,17 +486,10 @@ impl World {
         q[0] = qpos[r];
         q[1] = qpos[r + 1];
         q[2] = qpos[r + 2];
-        // MuJoCo (w, x, y, z) → Pinocchio (x, y, z, w).
-        q[3] = qpos[r + 4];
-        q[4] = qpos[r + 5];
-        q[5] = qpos[r + 6];
-        q[6] = qpos[r + 3];
-        let quat = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-            qpos[r + 3],
-            qpos[r + 4],
-            qpos[r + 5],
-            qpos[r + 6],
-        ));
+        let wxyz = &qpos[r + 3..r + 7];
+        q.fixed_rows_mut::<4>(3)
+            .copy_from_slice(&xyzw_from_mujoco(wxyz));
+        let quat = rotation_from_mujoco(wxyz);
         let vr = s.qvel_root;
         // MuJoCo's free joint: linear velocity in world, angular in body; Pinocchio: both in body.
         let v_world = nalgebra::Vector3::new(qvel[vr], qvel[vr + 1], qvel[vr + 2]);
@@ -527,8 +517,7 @@ impl World {
     pub fn payload_pose(&self) -> Option<([f64; 3], [f64; 4])> {
         let b = self.payload_body?;
         let p = self.data.xpos()[b];
-        let q = self.data.xquat()[b];
-        Some((p, [q[1], q[2], q[3], q[0]]))
+        Some((p, xyzw_from_mujoco(&self.data.xquat()[b])))
     }
 
     /// World positions of the rod's two attachment points (robot 0's and robot 1's anchors).

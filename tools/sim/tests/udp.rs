@@ -64,7 +64,7 @@ fn the_unitree_udp_backend_stands_a_simulated_go1_over_loopback() {
         assert_eq!(state.motors[j].dq, truth.motors[j].dq);
         assert!((state.motors[j].tau_est - truth.motors[j].tau_est).abs() <= 1.0 / 256.0);
     }
-    assert_eq!(state.imu.quaternion_wxyz, truth.imu.quaternion_wxyz);
+    assert_eq!(state.imu.quaternion_xyzw, truth.imu.quaternion_xyzw);
     for leg in 0..4 {
         assert!((state.foot_force[leg] - truth.foot_force[leg]).abs() <= 0.5);
     }

@@ -218,9 +218,9 @@ fn sensors_match_ground_truth_without_noise() {
         assert_eq!(state.motors[j].q, q[7 + j] as f32);
         assert_eq!(state.motors[j].dq, v[6 + j] as f32);
     }
-    let quat = [q[6], q[3], q[4], q[5]];
+    // The IMU reports the model's order, (x, y, z, w) = q[3..7], with no reordering.
     for k in 0..4 {
-        assert_eq!(state.imu.quaternion_wxyz[k], quat[k] as f32);
+        assert_eq!(state.imu.quaternion_xyzw[k], q[3 + k] as f32);
     }
     for k in 0..3 {
         assert_eq!(state.imu.gyroscope[k], v[3 + k] as f32);
