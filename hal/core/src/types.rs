@@ -4,10 +4,16 @@
 //! single precision or less; widening to `f64` happens in the model/WBC crates. Arrays are fixed
 //! size so a whole sample or command is `Copy` and lives on the stack of a real-time loop.
 
-/// Number of actuated joints of a quadruped: 4 legs × (hip, thigh, calf).
-pub const NUM_MOTORS: usize = 12;
+/// Number of actuated joints of a quadruped: [`NUM_LEGS`] legs × (hip, thigh, calf).
+///
+/// The same number as `quad_model::NJ`; hal stays independent of the model crate, so the two are
+/// tied by a compile-time assertion in `mra_wbc`, the crate that sees both.
+pub const NUM_MOTORS: usize = NUM_LEGS * 3;
 
-/// Number of legs (foot-force channels).
+/// Number of legs (foot-force channels), in Unitree's order FR, FL, RR, RL.
+///
+/// The same number as `quad_model::N_LEGS`, tied to it by a compile-time assertion in `mra_wbc`
+/// (hal does not depend on the model crate).
 pub const NUM_LEGS: usize = 4;
 
 /// Motor control mode.
@@ -79,9 +85,11 @@ pub struct MotorState {
 /// Inertial measurement of the trunk IMU.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Imu {
-    /// Orientation of the IMU (body) frame in the world, unit quaternion (w, x, y, z) — the order
-    /// Unitree sends; note the model crates use (x, y, z, w).
-    pub quaternion_wxyz: [f32; 4],
+    /// Orientation of the IMU (body) frame in the world, unit quaternion in the project's one
+    /// order **(x, y, z, w)**, scalar last — the order of `quad_model`'s `q[3..7]`, so it is
+    /// copied into the model's configuration without reordering. Backends whose source uses
+    /// another order convert at their boundary (Unitree's wire and MuJoCo are (w, x, y, z)).
+    pub quaternion_xyzw: [f32; 4],
     /// Angular velocity in the body frame, rad/s.
     pub gyroscope: [f32; 3],
     /// Specific force (proper acceleration) in the body frame, m/s².
@@ -92,7 +100,7 @@ impl Default for Imu {
     /// Identity orientation, at rest, no gravity reading (an IMU-less backend reports this).
     fn default() -> Self {
         Imu {
-            quaternion_wxyz: [1.0, 0.0, 0.0, 0.0],
+            quaternion_xyzw: [0.0, 0.0, 0.0, 1.0],
             gyroscope: [0.0; 3],
             accelerometer: [0.0; 3],
         }
@@ -125,7 +133,7 @@ impl RobotState {
                 && m.dq.is_finite()
                 && m.tau_est.is_finite()
                 && m.temperature_c.is_finite()
-        }) && self.imu.quaternion_wxyz.iter().all(|x| x.is_finite())
+        }) && self.imu.quaternion_xyzw.iter().all(|x| x.is_finite())
             && self.imu.gyroscope.iter().all(|x| x.is_finite())
             && self.imu.accelerometer.iter().all(|x| x.is_finite())
             && self.foot_force.iter().all(|x| x.is_finite())
