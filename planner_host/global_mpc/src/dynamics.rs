@@ -25,6 +25,7 @@
 #![allow(non_snake_case)]
 
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
+use quad_model::spatial::skew;
 
 use crate::team::PayloadState;
 
@@ -70,11 +71,6 @@ impl PayloadInertia {
             )),
         }
     }
-}
-
-/// `[a]×`, the cross-product matrix (`[a]× b = a × b`).
-pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
-    Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
 }
 
 /// `Exp(φ)`: the unit quaternion of rotation vector `φ` (rad).

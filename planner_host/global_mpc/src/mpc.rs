@@ -27,8 +27,10 @@
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
 use crate::dynamics::{
-    self, ErrorState, Input, MatA, MatB, NU, NX, PayloadInertia, difference, retract, skew,
+    self, ErrorState, Input, MatA, MatB, NU, NX, PayloadInertia, difference, retract,
 };
+use quad_model::spatial::skew;
+
 use crate::obstacles::{Body, CollisionSphere, Obstacle};
 use crate::qp::{INF, QpBackend, QpStatus, QpWorkspace, stage_dims};
 use crate::reference::{ReferenceSettings, Target, TerrainHeight, build_reference};
