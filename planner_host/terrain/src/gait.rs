@@ -12,8 +12,9 @@
 
 use crate::TerrainError;
 
-/// Number of legs (Unitree order FR, FL, RR, RL).
-pub const N_LEGS: usize = 4;
+/// Legs per robot, in Unitree's order FR, FL, RR, RL: the model crate's constant, so a gait
+/// schedule and the robot it drives cannot disagree on it.
+pub use quad_model::N_LEGS;
 
 /// The gaits the scheduler knows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
