@@ -7,7 +7,8 @@
 //!   and the 12-dimensional error-state Jacobians.
 //! * [`obstacles`]: spheres (the paper), boxes and bars as signed distances; the team's
 //!   collision spheres.
-//! * [`reference`]: the reference from the user's target and the terrain height.
+//! * [`reference`]: the reference from the user's target and the terrain height (flat ground, any
+//!   `Fn(x, y)`, or `terrain::HeightMap`, the one height-map type of the planner).
 //! * [`mpc`]: the SQP with real-time iteration, hard barriers, and the report of every violation.
 //! * [`qp`]: the QP backend (`ocp_qp`'s Riccati interior point; Clarabel as an option).
 //!
@@ -55,5 +56,5 @@ pub use mpc::{
 };
 pub use obstacles::{Body, CollisionSphere, Obstacle};
 pub use qp::{QpBackend, QpStatus};
-pub use reference::{FlatGround, HeightGrid, ReferenceSettings, Target, TerrainHeight};
+pub use reference::{FlatGround, ReferenceSettings, Target, TerrainHeight};
 pub use team::{N_ROBOTS, PayloadState, PayloadTrajectory, TeamGeometry};

@@ -7,6 +7,7 @@
 //! reference that already bends would hide whether the barriers work.
 
 use nalgebra::{UnitQuaternion, Vector2, Vector3};
+use terrain::HeightMap;
 
 use crate::team::{N_ROBOTS, PayloadState, TeamGeometry};
 
@@ -32,73 +33,20 @@ impl TerrainHeight for FlatGround {
     }
 }
 
-/// A row-major height grid: cell `(ix, iy)` covers `origin + [ix, iy]·resolution` to one
-/// resolution further; points outside the grid take the nearest cell's height.
-#[derive(Clone, Debug, PartialEq)]
-pub struct HeightGrid {
-    /// World x-y of the grid's corner (cell (0, 0)'s lower corner), m.
-    pub origin_xy: Vector2<f64>,
-    /// Cell size, m.
-    pub resolution_m: f64,
-    /// Cells along x.
-    pub nx: usize,
-    /// Cells along y.
-    pub ny: usize,
-    /// Heights, `heights[iy * nx + ix]`, m.
-    pub heights: Vec<f64>,
-}
-
-/// Why a height grid was refused.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum HeightGridError {
-    /// `heights.len() != nx·ny` or an empty grid.
-    WrongSize,
-    /// Resolution not positive or a height not finite.
-    NotFinite,
-}
-
-impl HeightGrid {
-    /// Checks the sizes and values once, so lookups need no checks.
-    pub fn new(
-        origin_xy: Vector2<f64>,
-        resolution_m: f64,
-        nx: usize,
-        ny: usize,
-        heights: Vec<f64>,
-    ) -> Result<Self, HeightGridError> {
-        if nx == 0 || ny == 0 || heights.len() != nx * ny {
-            return Err(HeightGridError::WrongSize);
-        }
-        let valid = resolution_m > 0.0
-            && resolution_m.is_finite()
-            && origin_xy.iter().all(|v| v.is_finite())
-            && heights.iter().all(|h| h.is_finite());
-        if !valid {
-            return Err(HeightGridError::NotFinite);
-        }
-        Ok(Self {
-            origin_xy,
-            resolution_m,
-            nx,
-            ny,
-            heights,
-        })
-    }
-}
-
-impl TerrainHeight for HeightGrid {
+/// A terrain map read by the global MPC: the height of the cell that contains `(x, y)`, piecewise
+/// constant like the stepping-stone maps it is rasterised from (the robot-height rows neglect the
+/// slope). Outside the map, the nearest edge cell's height: the reference looks up to a rod length
+/// beyond the payload, so the map's border extends outwards rather than ending in a cliff. An
+/// unknown cell (NaN) answers NaN, which the reference cannot follow: give the gaps a height
+/// (`HeightMap::from_boxes(.., Some(ground))`) for the global MPC.
+///
+/// [`HeightMap::height_at`] (bilinear between cell centres, `None` outside) gives the same height
+/// at every cell centre. The inherent method shadows this one, so call it as
+/// `TerrainHeight::height_at(&map, x, y)`.
+impl TerrainHeight for HeightMap {
     fn height_at(&self, x_m: f64, y_m: f64) -> f64 {
-        let cell = |v: f64, o: f64, n: usize| {
-            let i = ((v - o) / self.resolution_m).floor();
-            if i.is_nan() {
-                0
-            } else {
-                (i.max(0.0) as usize).min(n - 1)
-            }
-        };
-        let ix = cell(x_m, self.origin_xy.x, self.nx);
-        let iy = cell(y_m, self.origin_xy.y, self.ny);
-        self.heights[iy * self.nx + ix]
+        let (ix, iy) = self.nearest_cell(&Vector2::new(x_m, y_m));
+        self.cell_height(ix, iy)
     }
 }
 
@@ -259,26 +207,41 @@ mod tests {
     }
 
     #[test]
-    fn height_grid_lookup_and_validation() {
-        let grid = HeightGrid::new(
-            Vector2::new(-1.0, -1.0),
+    fn height_map_lookup_is_the_containing_cell_and_the_nearest_edge_cell_outside() {
+        // 4 × 4 cells of 0.5 m whose squares tile [−1, 1]² (centre of cell (0, 0) at −0.75).
+        let map = HeightMap::new(
+            Vector2::new(-0.75, -0.75),
             0.5,
             4,
             4,
             (0..16).map(f64::from).collect(),
         )
         .unwrap();
-        assert_eq!(grid.height_at(-0.9, -0.9), 0.0);
-        assert_eq!(grid.height_at(0.1, -0.9), 2.0);
-        assert_eq!(grid.height_at(0.1, 0.6), 14.0);
-        assert_eq!(grid.height_at(50.0, 50.0), 15.0);
-        assert_eq!(
-            HeightGrid::new(Vector2::zeros(), 0.5, 2, 2, vec![0.0; 3]),
-            Err(HeightGridError::WrongSize)
-        );
-        assert_eq!(
-            HeightGrid::new(Vector2::zeros(), 0.0, 1, 1, vec![0.0]),
-            Err(HeightGridError::NotFinite)
-        );
+        let h = |x, y| TerrainHeight::height_at(&map, x, y);
+        assert_eq!(h(-0.9, -0.9), 0.0);
+        assert_eq!(h(0.1, -0.9), 2.0);
+        assert_eq!(h(0.1, 0.6), 14.0);
+        assert_eq!(h(50.0, 50.0), 15.0);
+        // At the map's edges and past them in each direction: the edge cell.
+        assert_eq!(h(-1.0, -1.0), 0.0);
+        assert_eq!(h(0.99, 0.99), 15.0);
+        assert_eq!(h(-7.0, 0.1), 8.0);
+        assert_eq!(h(0.1, -7.0), 2.0);
+        assert_eq!(h(7.0, 0.1), 11.0);
+        // Both lookups of the one map agree at every cell centre.
+        for iy in 0..4 {
+            for ix in 0..4 {
+                let c = map.cell_center(ix, iy);
+                assert_eq!(Some(h(c.x, c.y)), map.height_at(&c), "cell ({ix}, {iy})");
+            }
+        }
+        assert!(matches!(
+            HeightMap::new(Vector2::zeros(), 0.5, 2, 2, vec![0.0; 3]),
+            Err(terrain::TerrainError::LengthMismatch { .. })
+        ));
+        assert!(matches!(
+            HeightMap::new(Vector2::zeros(), 0.0, 2, 2, vec![0.0; 4]),
+            Err(terrain::TerrainError::InvalidResolution(_))
+        ));
     }
 }

@@ -202,6 +202,22 @@ impl HeightMap {
             .then_some((ix as usize, iy as usize))
     }
 
+    /// The cell whose square contains `p_xy`; outside the grid, the edge cell nearest to it (each
+    /// index clamped to the grid, a NaN coordinate to index 0). For lookups that must answer
+    /// everywhere, e.g. a planner whose horizon reaches past the mapped area.
+    pub fn nearest_cell(&self, p_xy: &Vector2<f64>) -> (usize, usize) {
+        let f = (p_xy - self.origin) / self.resolution_m;
+        let clamp = |v: f64, n: usize| {
+            let i = (v + 0.5).floor();
+            if i.is_nan() {
+                0
+            } else {
+                (i.max(0.0) as usize).min(n - 1)
+            }
+        };
+        (clamp(f.x, self.nx), clamp(f.y, self.ny))
+    }
+
     /// Bilinear height (m) between the four surrounding cell centres; the nearest cell's height
     /// when one of them is unknown; `None` outside the grid or over unknown ground.
     pub fn height_at(&self, p_xy: &Vector2<f64>) -> Option<f64> {
@@ -278,6 +294,21 @@ mod tests {
         let expected = Vector3::new(-0.2, 0.1, 1.0).normalize();
         assert!((n - expected).norm() < 1e-9);
         assert!(m.height_at(&Vector2::new(5.0, 0.0)).is_none());
+    }
+
+    #[test]
+    fn nearest_cell_is_the_containing_cell_inside_and_the_edge_cell_outside() {
+        let m = HeightMap::new(Vector2::zeros(), 0.5, 3, 2, vec![0.0; 6]).unwrap();
+        for p in [
+            Vector2::new(0.2, 0.1),
+            Vector2::new(0.9, 0.6),
+            Vector2::new(1.2, -0.2),
+        ] {
+            assert_eq!(Some(m.nearest_cell(&p)), m.cell_of(&p), "{p}");
+        }
+        assert_eq!(m.nearest_cell(&Vector2::new(-4.0, 0.3)), (0, 1));
+        assert_eq!(m.nearest_cell(&Vector2::new(9.0, -9.0)), (2, 0));
+        assert_eq!(m.nearest_cell(&Vector2::new(f64::NAN, 9.0)), (0, 1));
     }
 
     #[test]
