@@ -7,8 +7,8 @@
 //!   and the 12-dimensional error-state Jacobians.
 //! * [`obstacles`]: spheres (the paper), boxes and bars as signed distances; the team's
 //!   collision spheres.
-//! * [`reference`]: the reference from the user's target and the terrain height (flat ground, any
-//!   `Fn(x, y)`, or `terrain::HeightMap`, the one height-map type of the planner).
+//! * [`reference`](mod@reference): the reference from the user's target and the terrain height
+//!   (flat ground, any `Fn(x, y)`, or `terrain::HeightMap`, the planner's one height-map type).
 //! * [`mpc`]: the SQP with real-time iteration, hard barriers, and the report of every violation.
 //! * [`qp`]: the QP backend (`ocp_qp`'s Riccati interior point; Clarabel as an option).
 //!

@@ -1,0 +1,236 @@
+//! The global MPC: SQP with real-time iteration over the payload's error-state QP.
+//!
+//! Each [`GlobalMpc::update`] shifts the previous plan to the new time (warm start), pins node 0 to
+//! the measured state, rebuilds the reference, linearizes dynamics, cost and constraints around the
+//! plan and solves one QP per SQP iteration (`sqp_iterations` of them, 1 = real-time iteration).
+//! The QP is warm started consistently with that shift: its unknowns are the step from the
+//! (shifted) plan, so the start is the zero step, with the slacks of the new QP's constraints at
+//! that point and the previous QP's multipliers resampled for the elapsed time like the plan
+//! (`QpWorkspace::shift_duals`); this roughly halves the interior-point iterations per update.
+//! After the step, every constraint is evaluated on the **nonlinear** functions at every node and
+//! each violation is listed in the report: a linearization that looked feasible does not hide a
+//! real collision.
+//!
+//! Constraints are hard. Obstacle barriers `B = d_j(c_s(x)) − r_s ≥ 0` (signed distance of
+//! collision sphere `s` to obstacle `j`) are linearized with the rotation Jacobian of the sphere's
+//! centre `c_s = p + R(q)a + w`: `∂c/∂δθ = −R[a]×`. Because a convex obstacle's signed distance is
+//! convex, its linearization under-estimates it, so a step that satisfies the linearized barrier of
+//! a point that moves by translation also satisfies the true barrier; only the rotation part is
+//! approximate. With [`BarrierForm::DiscreteCbf`] the rows become `B_{k+1} ≥ (1 − γ)B_k`, written on
+//! stage k through the linearized dynamics `δx_{k+1} = Aδx_k + Bδu_k + b` (so a general stagewise
+//! solver can take them). Rows of an obstacle farther than `activation_distance_m` from a point are
+//! left unbounded, so the solver drops them.
+//!
+//! Layout, one purpose per file: the settings and their validation (`settings.rs`), the report
+//! types (`report.rs`), construction and accessors (here), the SQP with real-time iteration
+//! and the QP's cost and dynamics rows (`sqp.rs`), the obstacle barriers' face choice,
+//! linearization and rows (`barriers.rs`), the robot-height rows (`heights.rs`), the plan kept
+//! between updates (`plan.rs`) and the nonlinear check of a plan (`check.rs`).
+#![allow(non_snake_case)]
+// `!(a <= b)` is deliberate in the checks: it also rejects NaN, which `a > b` would pass.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::nonminimal_bool)]
+
+mod barriers;
+mod check;
+mod heights;
+mod plan;
+mod report;
+mod settings;
+mod sqp;
+
+pub use report::{ConstraintId, GlobalMpcError, MpcStatus, UpdateReport, Violation};
+pub use settings::{BarrierForm, GlobalMpcSettings, RobotSphere};
+
+use heights::N_HEIGHT_ROWS;
+
+use nalgebra::{Matrix3, SMatrix, Vector3};
+
+use crate::dynamics::{ErrorState, Input, MatA, MatB, NU, NX, PayloadInertia};
+use crate::obstacles::{Body, CollisionSphere, Obstacle};
+use crate::qp::{QpWorkspace, stage_dims};
+use crate::reference::Target;
+use crate::team::{N_ROBOTS, PayloadState, PayloadTrajectory, TeamGeometry};
+
+/// The global team MPC.
+pub struct GlobalMpc {
+    settings: GlobalMpcSettings,
+    inertia: PayloadInertia,
+    inertia_inv: Matrix3<f64>,
+    geometry: TeamGeometry,
+    obstacles: Vec<Obstacle>,
+    spheres: Vec<CollisionSphere>,
+    target: Option<Target>,
+    /// Linearization trajectory `x̄_k`, `ū_k`.
+    x_bar: Vec<PayloadState>,
+    u_bar: Vec<Input>,
+    x_ref: Vec<PayloadState>,
+    plan: PayloadTrajectory,
+    has_plan: bool,
+    ws: QpWorkspace,
+    /// Time of node 0 of the QP whose multipliers `ws` keeps for the warm start, s.
+    qp_t0_s: f64,
+    a_k: Vec<MatA>,
+    b_k: Vec<MatB>,
+    defect: Vec<ErrorState>,
+    /// Barrier values and gradients (w.r.t. δx) at each node, `[node][obstacle·spheres + sphere]`.
+    h_val: Vec<Vec<f64>>,
+    h_grad: Vec<Vec<SMatrix<f64, 1, NX>>>,
+    /// Box face chosen per `obstacle·spheres + sphere` (see `choose_faces`).
+    face_choice: Vec<Option<usize>>,
+}
+
+impl GlobalMpc {
+    /// Builds the MPC. The number of obstacles fixes the QP's size; [`Self::set_obstacles`] with a
+    /// different count re-sizes (allocates).
+    pub fn new(
+        settings: GlobalMpcSettings,
+        inertia: PayloadInertia,
+        geometry: TeamGeometry,
+        obstacles: &[Obstacle],
+    ) -> Result<Self, GlobalMpcError> {
+        settings.validate()?;
+        if !(inertia.mass_kg > 0.0 && inertia.mass_kg.is_finite())
+            || (inertia.inertia - inertia.inertia.transpose()).norm()
+                > 1e-9 * inertia.inertia.norm().max(1.0)
+            || !(inertia.inertia.symmetric_eigenvalues().min() > 0.0)
+        {
+            return Err(GlobalMpcError::InvalidInertia);
+        }
+        let inertia_inv = inertia
+            .inertia
+            .try_inverse()
+            .ok_or(GlobalMpcError::InvalidInertia)?;
+        if !(geometry.rod_length_m >= 0.0 && geometry.rod_length_m.is_finite())
+            || !geometry
+                .base_offset
+                .iter()
+                .all(|c| c.iter().all(|v| v.is_finite()))
+        {
+            return Err(GlobalMpcError::InvalidSetting("geometry"));
+        }
+        let mut spheres = vec![CollisionSphere {
+            body: Body::Payload,
+            offset_payload: Vector3::zeros(),
+            offset_world: Vector3::zeros(),
+            radius_m: settings.payload_radius_m,
+        }];
+        for robot in 0..N_ROBOTS {
+            for s in &settings.robot_spheres {
+                spheres.push(CollisionSphere {
+                    body: Body::Robot(robot),
+                    offset_payload: geometry.rod_end_in_payload(robot) + s.offset_m,
+                    offset_world: geometry.base_offset[robot],
+                    radius_m: s.radius_m,
+                });
+            }
+        }
+        let n = settings.horizon_nodes;
+        let rest = PayloadState::at_rest(Vector3::zeros(), nalgebra::UnitQuaternion::identity());
+        let mut mpc = Self {
+            inertia,
+            inertia_inv,
+            geometry,
+            obstacles: Vec::new(),
+            spheres,
+            target: None,
+            x_bar: vec![rest; n + 1],
+            u_bar: vec![Input::zeros(); n],
+            x_ref: vec![rest; n + 1],
+            plan: PayloadTrajectory::constant(0.0, settings.dt_s, n, rest),
+            has_plan: false,
+            ws: QpWorkspace::new(&stage_dims(n, NX, NU, N_HEIGHT_ROWS), settings.backend)
+                .map_err(|_| GlobalMpcError::InvalidSetting("backend (QP solver settings)"))?,
+            qp_t0_s: 0.0,
+            a_k: vec![MatA::zeros(); n],
+            b_k: vec![MatB::zeros(); n],
+            defect: vec![ErrorState::zeros(); n],
+            h_val: Vec::new(),
+            h_grad: Vec::new(),
+            face_choice: Vec::new(),
+            settings,
+        };
+        mpc.set_obstacles(obstacles)?;
+        Ok(mpc)
+    }
+
+    /// Replaces the obstacles (re-sizes the QP when their number changes).
+    pub fn set_obstacles(&mut self, obstacles: &[Obstacle]) -> Result<(), GlobalMpcError> {
+        if let Some(i) = obstacles.iter().position(|o| !o.is_valid()) {
+            return Err(GlobalMpcError::InvalidObstacle(i));
+        }
+        if obstacles.len() != self.obstacles.len() || self.h_val.is_empty() {
+            let n = self.settings.horizon_nodes;
+            let rows = obstacles.len() * self.spheres.len();
+            self.ws = QpWorkspace::new(
+                &stage_dims(n, NX, NU, rows + N_HEIGHT_ROWS),
+                self.settings.backend,
+            )
+            .map_err(|_| GlobalMpcError::InvalidSetting("backend (QP solver settings)"))?;
+            self.h_val = vec![vec![0.0; rows]; n + 1];
+            self.h_grad = vec![vec![SMatrix::zeros(); rows]; n + 1];
+        }
+        // Barrier rows now mean other obstacles: their multipliers would mislead the solver.
+        self.ws.forget_duals();
+        self.obstacles.clear();
+        self.obstacles.extend_from_slice(obstacles);
+        Ok(())
+    }
+
+    /// Sets the user's target (the reference heads there).
+    pub fn set_target(&mut self, target: Target) {
+        self.target = Some(target);
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &GlobalMpcSettings {
+        &self.settings
+    }
+
+    /// The QP of the last SQP iteration (error-state form, `ocp_qp` layout), e.g. to check it
+    /// against another solver.
+    pub fn last_qp(&self) -> &ocp_qp::OcpQp {
+        &self.ws.qp
+    }
+
+    /// The team geometry.
+    pub fn geometry(&self) -> &TeamGeometry {
+        &self.geometry
+    }
+
+    /// The obstacles.
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
+    }
+
+    /// The collision spheres (index 0: payload; then robot 0's, then robot 1's).
+    pub fn collision_spheres(&self) -> &[CollisionSphere] {
+        &self.spheres
+    }
+
+    /// The current plan `x_b^des[t, t+T]` with its inputs.
+    pub fn trajectory(&self) -> &PayloadTrajectory {
+        &self.plan
+    }
+
+    /// The reference used by the last update, node by node.
+    pub fn reference(&self) -> &[PayloadState] {
+        &self.x_ref
+    }
+
+    /// Robot `robot`'s target base positions at the plan's nodes.
+    pub fn robot_trajectory(&self, robot: usize) -> Vec<Vector3<f64>> {
+        self.plan.robot_positions(&self.geometry, robot)
+    }
+
+    /// Forgets the plan; the next update starts from rest at the measured state.
+    pub fn reset(&mut self) {
+        self.has_plan = false;
+        self.ws.forget_duals();
+    }
+
+    /// Centre of collision sphere `s` for the payload state `x`.
+    pub fn sphere_center(&self, s: usize, x: &PayloadState) -> Vector3<f64> {
+        let sp = &self.spheres[s];
+        x.p + x.q * sp.offset_payload + sp.offset_world
+    }
+}

@@ -1,0 +1,113 @@
+//! What an update tells its caller: the outcome, the work done and every violated constraint;
+//! and why construction was refused.
+
+#[cfg(doc)]
+use super::{BarrierForm, GlobalMpc};
+use crate::obstacles::Body;
+use crate::qp::QpStatus;
+
+/// Which constraint a [`Violation`] refers to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ConstraintId {
+    /// Barrier of collision sphere `sphere` (of `body`) against obstacle `obstacle`.
+    Obstacle {
+        /// Obstacle index.
+        obstacle: usize,
+        /// Index into [`GlobalMpc::collision_spheres`].
+        sphere: usize,
+        /// Owner of the sphere.
+        body: Body,
+    },
+    /// `p^z_r,i − terrain ≥ h_min`.
+    RobotHeightMin {
+        /// Robot index.
+        robot: usize,
+    },
+    /// `p^z_r,i − terrain ≤ h_max`.
+    RobotHeightMax {
+        /// Robot index.
+        robot: usize,
+    },
+    /// `u_min ≤ u ≤ u_max`, component `index`.
+    Input {
+        /// Input component 0..6.
+        index: usize,
+    },
+    /// The planned step `k → k+1` does not follow the dynamics (multiple-shooting defect, m or
+    /// rad or m/s or rad/s in the worst component).
+    Dynamics,
+}
+
+/// One constraint found violated in a plan: at `node`, `value` < 0 is how far (in the
+/// constraint's unit: m for barriers and heights, N or N·m for inputs; the defect size for
+/// dynamics, reported as a negative number).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Violation {
+    /// Node index (0 = the measured start).
+    pub node: usize,
+    /// Which constraint.
+    pub constraint: ConstraintId,
+    /// Its (negative) value.
+    pub value: f64,
+}
+
+/// Outcome of an update.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MpcStatus {
+    /// Every QP solved and the plan satisfies every nonlinear constraint at every node.
+    Solved,
+    /// The QPs solved but the nonlinear check found violations (listed in the report); the plan is
+    /// still the best available.
+    ConstraintViolation,
+    /// The measured start is inside an obstacle's barrier (listed at node 0). With
+    /// [`BarrierForm::Hard`] no QP is attempted and the previous plan (shifted) is kept; with
+    /// [`BarrierForm::DiscreteCbf`] the plan is computed and climbs out.
+    InfeasibleStart,
+    /// A QP failed (infeasible linearization, iteration limit, numerics); the plan is the previous
+    /// one, shifted, or the last successful SQP iterate of this update.
+    QpFailed(QpStatus),
+    /// The time, the measured state or the target is not finite; nothing changed.
+    InvalidInput,
+}
+
+/// What an update did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct UpdateReport {
+    /// Outcome.
+    pub status: MpcStatus,
+    /// SQP iterations performed (QPs solved).
+    pub sqp_iterations: usize,
+    /// Interior-point iterations summed over the QPs.
+    pub qp_iterations: usize,
+    /// QPs that stopped at the solver's iteration cap (their iterate was used as the step).
+    pub qp_max_iterations: usize,
+    /// Infinity norm of the last SQP step in the error state.
+    pub step_norm: f64,
+    /// Every violated constraint of the resulting plan (and of the start), none hidden.
+    pub violations: Vec<Violation>,
+}
+
+/// Errors of construction.
+#[derive(Clone, Debug, PartialEq)]
+pub enum GlobalMpcError {
+    /// A setting is out of range; the string names it.
+    InvalidSetting(&'static str),
+    /// Obstacle `index` has non-finite or negative parameters.
+    InvalidObstacle(usize),
+    /// Mass not positive or inertia not symmetric positive definite.
+    InvalidInertia,
+}
+
+impl core::fmt::Display for GlobalMpcError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            GlobalMpcError::InvalidSetting(s) => write!(f, "invalid global MPC setting: {s}"),
+            GlobalMpcError::InvalidObstacle(i) => write!(f, "obstacle {i} is invalid"),
+            GlobalMpcError::InvalidInertia => {
+                write!(f, "payload mass/inertia is not positive definite")
+            }
+        }
+    }
+}
+
+impl std::error::Error for GlobalMpcError {}

@@ -1,0 +1,189 @@
+//! The tunables of the global MPC, validated once at construction.
+// `!(a <= b)` is deliberate in the settings checks: it also rejects NaN, which `a > b` would pass.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::nonminimal_bool)]
+
+use nalgebra::{SMatrix, Vector3};
+
+use super::GlobalMpcError;
+use crate::dynamics::{NU, NX};
+use crate::qp::QpBackend;
+use crate::reference::ReferenceSettings;
+
+/// How obstacle barriers enter the QP.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BarrierForm {
+    /// `B(x_k) ≥ 0` at every node k ≥ 1.
+    Hard,
+    /// Discrete-time control barrier `B(x_{k+1}) ≥ (1 − γ)B(x_k)`, `0 < γ ≤ 1` (γ = 1 is `Hard`).
+    /// Slows the approach to obstacles, and lets a plan that starts inside one climb out.
+    DiscreteCbf {
+        /// Decay rate γ per node.
+        gamma: f64,
+    },
+}
+
+/// A sphere on a robot, in the robot's frame taken as the payload frame (the robots walk with the
+/// payload's heading; the rod's small roll/pitch tilts these offsets, conservatively).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RobotSphere {
+    /// Offset from the robot's base, m.
+    pub offset_m: Vector3<f64>,
+    /// Clearance radius, m.
+    pub radius_m: f64,
+}
+
+/// Settings of the global MPC.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GlobalMpcSettings {
+    /// Number of intervals `N` (horizon `T = N·dt`).
+    pub horizon_nodes: usize,
+    /// Node spacing, s.
+    pub dt_s: f64,
+    /// Stage weight on the error `x ⊖ x_ref` = `[δp, δθ, δv, δω]`.
+    pub q_weight: SMatrix<f64, NX, NX>,
+    /// Input weight on `[F, τ]`.
+    pub r_weight: SMatrix<f64, NU, NU>,
+    /// Terminal weight `Q_f`.
+    pub qf_weight: SMatrix<f64, NX, NX>,
+    /// Lower input bound `[F (N, net, gravity included), τ (N·m)]`.
+    pub u_min: [f64; NU],
+    /// Upper input bound.
+    pub u_max: [f64; NU],
+    /// Lowest robot base height above the terrain under it, m.
+    pub robot_height_min_m: f64,
+    /// Highest robot base height above the terrain under it, m.
+    pub robot_height_max_m: f64,
+    /// Clearance radius of the payload around `p_b`, m (`R_j,b` minus the obstacle's own size).
+    pub payload_radius_m: f64,
+    /// Collision spheres of each robot (same for both), around its base.
+    pub robot_spheres: Vec<RobotSphere>,
+    /// How barriers enter the QP.
+    pub barrier: BarrierForm,
+    /// Back-off added to every linearized barrier row, m: absorbs the linearization error of
+    /// the rotation part so the nonlinear barrier stays ≥ 0 after a real-time iteration.
+    pub barrier_margin_m: f64,
+    /// Speed at which the plan is assumed able to move to the side of a box face it chose (see
+    /// [`Obstacle::face_depths`](crate::Obstacle::face_depths)): nearer nodes keep the face they
+    /// face now, m/s.
+    pub face_switch_speed_mps: f64,
+    /// Barrier rows of points farther than this from an obstacle are dropped, m.
+    pub activation_distance_m: f64,
+    /// SQP iterations per update (1 = real-time iteration).
+    pub sqp_iterations: usize,
+    /// Stop iterating within an update once the step's infinity norm is below this.
+    pub step_tolerance: f64,
+    /// Reference shape.
+    pub reference: ReferenceSettings,
+    /// Constraint values below `−violation_tolerance` are reported.
+    pub violation_tolerance: f64,
+    /// QP solver.
+    pub backend: QpBackend,
+}
+
+impl Default for GlobalMpcSettings {
+    fn default() -> Self {
+        let q =
+            SMatrix::<f64, NX, NX>::from_diagonal(&SMatrix::<f64, NX, 1>::from_column_slice(&[
+                50.0, 50.0, 200.0, // position
+                20.0, 20.0, 20.0, // orientation
+                5.0, 5.0, 5.0, // velocity
+                1.0, 1.0, 1.0, // angular velocity
+            ]));
+        Self {
+            horizon_nodes: 50,
+            dt_s: 0.1,
+            q_weight: q,
+            r_weight: SMatrix::<f64, NU, NU>::from_diagonal(
+                &SMatrix::<f64, NU, 1>::from_column_slice(&[0.01, 0.01, 0.01, 0.1, 0.1, 0.1]),
+            ),
+            qf_weight: 5.0 * q,
+            u_min: [-30.0, -30.0, -40.0, -5.0, -5.0, -5.0],
+            u_max: [30.0, 30.0, 40.0, 5.0, 5.0, 5.0],
+            robot_height_min_m: 0.15,
+            robot_height_max_m: 0.60,
+            payload_radius_m: 0.10,
+            robot_spheres: vec![RobotSphere {
+                offset_m: Vector3::zeros(),
+                radius_m: 0.10,
+            }],
+            barrier: BarrierForm::Hard,
+            barrier_margin_m: 0.005,
+            face_switch_speed_mps: 0.3,
+            activation_distance_m: 1.0,
+            sqp_iterations: 1,
+            step_tolerance: 1e-4,
+            reference: ReferenceSettings::default(),
+            violation_tolerance: 1e-3,
+            backend: QpBackend::default(),
+        }
+    }
+}
+
+impl GlobalMpcSettings {
+    pub(super) fn validate(&self) -> Result<(), GlobalMpcError> {
+        use GlobalMpcError::InvalidSetting as E;
+        let finite = |m: &[f64]| m.iter().all(|v| v.is_finite());
+        if self.horizon_nodes < 2 {
+            return Err(E("horizon_nodes"));
+        }
+        if !(self.dt_s > 0.0 && self.dt_s.is_finite()) {
+            return Err(E("dt_s"));
+        }
+        if !finite(self.q_weight.as_slice())
+            || !finite(self.qf_weight.as_slice())
+            || !finite(self.r_weight.as_slice())
+        {
+            return Err(E("weights"));
+        }
+        if self.r_weight.symmetric_eigenvalues().min() <= 0.0 {
+            return Err(E("r_weight (must be positive definite)"));
+        }
+        if self.q_weight.symmetric_eigenvalues().min() < 0.0
+            || self.qf_weight.symmetric_eigenvalues().min() < 0.0
+        {
+            return Err(E("q_weight / qf_weight (must be positive semidefinite)"));
+        }
+        if (0..NU).any(|i| {
+            !(self.u_min[i] <= self.u_max[i])
+                || !self.u_min[i].is_finite()
+                || !self.u_max[i].is_finite()
+        }) {
+            return Err(E("u_min / u_max"));
+        }
+        if !(self.robot_height_min_m < self.robot_height_max_m) {
+            return Err(E("robot_height_min_m / robot_height_max_m"));
+        }
+        if !(self.payload_radius_m >= 0.0)
+            || self
+                .robot_spheres
+                .iter()
+                .any(|s| !(s.radius_m >= 0.0) || !finite(s.offset_m.as_slice()))
+        {
+            return Err(E("collision radii"));
+        }
+        if let BarrierForm::DiscreteCbf { gamma } = self.barrier
+            && !(gamma > 0.0 && gamma <= 1.0)
+        {
+            return Err(E("barrier gamma (0 < γ ≤ 1)"));
+        }
+        if !(self.barrier_margin_m >= 0.0) || !(self.face_switch_speed_mps > 0.0) {
+            return Err(E("barrier_margin_m"));
+        }
+        if !(self.activation_distance_m > 0.0)
+            || self.sqp_iterations == 0
+            || !(self.violation_tolerance >= 0.0)
+        {
+            return Err(E(
+                "activation_distance_m / sqp_iterations / violation_tolerance",
+            ));
+        }
+        let r = &self.reference;
+        if !(r.max_speed_mps >= 0.0
+            && r.max_yaw_rate_radps >= 0.0
+            && r.nominal_height_m.is_finite())
+        {
+            return Err(E("reference"));
+        }
+        Ok(())
+    }
+}
