@@ -1,20 +1,17 @@
 //! The payload MPC's own QPs, solved by the structure-exploiting solver and by Clarabel (the
 //! independent oracle), must agree.
 
-use global_mpc::{
-    FlatGround, GlobalMpc, GlobalMpcSettings, Obstacle, PayloadInertia, PayloadState, Target,
-    TeamGeometry,
-};
-use nalgebra::{UnitQuaternion, Vector2, Vector3};
+mod common;
+
+use common::{sphere_beside_the_path, start, target, team_mpc};
+use global_mpc::{FlatGround, GlobalMpcSettings, Obstacle};
+use nalgebra::Vector3;
 use ocp_qp::{OcpSettings, OcpSolution, OcpSolver, SolveStatus, oracle};
 
 #[test]
 fn global_mpc_qps_match_clarabel() {
     let obstacles = [
-        Obstacle::Sphere {
-            center: Vector3::new(1.3, 0.8, 0.35),
-            radius_m: 0.6,
-        },
+        sphere_beside_the_path(),
         Obstacle::box_from_corners(Vector3::new(0.9, -3.0, 0.55), Vector3::new(1.2, 3.0, 1.5)),
         Obstacle::Bar {
             a: Vector3::new(1.0, -2.0, 0.1),
@@ -26,18 +23,8 @@ fn global_mpc_qps_match_clarabel() {
         sqp_iterations: 3,
         ..Default::default()
     };
-    let mut mpc = GlobalMpc::new(
-        settings,
-        PayloadInertia::rod_with_point_payload(5.0, 1.0, 2.0),
-        TeamGeometry::symmetric(1.0, 0.0),
-        &obstacles,
-    )
-    .unwrap();
-    mpc.set_target(Target {
-        position_xy: Vector2::new(3.0, 0.0),
-        yaw_rad: 0.3,
-    });
-    let mut x = PayloadState::at_rest(Vector3::new(0.0, 0.0, 0.35), UnitQuaternion::identity());
+    let mut mpc = team_mpc(settings, &obstacles, target(3.0, 0.3));
+    let mut x = start(0.35);
     let mut compared = 0;
     for i in 0..6 {
         let t = i as f64 * 0.1;

@@ -1,66 +1,25 @@
 //! Scenario tests of the global MPC: the paper's obstacle situations, checked on the nonlinear
 //! constraints of the converged or closed-loop plan.
 
+mod common;
+
+use common::{
+    assert_all_solved, closed_loop, print_violations, settings_at, sphere_beside_the_path, start,
+    target, team, team_mpc,
+};
 use global_mpc::{
     BarrierForm, ConstraintId, FlatGround, GlobalMpc, GlobalMpcSettings, MpcStatus, Obstacle,
-    PayloadInertia, PayloadState, Target, TeamGeometry, TerrainHeight, UpdateReport,
+    PayloadInertia, PayloadState,
 };
-use nalgebra::{UnitQuaternion, Vector2, Vector3};
-
-fn team() -> (PayloadInertia, TeamGeometry) {
-    // 5 kg rod and container, 2 kg payload share known to the planner; 1 m rod at base height.
-    (
-        PayloadInertia::rod_with_point_payload(5.0, 1.0, 2.0),
-        TeamGeometry::symmetric(1.0, 0.0),
-    )
-}
-
-fn start(height: f64) -> PayloadState {
-    PayloadState::at_rest(Vector3::new(0.0, 0.0, height), UnitQuaternion::identity())
-}
-
-/// Closed loop with perfect tracking: after each update the team is where the plan says it is
-/// `dt` later. Returns the payload states visited and the reports.
-fn closed_loop(
-    mpc: &mut GlobalMpc,
-    x0: PayloadState,
-    terrain: &dyn TerrainHeight,
-    steps: usize,
-    dt: f64,
-) -> (Vec<PayloadState>, Vec<UpdateReport>) {
-    let mut x = x0;
-    let mut visited = vec![x];
-    let mut reports = Vec::new();
-    for i in 0..steps {
-        let t = i as f64 * dt;
-        let report = mpc.update(t, &x, terrain);
-        x = mpc.trajectory().sample(t + dt).unwrap();
-        visited.push(x);
-        reports.push(report);
-    }
-    (visited, reports)
-}
-
-fn print_violations(r: &UpdateReport) -> String {
-    format!(
-        "{:?}: {:?}",
-        r.status,
-        &r.violations[..r.violations.len().min(8)]
-    )
-}
+use nalgebra::{UnitQuaternion, Vector3};
 
 #[test]
 fn no_obstacles_tracks_the_reference() {
-    let (inertia, geometry) = team();
     let settings = GlobalMpcSettings {
         sqp_iterations: 3,
         ..Default::default()
     };
-    let mut mpc = GlobalMpc::new(settings, inertia, geometry, &[]).unwrap();
-    mpc.set_target(Target {
-        position_xy: Vector2::new(1.0, 0.0),
-        yaw_rad: 0.0,
-    });
+    let mut mpc = team_mpc(settings, &[], target(1.0, 0.0));
     let (visited, reports) = closed_loop(&mut mpc, start(0.30), &FlatGround(0.0), 60, 0.1);
     for r in &reports {
         assert_eq!(r.status, MpcStatus::Solved, "{}", print_violations(r));
@@ -88,28 +47,15 @@ fn heights(mpc: &GlobalMpc, x: &PayloadState) -> [f64; 3] {
 }
 
 fn sphere_scene() -> (GlobalMpcSettings, Obstacle) {
-    let mut settings = GlobalMpcSettings::default();
-    settings.reference.nominal_height_m = 0.35;
-    // Too big to pass under (h_min) or over (h_max), and in front of robot 0 and the payload:
-    // the team has to go around it (to −y, the side of its centre it is on).
-    let sphere = Obstacle::Sphere {
-        center: Vector3::new(1.3, 0.8, 0.35),
-        radius_m: 0.6,
-    };
-    (settings, sphere)
+    (settings_at(0.35), sphere_beside_the_path())
 }
 
 #[test]
 fn sphere_in_the_way_converged_plan_goes_around_with_every_constraint_satisfied() {
-    let (inertia, geometry) = team();
     let (mut settings, sphere) = sphere_scene();
     settings.sqp_iterations = 40;
     settings.step_tolerance = 1e-7;
-    let mut mpc = GlobalMpc::new(settings, inertia, geometry, &[sphere]).unwrap();
-    mpc.set_target(Target {
-        position_xy: Vector2::new(3.0, 0.0),
-        yaw_rad: 0.0,
-    });
+    let mut mpc = team_mpc(settings, &[sphere], target(3.0, 0.0));
     let report = mpc.update(0.0, &start(0.35), &FlatGround(0.0));
     assert_eq!(
         report.status,
@@ -139,25 +85,13 @@ fn sphere_in_the_way_converged_plan_goes_around_with_every_constraint_satisfied(
 
 #[test]
 fn sphere_in_the_way_closed_loop_stays_safe_at_every_update() {
-    let (inertia, geometry) = team();
     for barrier in [BarrierForm::Hard, BarrierForm::DiscreteCbf { gamma: 0.3 }] {
         let (mut settings, sphere) = sphere_scene();
         settings.sqp_iterations = 2;
         settings.barrier = barrier;
-        let mut mpc = GlobalMpc::new(settings, inertia, geometry, &[sphere]).unwrap();
-        mpc.set_target(Target {
-            position_xy: Vector2::new(2.0, 0.0),
-            yaw_rad: 0.0,
-        });
+        let mut mpc = team_mpc(settings, &[sphere], target(2.0, 0.0));
         let (visited, reports) = closed_loop(&mut mpc, start(0.35), &FlatGround(0.0), 110, 0.1);
-        for (i, r) in reports.iter().enumerate() {
-            assert_eq!(
-                r.status,
-                MpcStatus::Solved,
-                "{barrier:?} update {i}: {}",
-                print_violations(r)
-            );
-        }
+        assert_all_solved(&format!("{barrier:?}"), &visited, &reports);
         let end = visited.last().unwrap();
         assert!(end.p.x > 1.8, "{barrier:?}: reached x = {}", end.p.x);
     }
@@ -165,28 +99,15 @@ fn sphere_in_the_way_closed_loop_stays_safe_at_every_update() {
 
 #[test]
 fn low_wall_team_crawls_under_and_returns_to_nominal() {
-    let (inertia, geometry) = team();
-    let mut settings = GlobalMpcSettings::default();
-    settings.reference.nominal_height_m = 0.50;
+    let mut settings = settings_at(0.50);
     settings.robot_height_min_m = 0.25;
     settings.sqp_iterations = 2;
     // A wall across the whole path with 0.55 m of clearance below it.
     let wall =
         Obstacle::box_from_corners(Vector3::new(1.0, -3.0, 0.55), Vector3::new(1.3, 3.0, 1.5));
-    let mut mpc = GlobalMpc::new(settings, inertia, geometry, &[wall]).unwrap();
-    mpc.set_target(Target {
-        position_xy: Vector2::new(3.2, 0.0),
-        yaw_rad: 0.0,
-    });
+    let mut mpc = team_mpc(settings, &[wall], target(3.2, 0.0));
     let (visited, reports) = closed_loop(&mut mpc, start(0.50), &FlatGround(0.0), 120, 0.1);
-    for (i, r) in reports.iter().enumerate() {
-        assert_eq!(
-            r.status,
-            MpcStatus::Solved,
-            "update {i}: {}",
-            print_violations(r)
-        );
-    }
+    assert_all_solved("", &visited, &reports);
     let clear = 0.55 - 0.10; // wall bottom minus the clearance radii (payload and robots)
     let mut under = 0;
     for x in &visited {
@@ -217,9 +138,7 @@ fn hanging_box_lowers_the_team_under_it_and_recovers() {
     // (A1/Go1 trunk half height) and the rod 0.03 m around its middle. So under the box both
     // robots' bases must be at most 0.17 m high and the payload at most 0.19 m; the robots can
     // crouch to 0.15 m.
-    let (inertia, geometry) = team();
-    let mut settings = GlobalMpcSettings::default();
-    settings.reference.nominal_height_m = 0.30;
+    let mut settings = settings_at(0.30);
     settings.robot_height_min_m = 0.15;
     settings.robot_height_max_m = 0.40;
     settings.payload_radius_m = 0.03;
@@ -230,21 +149,9 @@ fn hanging_box_lowers_the_team_under_it_and_recovers() {
     settings.sqp_iterations = 2;
     let hanging =
         Obstacle::box_from_corners(Vector3::new(1.0, -2.0, 0.22), Vector3::new(1.4, 2.0, 0.60));
-    let mut mpc = GlobalMpc::new(settings, inertia, geometry, &[hanging]).unwrap();
-    mpc.set_target(Target {
-        position_xy: Vector2::new(3.2, 0.0),
-        yaw_rad: 0.0,
-    });
+    let mut mpc = team_mpc(settings, &[hanging], target(3.2, 0.0));
     let (visited, reports) = closed_loop(&mut mpc, start(0.30), &FlatGround(0.0), 120, 0.1);
-    for (i, r) in reports.iter().enumerate() {
-        assert_eq!(
-            r.status,
-            MpcStatus::Solved,
-            "update {i} at {:?}: {}",
-            visited[i].p.as_slice(),
-            print_violations(r)
-        );
-    }
+    assert_all_solved("", &visited, &reports);
     let mut lowest: f64 = 1.0;
     for x in &visited {
         let [hp, h0, h1] = heights(&mpc, x);
@@ -277,10 +184,7 @@ fn start_inside_an_obstacle_gives_a_clear_status() {
     };
     let mut mpc =
         GlobalMpc::new(GlobalMpcSettings::default(), inertia, geometry, &[sphere]).unwrap();
-    mpc.set_target(Target {
-        position_xy: Vector2::new(2.0, 0.0),
-        yaw_rad: 0.0,
-    });
+    mpc.set_target(target(2.0, 0.0));
     let report = mpc.update(0.0, &start(0.35), &FlatGround(0.0));
     assert_eq!(report.status, MpcStatus::InfeasibleStart);
     assert!(!report.violations.is_empty());
@@ -302,11 +206,7 @@ fn start_inside_an_obstacle_gives_a_clear_status() {
         sqp_iterations: 10,
         ..Default::default()
     };
-    let mut mpc = GlobalMpc::new(settings, inertia, geometry, &[sphere]).unwrap();
-    mpc.set_target(Target {
-        position_xy: Vector2::new(2.0, 0.0),
-        yaw_rad: 0.0,
-    });
+    let mut mpc = team_mpc(settings, &[sphere], target(2.0, 0.0));
     let report = mpc.update(0.0, &start(0.35), &FlatGround(0.0));
     assert_eq!(report.status, MpcStatus::InfeasibleStart);
     assert!(mpc.trajectory().states.iter().all(PayloadState::is_finite));
@@ -326,10 +226,7 @@ fn start_inside_an_obstacle_gives_a_clear_status() {
     );
     // So is a non-finite target: no NaN reference is built, the plan stays finite.
     let plan_before = mpc.trajectory().clone();
-    mpc.set_target(Target {
-        position_xy: Vector2::new(2.0, 0.0),
-        yaw_rad: f64::NAN,
-    });
+    mpc.set_target(target(2.0, f64::NAN));
     assert_eq!(
         mpc.update(0.1, &start(0.35), &FlatGround(0.0)).status,
         MpcStatus::InvalidInput
@@ -340,16 +237,11 @@ fn start_inside_an_obstacle_gives_a_clear_status() {
 
 #[test]
 fn violations_of_a_plan_are_listed_not_hidden() {
-    let (inertia, geometry) = team();
     let settings = GlobalMpcSettings {
         sqp_iterations: 5,
         ..Default::default()
     };
-    let mut mpc = GlobalMpc::new(settings, inertia, geometry, &[]).unwrap();
-    mpc.set_target(Target {
-        position_xy: Vector2::new(2.0, 0.0),
-        yaw_rad: 0.0,
-    });
+    let mut mpc = team_mpc(settings, &[], target(2.0, 0.0));
     assert_eq!(
         mpc.update(0.0, &start(0.30), &FlatGround(0.0)).status,
         MpcStatus::Solved
@@ -479,27 +371,13 @@ fn bad_settings_are_refused_at_construction() {
 fn block_over_half_the_path_is_passed_beside_it() {
     // The course's 2 × 2 × 1.5 m block, standing on the ground across the left half of the
     // path: too tall to pass over (h_max), no room under; the team moves right and back.
-    let (inertia, geometry) = team();
-    let mut settings = GlobalMpcSettings::default();
-    settings.reference.nominal_height_m = 0.35;
+    let mut settings = settings_at(0.35);
     settings.sqp_iterations = 2;
     let block =
         Obstacle::box_from_corners(Vector3::new(1.2, -0.2, 0.0), Vector3::new(3.2, 1.8, 1.5));
-    let mut mpc = GlobalMpc::new(settings, inertia, geometry, &[block]).unwrap();
-    mpc.set_target(Target {
-        position_xy: Vector2::new(5.0, 0.0),
-        yaw_rad: 0.0,
-    });
+    let mut mpc = team_mpc(settings, &[block], target(5.0, 0.0));
     let (visited, reports) = closed_loop(&mut mpc, start(0.35), &FlatGround(0.0), 200, 0.1);
-    for (i, r) in reports.iter().enumerate() {
-        assert_eq!(
-            r.status,
-            MpcStatus::Solved,
-            "update {i} at {:?}: {}",
-            visited[i].p.as_slice(),
-            print_violations(r)
-        );
-    }
+    assert_all_solved("", &visited, &reports);
     // Every visited state clears the block with every collision sphere (nonlinear check), and
     // the robots pass it on its right (y below its side) or turned, never through it.
     let mut beside = 0;
@@ -532,30 +410,16 @@ fn horizontal_bar_lowers_the_payload_through_its_signed_distance() {
     // A bar across the path at 0.45 m (axis), 0.03 m thick, with the payload carried at 0.35 m
     // and 0.10 m clearance radii: the team must duck to 0.32 m under it. Round, so no face choice:
     // the bar's own signed-distance gradient tilts down once the team is below its axis.
-    let (inertia, geometry) = team();
-    let mut settings = GlobalMpcSettings::default();
-    settings.reference.nominal_height_m = 0.35;
+    let mut settings = settings_at(0.35);
     settings.sqp_iterations = 2;
     let bar = Obstacle::Bar {
         a: Vector3::new(1.0, -3.0, 0.45),
         b: Vector3::new(1.0, 3.0, 0.45),
         radius_m: 0.03,
     };
-    let mut mpc = GlobalMpc::new(settings, inertia, geometry, &[bar]).unwrap();
-    mpc.set_target(Target {
-        position_xy: Vector2::new(2.5, 0.0),
-        yaw_rad: 0.0,
-    });
+    let mut mpc = team_mpc(settings, &[bar], target(2.5, 0.0));
     let (visited, reports) = closed_loop(&mut mpc, start(0.35), &FlatGround(0.0), 110, 0.1);
-    for (i, r) in reports.iter().enumerate() {
-        assert_eq!(
-            r.status,
-            MpcStatus::Solved,
-            "update {i} at {:?}: {}",
-            visited[i].p.as_slice(),
-            print_violations(r)
-        );
-    }
+    assert_all_solved("", &visited, &reports);
     let lowest = visited.iter().map(|x| x.p.z).fold(f64::INFINITY, f64::min);
     assert!(
         lowest <= 0.32 + 1e-3,

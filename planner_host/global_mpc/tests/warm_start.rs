@@ -3,38 +3,18 @@
 //! and one solving every QP cold produce the same plans, with fewer interior-point iterations
 //! for the warm one.
 
-use global_mpc::{
-    FlatGround, GlobalMpc, GlobalMpcSettings, MpcStatus, Obstacle, PayloadInertia, PayloadState,
-    QpBackend, Target, TeamGeometry,
-};
-use nalgebra::{UnitQuaternion, Vector2, Vector3};
+mod common;
+
+use common::{settings_at, sphere_then_wall, start, target, team_mpc};
+use global_mpc::{FlatGround, GlobalMpc, MpcStatus, QpBackend};
 use ocp_qp::WarmStart;
 
 fn mpc(warm_start: WarmStart) -> GlobalMpc {
-    let mut settings = GlobalMpcSettings::default();
-    settings.reference.nominal_height_m = 0.35;
+    let mut settings = settings_at(0.35);
     if let QpBackend::Ocp(qp) = &mut settings.backend {
         qp.warm_start = warm_start;
     }
-    let obstacles = [
-        Obstacle::Sphere {
-            center: Vector3::new(1.3, 0.8, 0.35),
-            radius_m: 0.6,
-        },
-        Obstacle::box_from_corners(Vector3::new(2.4, -3.0, 0.55), Vector3::new(2.7, 3.0, 1.5)),
-    ];
-    let mut mpc = GlobalMpc::new(
-        settings,
-        PayloadInertia::rod_with_point_payload(5.0, 1.0, 2.0),
-        TeamGeometry::symmetric(1.0, 0.0),
-        &obstacles,
-    )
-    .unwrap();
-    mpc.set_target(Target {
-        position_xy: Vector2::new(3.5, 0.0),
-        yaw_rad: 0.0,
-    });
-    mpc
+    team_mpc(settings, &sphere_then_wall(), target(3.5, 0.0))
 }
 
 #[test]
@@ -42,7 +22,7 @@ fn warm_started_plans_equal_cold_started_plans_with_fewer_iterations() {
     // 0.1 s is a whole node; 0.03 s makes the multipliers' resampling fractional.
     for dt in [0.1, 0.03] {
         let (mut warm, mut cold) = (mpc(WarmStart::PrimalDual), mpc(WarmStart::Cold));
-        let mut x = PayloadState::at_rest(Vector3::new(0.0, 0.0, 0.35), UnitQuaternion::identity());
+        let mut x = start(0.35);
         let (mut warm_iterations, mut cold_iterations) = (0, 0);
         for i in 0..40 {
             let t = i as f64 * dt;
