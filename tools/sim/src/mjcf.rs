@@ -21,7 +21,7 @@
 //! - Motors are `motor` actuators with gear 1 whose controls the simulator computes (hybrid PD +
 //!   feed-forward, torque and speed clamps) at every physics step.
 
-use crate::scenario::{ObstacleShape, Scenario};
+use crate::scenario::{Obstacle, Scenario};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use quad_model::JointLimits;
 use quad_model::description::{Geometry, Origin, RobotDescription};
@@ -403,26 +403,34 @@ pub fn generate(scn: &Scenario, descs: &[&RobotDescription], limits: &[JointLimi
         );
     }
     for (k, o) in scn.obstacles.iter().enumerate() {
-        let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-            o.quat_wxyz[0],
-            o.quat_wxyz[1],
-            o.quat_wxyz[2],
-            o.quat_wxyz[3],
-        ));
-        let (ty, size) = match o.shape {
-            ObstacleShape::Box { half_extents } => ("box", v3(&half_extents)),
-            ObstacleShape::Sphere { radius } => ("sphere", f(radius)),
-            ObstacleShape::Bar {
-                radius,
-                half_length,
-            } => ("cylinder", format!("{} {}", f(radius), f(half_length))),
+        let name = format!("obstacle_{k}");
+        let identity = q4(&UnitQuaternion::identity());
+        let geom = match o {
+            Obstacle::Sphere { center, radius_m } => format!(
+                "type=\"sphere\" pos=\"{}\" quat=\"{identity}\" size=\"{}\"",
+                v3(&(*center).into()),
+                f(*radius_m)
+            ),
+            Obstacle::Box {
+                center,
+                half_extents,
+            } => format!(
+                "type=\"box\" pos=\"{}\" quat=\"{identity}\" size=\"{}\"",
+                v3(&(*center).into()),
+                v3(&(*half_extents).into())
+            ),
+            // The capsule from `a` to `b`: MuJoCo places and orients it from the two ends.
+            Obstacle::Bar { a, b, radius_m } => {
+                let (a, b): ([f64; 3], [f64; 3]) = ((*a).into(), (*b).into());
+                format!(
+                    "type=\"capsule\" fromto=\"{} {}\" size=\"{}\"",
+                    v3(&a),
+                    v3(&b),
+                    f(*radius_m)
+                )
+            }
         };
-        let _ = writeln!(
-            out,
-            "    <geom name=\"obstacle_{k}\" type=\"{ty}\" pos=\"{}\" quat=\"{}\" size=\"{size}\" class=\"static\"/>",
-            v3(&o.center),
-            q4(&q)
-        );
+        let _ = writeln!(out, "    <geom name=\"{name}\" {geom} class=\"static\"/>");
     }
     for (i, d) in descs.iter().enumerate() {
         robot_xml(&mut out, i, d, &limits[i], scn);

@@ -6,29 +6,10 @@
 
 use crate::robot::RobotKind;
 
-/// Axis-aligned box of terrain (floor slab, stepping-stone bar); world frame, metres.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TerrainBox {
-    /// Box centre in world (m).
-    pub center: [f64; 3],
-    /// Half extents along world x, y, z (m).
-    pub half_extents: [f64; 3],
-}
-
-impl TerrainBox {
-    /// A box whose top face is at `top_z_m`, spanning `[x0, x1] × [y0, y1]`, reaching down to z = 0
-    /// (stepping stones stand on the ground, gaps between them go down to it).
-    pub fn from_top(x0: f64, x1: f64, y0: f64, y1: f64, top_z_m: f64) -> Self {
-        TerrainBox {
-            center: [(x0 + x1) / 2.0, (y0 + y1) / 2.0, top_z_m / 2.0],
-            half_extents: [
-                (x1 - x0).abs() / 2.0,
-                (y1 - y0).abs() / 2.0,
-                top_z_m.abs() / 2.0,
-            ],
-        }
-    }
-}
+/// Axis-aligned box of terrain (floor slab, stepping-stone bar), world frame, metres: the terrain
+/// crate's type, so the world the robots walk on and the map the planners segment are built from
+/// the same boxes.
+pub use terrain::TerrainBox;
 
 /// A row of stepping-stone bars along x: `count` bars of length `bar_length_m` (x) separated by
 /// gaps of `gap_m` that go down to the ground, starting at `x0_m`, spanning `±half_width_m` in y,
@@ -44,43 +25,25 @@ pub fn stepping_stone_row(
     (0..count)
         .map(|k| {
             let x = x0_m + k as f64 * (bar_length_m + gap_m);
-            TerrainBox::from_top(x, x + bar_length_m, -half_width_m, half_width_m, top_z_m)
+            // Down to the ground (z = 0): the gaps between the stones go down to it.
+            TerrainBox::from_bounds(
+                x,
+                x + bar_length_m,
+                -half_width_m,
+                half_width_m,
+                0.0,
+                top_z_m,
+            )
         })
         .collect()
 }
 
-/// Shape of an obstacle.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum ObstacleShape {
-    /// Box with half extents along its own axes (m).
-    Box {
-        /// Half extents (m).
-        half_extents: [f64; 3],
-    },
-    /// Sphere (m).
-    Sphere {
-        /// Radius (m).
-        radius: f64,
-    },
-    /// Cylindrical bar along its own z axis (orient it with `Obstacle::quat_wxyz`).
-    Bar {
-        /// Radius (m).
-        radius: f64,
-        /// Half length (m).
-        half_length: f64,
-    },
-}
-
-/// Static collision geometry that robots, rod and payload can hit; its clearance is a metric.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Obstacle {
-    /// Geometry.
-    pub shape: ObstacleShape,
-    /// Centre in world (m).
-    pub center: [f64; 3],
-    /// Orientation in world, quaternion (w, x, y, z) as MJCF writes it.
-    pub quat_wxyz: [f64; 4],
-}
+/// Static collision geometry that robots, rod and payload can hit, world frame: the global MPC's
+/// obstacle, so the world is built from the obstacles the planner avoids. A sphere and an
+/// axis-aligned box become MuJoCo geoms of that shape, a bar the capsule around its axis (the
+/// points within its radius of the segment, as the planner's signed distance has it). Its
+/// clearance is a metric ([`crate::World::min_obstacle_distance`]).
+pub use global_mpc::Obstacle;
 
 /// Where one robot starts and which model it is.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -106,6 +69,15 @@ pub struct RodSpec {
     pub radius_m: f64,
 }
 
+impl RodSpec {
+    /// The paper's rod: 1 m between the attachment points, 1 kg; a 0.02 m collision radius.
+    pub const PAPER: RodSpec = RodSpec {
+        length_m: 1.0,
+        mass_kg: 1.0,
+        radius_m: 0.02,
+    };
+}
+
 /// The payload hung at the rod's centre.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PayloadSpec {
@@ -115,6 +87,16 @@ pub struct PayloadSpec {
     pub half_extents: [f64; 3],
     /// Payload centre below the rod axis (m, positive = down).
     pub drop_m: f64,
+}
+
+impl PayloadSpec {
+    /// The paper's 10 kg payload: a 0.2 × 0.2 × 0.1 m box whose centre hangs 0.08 m below the
+    /// rod's axis.
+    pub const PAPER: PayloadSpec = PayloadSpec {
+        mass_kg: 10.0,
+        half_extents: [0.1, 0.1, 0.05],
+        drop_m: 0.08,
+    };
 }
 
 /// Random external force on the payload (paper: each component in ±15 N).
@@ -136,7 +118,16 @@ impl ForceSpec {
         resample_period_s: 1.0,
     };
 
-    /// The paper's disturbance: every component uniform in [−f, f] N.
+    /// The paper's bound on each component of the random force, N.
+    pub const PAPER_RANGE_N: f64 = 15.0;
+
+    /// The paper's disturbance, every component uniform in ±[`Self::PAPER_RANGE_N`], redrawn
+    /// every `resample_period_s` (the paper does not say how often).
+    pub fn paper(resample_period_s: f64) -> Self {
+        Self::symmetric(Self::PAPER_RANGE_N, resample_period_s)
+    }
+
+    /// Every component uniform in [−f, f] N.
     pub fn symmetric(f_n: f64, resample_period_s: f64) -> Self {
         ForceSpec {
             min_n: [-f_n; 3],
@@ -155,6 +146,18 @@ pub struct TeamSpec {
     pub payload: PayloadSpec,
     /// Random force on the payload.
     pub force: ForceSpec,
+}
+
+impl TeamSpec {
+    /// The paper's team, [`RodSpec::PAPER`] and [`PayloadSpec::PAPER`], under `force` (e.g.
+    /// [`ForceSpec::paper`]).
+    pub fn paper(force: ForceSpec) -> Self {
+        TeamSpec {
+            rod: RodSpec::PAPER,
+            payload: PayloadSpec::PAPER,
+            force,
+        }
+    }
 }
 
 /// Sensor imperfections. Standard deviations of zero-mean Gaussian noise, latency in control ticks.
@@ -365,23 +368,13 @@ impl Scenario {
             }
         }
         for o in &self.obstacles {
-            let ok = match o.shape {
-                ObstacleShape::Box { half_extents } => {
-                    half_extents.iter().all(|x| x.is_finite() && *x > 0.0)
-                }
-                ObstacleShape::Sphere { radius } => radius.is_finite() && radius > 0.0,
-                ObstacleShape::Bar {
-                    radius,
-                    half_length,
-                } => {
-                    radius.is_finite()
-                        && radius > 0.0
-                        && half_length.is_finite()
-                        && half_length > 0.0
-                }
+            // MuJoCo needs a size on every geom: no zero radius, no zero-length bar.
+            let sized = match o {
+                Obstacle::Sphere { radius_m, .. } => *radius_m > 0.0,
+                Obstacle::Box { .. } => true,
+                Obstacle::Bar { a, b, radius_m } => *radius_m > 0.0 && (b - a).norm() > 0.0,
             };
-            let qn: f64 = o.quat_wxyz.iter().map(|x| x * x).sum();
-            if !(ok && o.center.iter().all(|x| x.is_finite()) && qn.is_finite() && qn > 1e-12) {
+            if !(o.is_valid() && sized) {
                 return Err(ScenarioError::BadValue("obstacle"));
             }
         }

@@ -49,14 +49,10 @@ impl Default for StandConfig {
         StandConfig {
             kinds: [RobotKind::Aliengo, RobotKind::Aliengo],
             base_height_m: 0.35,
-            rod: RodSpec {
-                length_m: 1.0,
-                mass_kg: 1.0,
-                radius_m: 0.02,
-            },
-            payload_true_kg: 10.0,
+            rod: RodSpec::PAPER,
+            payload_true_kg: PayloadSpec::PAPER.mass_kg,
             payload_assumed_kg: 7.0,
-            force_n: 15.0,
+            force_n: ForceSpec::PAPER_RANGE_N,
             // "Random external forces ... to simulate a time-varying load": a vertical force.
             force_vertical_only: true,
             force_period_s: 0.5,
@@ -132,8 +128,7 @@ fn team_scenario(config: &StandConfig) -> Scenario {
         rod: config.rod,
         payload: PayloadSpec {
             mass_kg: config.payload_true_kg,
-            half_extents: [0.1, 0.1, 0.05],
-            drop_m: 0.08,
+            ..PayloadSpec::PAPER
         },
         force: if config.force_vertical_only {
             ForceSpec {

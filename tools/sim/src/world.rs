@@ -732,23 +732,17 @@ mod tests {
 
     #[test]
     fn the_payload_force_stays_in_range_and_is_redrawn_at_the_configured_period() {
-        use crate::scenario::{ForceSpec, PayloadSpec, RodSpec, TeamSpec};
+        use crate::scenario::{ForceSpec, PayloadSpec, TeamSpec};
         let team = TeamSpec {
-            rod: RodSpec {
-                length_m: 1.0,
-                mass_kg: 1.0,
-                radius_m: 0.02,
-            },
             payload: PayloadSpec {
                 mass_kg: 5.0,
-                half_extents: [0.1, 0.1, 0.05],
-                drop_m: 0.08,
+                ..PayloadSpec::PAPER
             },
-            force: ForceSpec {
+            ..TeamSpec::paper(ForceSpec {
                 min_n: [-1.0, 2.0, -15.0],
                 max_n: [1.0, 3.0, 15.0],
                 resample_period_s: 0.1,
-            },
+            })
         };
         let scn = Scenario::team([RobotKind::Go1, RobotKind::Go1], 0.3, team);
         let mut world = World::new(scn).unwrap();

@@ -3,24 +3,12 @@
 #![allow(clippy::needless_range_loop)]
 
 use hal::{Hal, MotorCommand, RobotCommand};
-use sim::{ForceSpec, PayloadSpec, RobotKind, RodSpec, Scenario, TeamSpec, World};
+use sim::{ForceSpec, RobotKind, Scenario, TeamSpec, World};
 
 const TICKS: usize = 800;
 
 fn run(seed: u64) -> u64 {
-    let team = TeamSpec {
-        rod: RodSpec {
-            length_m: 1.0,
-            mass_kg: 1.0,
-            radius_m: 0.02,
-        },
-        payload: PayloadSpec {
-            mass_kg: 10.0,
-            half_extents: [0.1, 0.1, 0.05],
-            drop_m: 0.08,
-        },
-        force: ForceSpec::symmetric(15.0, 0.05),
-    };
+    let team = TeamSpec::paper(ForceSpec::paper(0.05));
     let mut scn = Scenario::team([RobotKind::Aliengo, RobotKind::Go1], 0.35, team);
     scn.seed = seed;
     scn.sensors.q_std = 0.002;

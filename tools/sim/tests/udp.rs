@@ -93,19 +93,7 @@ fn garbage_datagrams_are_counted_and_skipped() {
 
 #[test]
 fn a_team_is_served_in_lockstep_one_socket_per_robot() {
-    let team = sim::TeamSpec {
-        rod: sim::RodSpec {
-            length_m: 1.0,
-            mass_kg: 1.0,
-            radius_m: 0.02,
-        },
-        payload: sim::PayloadSpec {
-            mass_kg: 10.0,
-            half_extents: [0.1, 0.1, 0.05],
-            drop_m: 0.08,
-        },
-        force: sim::ForceSpec::symmetric(15.0, 0.5),
-    };
+    let team = sim::TeamSpec::paper(sim::ForceSpec::paper(0.5));
     let scn = Scenario::team([RobotKind::A1, RobotKind::A1], 0.3, team);
     let q0 = [scn.robots[0].joint_positions, scn.robots[1].joint_positions];
     let mut servers = Vec::new();

@@ -5,9 +5,8 @@
 
 use hal::{ErrorKind, Hal, MotorCommand, RobotCommand, RobotState};
 use mujoco_rs::wrappers::mj_model::MjtObjBase;
-use sim::{
-    ForceSpec, Obstacle, ObstacleShape, PayloadSpec, RobotKind, RodSpec, Scenario, TeamSpec, World,
-};
+use nalgebra::Vector3;
+use sim::{ForceSpec, Obstacle, RobotKind, Scenario, TeamSpec, World};
 
 fn pd_hold(q: &[f64; 12], kp: f32, kd: f32) -> RobotCommand {
     let mut c = RobotCommand::default();
@@ -21,22 +20,6 @@ fn tilt_rad(quat_xyzw: [f64; 4]) -> f64 {
     // Angle between the base z axis and world z: cos = 1 − 2(x² + y²).
     let [x, y, _, _] = quat_xyzw;
     (1.0 - 2.0 * (x * x + y * y)).clamp(-1.0, 1.0).acos()
-}
-
-fn team_spec(force: ForceSpec) -> TeamSpec {
-    TeamSpec {
-        rod: RodSpec {
-            length_m: 1.0,
-            mass_kg: 1.0,
-            radius_m: 0.02,
-        },
-        payload: PayloadSpec {
-            mass_kg: 10.0,
-            half_extents: [0.1, 0.1, 0.05],
-            drop_m: 0.08,
-        },
-        force,
-    }
 }
 
 #[test]
@@ -154,7 +137,7 @@ fn a_joint_pd_stand_holds_its_height() {
 
 #[test]
 fn the_closed_chain_keeps_the_rod_length_while_the_robots_move() {
-    let team = team_spec(ForceSpec::symmetric(15.0, 0.25));
+    let team = TeamSpec::paper(ForceSpec::paper(0.25));
     let mut scn = Scenario::team([RobotKind::Go1, RobotKind::A1], 0.3, team);
     scn.seed = 7;
     let q0 = [scn.robots[0].joint_positions, scn.robots[1].joint_positions];
@@ -307,10 +290,9 @@ fn obstacle_clearance_and_touchdowns_are_measured() {
     let mut scn = Scenario::single(RobotKind::Go1, 0.3);
     let h0 = scn.robots[0].base_position[2];
     // A sphere 0.5 m above the base origin: the nearest robot geometry is the trunk's top face.
-    scn.obstacles.push(Obstacle {
-        shape: ObstacleShape::Sphere { radius: 0.1 },
-        center: [0.0, 0.0, h0 + 0.5],
-        quat_wxyz: [1.0, 0.0, 0.0, 0.0],
+    scn.obstacles.push(Obstacle::Sphere {
+        center: Vector3::new(0.0, 0.0, h0 + 0.5),
+        radius_m: 0.1,
     });
     scn.robots[0].base_position[2] += 0.05;
     let q0 = scn.robots[0].joint_positions;
@@ -354,18 +336,20 @@ fn a_robot_stands_on_stepping_stones_across_a_gap() {
     let q0 = scn.robots[0].joint_positions;
     let model = kind.model();
     let hip_x = model.hip_position(quad_model::Leg::FR).x;
-    scn.terrain.push(sim::TerrainBox::from_top(
+    scn.terrain.push(sim::TerrainBox::from_bounds(
         hip_x - 0.1,
         hip_x + 0.1,
         -0.5,
         0.5,
+        0.0,
         stone_h,
     ));
-    scn.terrain.push(sim::TerrainBox::from_top(
+    scn.terrain.push(sim::TerrainBox::from_bounds(
         -hip_x - 0.1,
         -hip_x + 0.1,
         -0.5,
         0.5,
+        0.0,
         stone_h,
     ));
     scn.robots[0].base_position[2] += stone_h;
@@ -401,26 +385,15 @@ fn box_and_bar_obstacles_are_measured_and_hit() {
     let mut scn = Scenario::single(RobotKind::A1, 0.3);
     let h0 = scn.robots[0].base_position[2];
     // A horizontal bar along y, 0.3 m in front of the base origin at base height.
-    scn.obstacles.push(Obstacle {
-        shape: ObstacleShape::Bar {
-            radius: 0.02,
-            half_length: 1.0,
-        },
-        center: [0.3, 0.0, h0],
-        quat_wxyz: [
-            std::f64::consts::FRAC_1_SQRT_2,
-            std::f64::consts::FRAC_1_SQRT_2,
-            0.0,
-            0.0,
-        ],
+    scn.obstacles.push(Obstacle::Bar {
+        a: Vector3::new(0.3, -1.0, h0),
+        b: Vector3::new(0.3, 1.0, h0),
+        radius_m: 0.02,
     });
     // A box far away.
-    scn.obstacles.push(Obstacle {
-        shape: ObstacleShape::Box {
-            half_extents: [0.1, 0.1, 0.1],
-        },
-        center: [3.0, 0.0, 0.1],
-        quat_wxyz: [1.0, 0.0, 0.0, 0.0],
+    scn.obstacles.push(Obstacle::Box {
+        center: Vector3::new(3.0, 0.0, 0.1),
+        half_extents: Vector3::new(0.1, 0.1, 0.1),
     });
     let mut world = World::new(scn).unwrap();
     let c = world.min_obstacle_distance(5.0).unwrap();
@@ -433,12 +406,9 @@ fn box_and_bar_obstacles_are_measured_and_hit() {
     // A robot with its motors off collapses onto a box obstacle under its trunk and rests on it:
     // clearance ≈ 0 (MuJoCo's soft contact lets it sink by at most millimetres).
     let mut scn = Scenario::single(RobotKind::A1, 0.3);
-    scn.obstacles.push(Obstacle {
-        shape: ObstacleShape::Box {
-            half_extents: [0.05, 0.05, 0.075],
-        },
-        center: [0.0, 0.0, 0.075],
-        quat_wxyz: [1.0, 0.0, 0.0, 0.0],
+    scn.obstacles.push(Obstacle::Box {
+        center: Vector3::new(0.0, 0.0, 0.075),
+        half_extents: Vector3::new(0.05, 0.05, 0.075),
     });
     let mut world = World::new(scn).unwrap();
     let before = world.min_obstacle_distance(1.0).unwrap().distance_m;
@@ -458,7 +428,7 @@ fn box_and_bar_obstacles_are_measured_and_hit() {
 
 #[test]
 fn invalid_scenarios_are_refused_with_a_reason() {
-    let team = team_spec(ForceSpec::NONE);
+    let team = TeamSpec::paper(ForceSpec::NONE);
     let mut scn = Scenario::team([RobotKind::A1, RobotKind::A1], 0.3, team);
     scn.robots[1].base_position[1] += 0.1;
     assert!(matches!(

@@ -10,7 +10,7 @@
 
 use hal_unitree::Robot;
 use sim::udp::{UdpRobotServer, serve_all};
-use sim::{ForceSpec, PayloadSpec, RobotKind, RodSpec, Scenario, TeamSpec, World};
+use sim::{ForceSpec, RobotKind, Scenario, TeamSpec, World};
 use std::net::{Ipv4Addr, SocketAddr, SocketAddrV4};
 use std::time::Duration;
 
@@ -49,23 +49,7 @@ fn main() {
         Robot::A1 => RobotKind::A1,
     };
     let scenario = if team {
-        Scenario::team(
-            [kind, kind],
-            0.3,
-            TeamSpec {
-                rod: RodSpec {
-                    length_m: 1.0,
-                    mass_kg: 1.0,
-                    radius_m: 0.02,
-                },
-                payload: PayloadSpec {
-                    mass_kg: 10.0,
-                    half_extents: [0.1, 0.1, 0.05],
-                    drop_m: 0.08,
-                },
-                force: ForceSpec::symmetric(15.0, 0.5),
-            },
-        )
+        Scenario::team([kind, kind], 0.3, TeamSpec::paper(ForceSpec::paper(0.5)))
     } else {
         Scenario::single(kind, 0.3)
     };
