@@ -75,6 +75,48 @@ pub enum Violation {
     WrongCommandDelivered,
 }
 
+impl core::fmt::Display for Violation {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Violation::BlockingBoundTooLarge(ns) => write!(
+                f,
+                "max_blocking_ns() = {ns} ns exceeds MAX_BLOCKING_NS = {MAX_BLOCKING_NS} ns"
+            ),
+            Violation::OkWithoutNewSample => {
+                f.write_str("read_state returned Ok although no new sample was provided")
+            }
+            Violation::NoSampleAfterProvide(k) => {
+                write!(f, "read_state failed ({k}) although a sample was provided")
+            }
+            Violation::OutputChangedOnError => f.write_str("a failing read_state modified `out`"),
+            Violation::TickNotIncreasing { previous, got } => {
+                write!(f, "tick {got} does not increase past {previous}")
+            }
+            Violation::TimestampDecreased { previous, got } => {
+                write!(f, "timestamp went back from {previous} ns to {got} ns")
+            }
+            Violation::NonFiniteSample => f.write_str("an Ok sample contains NaN or infinity"),
+            Violation::FiniteCommandRejected(k) => {
+                write!(f, "a finite command was refused ({k})")
+            }
+            Violation::NonFiniteCommandNotRefused(None) => {
+                f.write_str("a command with a NaN was accepted")
+            }
+            Violation::NonFiniteCommandNotRefused(Some(k)) => write!(
+                f,
+                "a command with a NaN was refused as {k}, not as {}",
+                ErrorKind::OutOfRange
+            ),
+            Violation::WrongCommandDelivered => {
+                f.write_str("the motors received another command than the last accepted one")
+            }
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for Violation {}
+
 /// What the suite checked.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Report {

@@ -45,6 +45,9 @@ impl core::fmt::Display for ErrorKind {
     }
 }
 
+#[cfg(feature = "std")]
+impl std::error::Error for ErrorKind {}
+
 /// A HAL error: any debuggable type that can say which [`ErrorKind`] it is.
 pub trait Error: core::fmt::Debug {
     /// The backend-independent class of this error.

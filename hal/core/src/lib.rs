@@ -46,6 +46,10 @@
 #![no_std]
 #![warn(missing_docs)]
 
+// `std` only adds `std::error::Error` impls; the crate itself never needs it.
+#[cfg(feature = "std")]
+extern crate std;
+
 pub mod conformance;
 pub mod error;
 pub mod mock;

@@ -37,6 +37,15 @@ pub enum Fault {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ScriptFull;
 
+impl core::fmt::Display for ScriptFull {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str("the mock's sample script is full")
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for ScriptFull {}
+
 /// The scriptable mock. `S`: script capacity (samples queued at once); `C`: how many of the most
 /// recent commands are kept.
 #[derive(Debug)]

@@ -73,6 +73,27 @@ pub enum SafetyConfigError {
     PowerWindow,
 }
 
+impl core::fmt::Display for SafetyConfigError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            SafetyConfigError::NonFinite => f.write_str("a safety limit is NaN or infinite"),
+            SafetyConfigError::EmptyJointRange(i) => {
+                write!(f, "joint range of motor {i} is empty (q_min > q_max)")
+            }
+            SafetyConfigError::Negative => f.write_str(
+                "a torque, gain, margin, damping or power limit is negative (or the power limit zero)",
+            ),
+            SafetyConfigError::PowerWindow => write!(
+                f,
+                "power window is 0 or above {POWER_WINDOW_MAX} samples"
+            ),
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for SafetyConfigError {}
+
 impl SafetyConfig {
     /// A configuration with the given joint and torque limits and the documented defaults.
     pub fn new(
@@ -213,6 +234,30 @@ impl<E: Error> Error for SafetyError<E> {
             SafetyError::Inner(e) => e.kind(),
             SafetyError::InvalidSample(k) => *k,
             SafetyError::NonFiniteCommand => ErrorKind::OutOfRange,
+        }
+    }
+}
+
+impl<E: core::fmt::Display> core::fmt::Display for SafetyError<E> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            SafetyError::Inner(e) => write!(f, "wrapped HAL failed: {e}"),
+            SafetyError::InvalidSample(k) => {
+                write!(f, "sample breaks the Hal contract ({k}); discarded")
+            }
+            SafetyError::NonFiniteCommand => {
+                f.write_str("non-finite command; damping sent instead")
+            }
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl<E: std::error::Error + 'static> std::error::Error for SafetyError<E> {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            SafetyError::Inner(e) => Some(e),
+            _ => None,
         }
     }
 }
