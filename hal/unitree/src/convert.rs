@@ -186,6 +186,27 @@ impl hal::Error for ReceiveError {
     }
 }
 
+impl core::fmt::Display for ReceiveError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ReceiveError::Codec(e) => e.fmt(f),
+            ReceiveError::Stale { last, got } => {
+                write!(f, "tick {got} does not advance past {last}")
+            }
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for ReceiveError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            ReceiveError::Codec(e) => Some(e),
+            ReceiveError::Stale { .. } => None,
+        }
+    }
+}
+
 /// Host side: validates LowState datagrams and produces samples that satisfy the `hal::Hal`
 /// invariants (strictly increasing tick, non-decreasing timestamp, finite values).
 ///

@@ -108,20 +108,23 @@ impl std::fmt::Display for UdpError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             UdpError::Io(e) => write!(f, "UDP socket error: {e}"),
-            UdpError::Receive(ReceiveError::Codec(e)) => write!(f, "LowState dropped: {e}"),
-            UdpError::Receive(ReceiveError::Stale { last, got }) => {
-                write!(
-                    f,
-                    "LowState dropped: tick {got} does not advance past {last}"
-                )
-            }
+            UdpError::Receive(e) => write!(f, "LowState dropped: {e}"),
             UdpError::Encode(e) => write!(f, "LowCmd not sent: {e}"),
             UdpError::NoSample => f.write_str("no LowState queued"),
         }
     }
 }
 
-impl std::error::Error for UdpError {}
+impl std::error::Error for UdpError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            UdpError::Io(e) => Some(e),
+            UdpError::Receive(e) => Some(e),
+            UdpError::Encode(e) => Some(e),
+            UdpError::NoSample => None,
+        }
+    }
+}
 
 /// The Unitree low-level UDP backend.
 #[derive(Debug)]

@@ -241,6 +241,9 @@ impl core::fmt::Display for CodecError {
     }
 }
 
+#[cfg(feature = "std")]
+impl std::error::Error for CodecError {}
+
 /// One motor command record as the SDK's `MotorCmd` holds it (before packing).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct WireMotorCmd {
