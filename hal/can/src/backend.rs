@@ -71,6 +71,49 @@ pub enum CanConfigError {
     BadRanges(usize),
 }
 
+impl core::fmt::Display for CanConfigError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            CanConfigError::NoSuchBus(j) => write!(f, "joint {j}: its bus index has no bus"),
+            CanConfigError::BadId(j) => {
+                write!(f, "joint {j}: motor ID is not in 1..=255")
+            }
+            CanConfigError::DuplicateMotor(a, b) => {
+                write!(f, "joints {a} and {b} use the same (bus, motor ID)")
+            }
+            CanConfigError::BadRanges(j) => write!(
+                f,
+                "joint {j}: ranges not finite and non-empty, direction not ±1, or offset not finite"
+            ),
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for CanConfigError {}
+
+/// What a bus error means for the robot, from its embedded-can kind: the one place the backend
+/// decides it.
+///
+/// - `Overrun`: frames were lost to a full buffer but the link works, so it is transient
+///   ([`ErrorKind::Timeout`]). On receive the backend does not even report it: it counts it
+///   ([`CanCounters::overruns`]) and keeps draining, and the replies that were lost hold the
+///   sample back as missing replies would.
+/// - `Crc`, and `Bit`/`Stuff`/`Form`: a frame was damaged on the wire ([`ErrorKind::Crc`],
+///   [`ErrorKind::Format`]).
+/// - `Acknowledge`: no node acknowledged, i.e. the motors are unpowered or the cable is off;
+///   and everything a driver cannot name (bus off, interface down, an OS error): the bus is
+///   gone, [`ErrorKind::Disconnected`].
+pub fn bus_error_kind(kind: embedded_can::ErrorKind) -> ErrorKind {
+    use embedded_can::ErrorKind as Can;
+    match kind {
+        Can::Overrun => ErrorKind::Timeout,
+        Can::Crc => ErrorKind::Crc,
+        Can::Bit | Can::Stuff | Can::Form => ErrorKind::Format,
+        _ => ErrorKind::Disconnected,
+    }
+}
+
 /// Errors of the CAN backend.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum CanError<E> {
@@ -94,12 +137,42 @@ pub enum CanError<E> {
     Encode(MitError),
 }
 
-impl<E: core::fmt::Debug> hal::Error for CanError<E> {
+impl<E: embedded_can::Error> hal::Error for CanError<E> {
     fn kind(&self) -> ErrorKind {
         match self {
-            CanError::Bus { .. } => ErrorKind::Disconnected,
+            CanError::Bus { error, .. } => bus_error_kind(embedded_can::Error::kind(error)),
             CanError::WouldBlock { .. } | CanError::MissingReplies(_) => ErrorKind::Timeout,
             CanError::Encode(e) => hal::Error::kind(e),
+        }
+    }
+}
+
+impl<E: core::fmt::Display> core::fmt::Display for CanError<E> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            CanError::Bus { bus, error } => write!(f, "CAN bus {bus} failed: {error}"),
+            CanError::WouldBlock { bus, motor } => write!(
+                f,
+                "CAN bus {bus} transmit queue full; joints from {motor} on not sent"
+            ),
+            CanError::MissingReplies(mask) => {
+                write!(
+                    f,
+                    "joints without a reply since the last sample: {mask:#06x}"
+                )
+            }
+            CanError::Encode(e) => write!(f, "command not sent: {e}"),
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl<E: std::error::Error + 'static> std::error::Error for CanError<E> {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            CanError::Bus { error, .. } => Some(error),
+            CanError::Encode(e) => Some(e),
+            CanError::WouldBlock { .. } | CanError::MissingReplies(_) => None,
         }
     }
 }
@@ -113,6 +186,8 @@ pub struct CanCounters {
     pub rejected: u64,
     /// Replies carrying a non-zero AK error code.
     pub motor_errors: u64,
+    /// Receive calls that reported frames lost to a full buffer ([`bus_error_kind`]).
+    pub overruns: u64,
 }
 
 /// The backend. `B`: bus type; `NB`: number of buses.
@@ -277,6 +352,13 @@ impl<B: CanBus, const NB: usize> hal::Hal for CanHal<B, NB> {
                 match self.buses[bus].try_receive() {
                     Ok(Some(frame)) => self.route(bus, &frame),
                     Ok(None) => break,
+                    // Frames already lost; the ones still queued are good (see bus_error_kind).
+                    Err(error)
+                        if embedded_can::Error::kind(&error)
+                            == embedded_can::ErrorKind::Overrun =>
+                    {
+                        self.counters.overruns += 1;
+                    }
                     Err(error) => return Err(CanError::Bus { bus, error }),
                 }
             }

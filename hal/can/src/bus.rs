@@ -3,16 +3,22 @@
 //! Why our own two-method trait rather than embedded-can's `nb::Can`: matching its "would block"
 //! needs the `nb` crate, and the backend needs only "try to send" and "try to receive". Adapting
 //! any embedded-can driver is a few lines; SocketCAN's adapter is in [`crate::socket`].
+//!
+//! The bus error is embedded-can's `Error`, as `nb::Can` asks of its drivers, so every bus says
+//! what went wrong through [`embedded_can::Error::kind`] and the backend can tell lost frames
+//! (an overrun: the link still works) from a bus that has failed.
 
-use embedded_can::{Frame, Id};
+use embedded_can::{ErrorKind, Frame, Id};
 use heapless::Deque;
 
 /// A non-blocking CAN bus.
 pub trait CanBus {
     /// Frame type.
     type Frame: Frame;
-    /// Bus error.
-    type Error: core::fmt::Debug;
+    /// Bus error; its [`kind`](embedded_can::Error::kind) decides what the backend does with it
+    /// (see [`crate::backend::bus_error_kind`]). Implementations MUST report frames lost to a
+    /// full receive buffer as [`ErrorKind::Overrun`] and keep the remaining frames receivable.
+    type Error: embedded_can::Error;
 
     /// Queues `frame` for transmission. `Ok(false)` when the transmit queue is full (would block).
     fn try_transmit(&mut self, frame: &Self::Frame) -> Result<bool, Self::Error>;
@@ -88,11 +94,31 @@ pub struct MemoryBus<const N: usize> {
     inbox: Deque<MemFrame, N>,
     /// Make the next `n` transmissions fail with [`BusFault`] (fault injection).
     pub fail_transmits: u32,
+    /// Make the next `n` receive calls fail with [`BusFault`] before any frame is taken (fault
+    /// injection; the inbox keeps its frames).
+    pub fail_receives: u32,
+    /// The kind of the injected faults. Default [`ErrorKind::Other`].
+    pub fault_kind: ErrorKind,
 }
 
-/// The error the in-memory bus reports when told to fail.
+/// The error the in-memory bus reports when told to fail, of the kind it was told.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct BusFault;
+pub struct BusFault(pub ErrorKind);
+
+impl embedded_can::Error for BusFault {
+    fn kind(&self) -> ErrorKind {
+        self.0
+    }
+}
+
+impl core::fmt::Display for BusFault {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "injected bus fault: {}", self.0)
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for BusFault {}
 
 impl<const N: usize> Default for MemoryBus<N> {
     fn default() -> Self {
@@ -107,6 +133,8 @@ impl<const N: usize> MemoryBus<N> {
             sent: Deque::new(),
             inbox: Deque::new(),
             fail_transmits: 0,
+            fail_receives: 0,
+            fault_kind: ErrorKind::Other,
         }
     }
 
@@ -133,12 +161,16 @@ impl<const N: usize> CanBus for MemoryBus<N> {
     fn try_transmit(&mut self, frame: &MemFrame) -> Result<bool, BusFault> {
         if self.fail_transmits > 0 {
             self.fail_transmits -= 1;
-            return Err(BusFault);
+            return Err(BusFault(self.fault_kind));
         }
         Ok(self.sent.push_back(*frame).is_ok())
     }
 
     fn try_receive(&mut self) -> Result<Option<MemFrame>, BusFault> {
+        if self.fail_receives > 0 {
+            self.fail_receives -= 1;
+            return Err(BusFault(self.fault_kind));
+        }
         Ok(self.inbox.pop_front())
     }
 }

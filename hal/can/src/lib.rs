@@ -5,7 +5,7 @@
 //! - [`bus`]: the two-method bus trait the backend drives, and an in-memory bus for tests.
 //! - [`backend`]: [`backend::CanHal`], 12 motors over up to `NB` buses.
 //! - [`socket`] (feature `socketcan`, Linux): SocketCAN buses via the socketcan crate.
-#![cfg_attr(not(feature = "socketcan"), no_std)]
+#![cfg_attr(not(feature = "std"), no_std)]
 #![warn(missing_docs)]
 
 pub mod backend;
@@ -14,6 +14,6 @@ pub mod mit;
 #[cfg(feature = "socketcan")]
 pub mod socket;
 
-pub use backend::{CanConfig, CanConfigError, CanError, CanHal, MotorMap};
-pub use bus::{CanBus, MemFrame, MemoryBus};
+pub use backend::{CanConfig, CanConfigError, CanError, CanHal, MotorMap, bus_error_kind};
+pub use bus::{BusFault, CanBus, MemFrame, MemoryBus};
 pub use mit::{MitError, MotorRanges};

@@ -122,6 +122,22 @@ impl hal::Error for MitError {
     }
 }
 
+impl core::fmt::Display for MitError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            MitError::InvalidId(id) => write!(f, "motor ID {id} is not an 11-bit standard ID"),
+            MitError::NonFinite => f.write_str("command value is NaN or infinite"),
+            MitError::Format => {
+                f.write_str("reply frame is not a 6- or 8-byte standard data frame")
+            }
+            MitError::FrameConstruction => f.write_str("the frame type refused this ID and data"),
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for MitError {}
+
 /// `(clamp(x) − min)·(2^bits − 1)/(max − min)`, truncated.
 pub fn float_to_uint(x: f32, min: f32, max: f32, bits: u32) -> u16 {
     let levels = ((1u32 << bits) - 1) as f32;

@@ -4,10 +4,18 @@
 //! "queue full" / "nothing queued". Opening a missing interface (or any interface on a kernel
 //! without CAN support) is an [`OpenError`] of kind [`hal::ErrorKind::Disconnected`] naming the
 //! interface — never a panic.
+//!
+//! The socket also asks the kernel for the error frames of controller problems and bus-off, so
+//! the two conditions the backend acts on reach it as errors with their embedded-can kind
+//! (`error_frame_outcome`): a receive-buffer overflow is an `Overrun` (frames lost, keep
+//! draining), bus-off a bus that is gone. Other error frames (warning and passive levels, which
+//! the controller recovers from by itself) are skipped, as before.
 
 use crate::backend::{CanConfig, CanConfigError, CanHal};
 use crate::bus::CanBus;
-use socketcan::{CanFrame, CanSocket, Socket};
+use embedded_can::Error as _;
+use socketcan::errors::{CAN_ERR_BUSOFF, CAN_ERR_CRTL};
+use socketcan::{CanErrorFrame, CanFrame, CanSocket, ErrorCause, Socket, SocketOptions};
 use std::io;
 use std::sync::OnceLock;
 use std::time::Instant;
@@ -59,6 +67,7 @@ impl SocketCanBus {
         let open = || -> io::Result<CanSocket> {
             let socket = CanSocket::open(interface)?;
             socket.set_nonblocking(true)?;
+            socket.set_error_filter(CAN_ERR_CRTL | CAN_ERR_BUSOFF)?;
             Ok(socket)
         };
         open()
@@ -83,26 +92,39 @@ fn would_block(e: &io::Error) -> bool {
     )
 }
 
+/// What an error frame means for the bus: the error to report when it is one the backend acts
+/// on (receive-buffer overflow: kind `Overrun`; bus-off), `None` when it is to be skipped.
+fn error_frame_outcome(frame: CanErrorFrame) -> Option<socketcan::Error> {
+    let error = frame.into_error();
+    let bus_off = error.causes().any(|c| matches!(c, ErrorCause::BusOff));
+    let overrun = error.kind() == embedded_can::ErrorKind::Overrun;
+    (bus_off || overrun).then_some(socketcan::Error::Can(error))
+}
+
 impl CanBus for SocketCanBus {
     type Frame = CanFrame;
-    type Error = io::Error;
+    /// Socket errors (kind `Other`) and the bus errors of `error_frame_outcome`.
+    type Error = socketcan::Error;
 
-    fn try_transmit(&mut self, frame: &CanFrame) -> Result<bool, io::Error> {
+    fn try_transmit(&mut self, frame: &CanFrame) -> Result<bool, socketcan::Error> {
         match self.socket.write_frame(frame) {
             Ok(()) => Ok(true),
             Err(e) if would_block(&e) => Ok(false),
-            Err(e) => Err(e),
+            Err(e) => Err(socketcan::Error::Io(e)),
         }
     }
 
-    fn try_receive(&mut self) -> Result<Option<CanFrame>, io::Error> {
+    fn try_receive(&mut self) -> Result<Option<CanFrame>, socketcan::Error> {
         loop {
             match self.socket.read_frame() {
-                // Error frames report bus conditions, not motor replies: skip them.
-                Ok(CanFrame::Error(_)) => continue,
+                // Error frames report bus conditions, not motor replies.
+                Ok(CanFrame::Error(f)) => match error_frame_outcome(f) {
+                    Some(e) => return Err(e),
+                    None => continue,
+                },
                 Ok(f) => return Ok(Some(f)),
                 Err(e) if would_block(&e) => return Ok(None),
-                Err(e) => return Err(e),
+                Err(e) => return Err(socketcan::Error::Io(e)),
             }
         }
     }
@@ -130,12 +152,19 @@ impl std::fmt::Display for SocketCanHalError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             SocketCanHalError::Open(e) => e.fmt(f),
-            SocketCanHalError::Config(e) => write!(f, "invalid CAN motor configuration: {e:?}"),
+            SocketCanHalError::Config(e) => write!(f, "invalid CAN motor configuration: {e}"),
         }
     }
 }
 
-impl std::error::Error for SocketCanHalError {}
+impl std::error::Error for SocketCanHalError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            SocketCanHalError::Open(e) => Some(e),
+            SocketCanHalError::Config(e) => Some(e),
+        }
+    }
+}
 
 fn monotonic_ns() -> u64 {
     static EPOCH: OnceLock<Instant> = OnceLock::new();
@@ -154,4 +183,34 @@ pub fn open_socketcan<const NB: usize>(
     }
     let buses = buses.map(|b| b.expect("every slot was filled above or we returned"));
     CanHal::new(buses, config, monotonic_ns).map_err(SocketCanHalError::Config)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn socketcan_error_frames_become_errors_only_for_overrun_and_bus_off() {
+        use super::error_frame_outcome;
+        use hal::ErrorKind;
+        use socketcan::CanErrorFrame;
+        use socketcan::errors::{CAN_ERR_BUSOFF, CAN_ERR_CRTL, ControllerProblems};
+        let frame = |bits: u32, controller: ControllerProblems| {
+            CanErrorFrame::new_error(bits, &[0, controller.bits(), 0, 0, 0, 0, 0, 0]).unwrap()
+        };
+        let overflow = error_frame_outcome(frame(CAN_ERR_CRTL, ControllerProblems::RX_OVERFLOW))
+            .expect("an overflow is reported");
+        assert_eq!(
+            embedded_can::Error::kind(&overflow),
+            embedded_can::ErrorKind::Overrun
+        );
+        let bus_off = error_frame_outcome(frame(CAN_ERR_BUSOFF, ControllerProblems::empty()))
+            .expect("bus-off is reported");
+        assert_eq!(
+            crate::bus_error_kind(embedded_can::Error::kind(&bus_off)),
+            ErrorKind::Disconnected
+        );
+        assert!(
+            error_frame_outcome(frame(CAN_ERR_CRTL, ControllerProblems::RX_WARNING)).is_none(),
+            "a warning level is skipped"
+        );
+    }
 }

@@ -339,3 +339,87 @@ fn opening_a_missing_socketcan_interface_is_a_clear_disconnected_error() {
     assert_eq!(e.kind(), ErrorKind::Disconnected);
     assert!(e.to_string().contains("halnocan0"));
 }
+
+#[test]
+fn a_receive_overrun_is_counted_and_the_drain_goes_on() {
+    let mut hal = robot(CanConfig::one_bus_per_leg(MotorRanges::AK80_9));
+    hal.write_command(&command(0.0)).unwrap();
+    motors_answer(&mut hal, false, None);
+    let bus = &mut hal.buses_mut()[1];
+    bus.fault_kind = embedded_can::ErrorKind::Overrun;
+    bus.fail_receives = 1;
+    let mut out = RobotState::default();
+    // The overrun lost nothing the motors sent here, so every reply is still in and the sample
+    // is delivered; the overrun is only counted.
+    hal.read_state(&mut out).unwrap();
+    assert_eq!(out.tick, 1);
+    assert_eq!(hal.counters().overruns, 1);
+    assert_eq!(hal.counters().replies, 12);
+}
+
+#[test]
+fn a_failed_bus_is_reported_with_the_kind_its_error_carries() {
+    use embedded_can::ErrorKind as Can;
+    let cases = [
+        (Can::Acknowledge, ErrorKind::Disconnected),
+        (Can::Other, ErrorKind::Disconnected),
+        (Can::Crc, ErrorKind::Crc),
+        (Can::Form, ErrorKind::Format),
+    ];
+    for (bus_kind, hal_kind) in cases {
+        let mut hal = robot(CanConfig::one_bus_per_leg(MotorRanges::AK80_9));
+        hal.buses_mut()[2].fault_kind = bus_kind;
+        hal.buses_mut()[2].fail_receives = 1;
+        let mut out = RobotState::default();
+        let e = hal.read_state(&mut out).unwrap_err();
+        assert_eq!(
+            e,
+            CanError::Bus {
+                bus: 2,
+                error: hal_can::BusFault(bus_kind)
+            }
+        );
+        assert_eq!(e.kind(), hal_kind, "{bus_kind:?}");
+        assert_eq!(hal_can::bus_error_kind(bus_kind), hal_kind);
+        assert_eq!(out, RobotState::default());
+    }
+    // Transient on transmit: a full transmit buffer reported as an overrun.
+    let mut hal = robot(CanConfig::one_bus_per_leg(MotorRanges::AK80_9));
+    hal.buses_mut()[0].fault_kind = Can::Overrun;
+    hal.buses_mut()[0].fail_transmits = 1;
+    let e = hal.write_command(&command(0.0)).unwrap_err();
+    assert_eq!(e.kind(), ErrorKind::Timeout);
+}
+
+#[test]
+fn every_can_error_boxes_into_a_std_error_with_a_message() {
+    use std::error::Error as StdError;
+    fn boxed<E: StdError + 'static>(e: E) -> Box<dyn StdError> {
+        Box::new(e)
+    }
+    let fault = hal_can::BusFault(embedded_can::ErrorKind::Overrun);
+    let open = hal_can::socket::SocketCanBus::open("halnocan0").unwrap_err();
+    let errors = [
+        boxed(fault),
+        boxed(mit::MitError::InvalidId(4000)),
+        boxed(CanConfigError::DuplicateMotor(3, 4)),
+        boxed(CanError::Bus {
+            bus: 1,
+            error: fault,
+        }),
+        boxed(CanError::<hal_can::BusFault>::MissingReplies(1 << 8)),
+        boxed(CanError::<hal_can::BusFault>::Encode(
+            mit::MitError::NonFinite,
+        )),
+        boxed(hal_can::socket::SocketCanHalError::Config(
+            CanConfigError::BadId(0),
+        )),
+        boxed(open),
+    ];
+    for e in &errors {
+        assert!(!e.to_string().is_empty(), "{e:?} has an empty message");
+    }
+    assert!(errors[3].to_string().contains("bus 1"));
+    let source = errors[3].source().expect("a bus error names the bus's");
+    assert_eq!(source.to_string(), fault.to_string());
+}
