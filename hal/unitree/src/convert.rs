@@ -9,7 +9,8 @@ use hal::{MotorCommand, MotorMode, NUM_MOTORS, RobotCommand, RobotState};
 
 impl LowCmd {
     /// The packet the host sends for `command`: SDK defaults for the header (head 0xFE 0xEF,
-    /// levelFlag 0xFF), motor slots 0..12 from `command`, slots 12..20 zero (mode 0x00).
+    /// levelFlag 0xFF), motor slots 0..12 from `command`, slots 12..20 as the SDK's
+    /// `InitCmdData` leaves them ([`WireMotorCmd::SDK_INIT`]).
     ///
     /// Values are copied unchanged; the encoder clamps τ, Kp, Kd to the wire ranges and refuses
     /// non-finite values.

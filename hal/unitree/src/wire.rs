@@ -17,6 +17,9 @@
 //! decodes LowState and a simulated robot decodes LowCmd and encodes LowState with the same code.
 //! Everything here is `no_std` and allocation-free: packets are encoded into and decoded from
 //! caller-provided byte slices.
+//!
+//! `tests/sdk_captures.rs` checks the Go1 layouts against packets legged_sdk 3.8 itself produced
+//! and read.
 
 use crate::crc;
 
@@ -263,6 +266,21 @@ pub struct WireMotorCmd {
     pub reserve: [u32; 3],
 }
 
+impl WireMotorCmd {
+    /// A slot as the SDK's `InitCmdData` leaves it (captured from legged_sdk 3.8): servo mode
+    /// with the position and velocity loops switched off by their sentinels, no gains, no torque,
+    /// so the motor holds no target.
+    pub const SDK_INIT: WireMotorCmd = WireMotorCmd {
+        mode: hal::MotorMode::SERVO_BYTE,
+        q: POS_STOP_F,
+        dq: VEL_STOP_F,
+        tau: 0.0,
+        kp: 0.0,
+        kd: 0.0,
+        reserve: [0; 3],
+    };
+}
+
 /// One motor state record as the SDK's `MotorState` holds it (after unpacking).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct WireMotorState {
@@ -370,7 +388,8 @@ pub struct LowCmd {
 }
 
 impl Default for LowCmd {
-    /// What the SDK's `InitCmdData` prepares: head 0xFE 0xEF, levelFlag 0xFF, everything else 0.
+    /// What the SDK's `InitCmdData` prepares: head 0xFE 0xEF, levelFlag 0xFF, all 20 motor
+    /// slots [`WireMotorCmd::SDK_INIT`], everything else 0.
     fn default() -> Self {
         LowCmd {
             head: GO1_HEAD,
@@ -381,7 +400,7 @@ impl Default for LowCmd {
             band_width: 0,
             comm_version: 0,
             robot_id: 0,
-            motor_cmd: [WireMotorCmd::default(); MOTOR_SLOTS],
+            motor_cmd: [WireMotorCmd::SDK_INIT; MOTOR_SLOTS],
             bms: [0; 4],
             led: [[0; 3]; 4],
             wireless_remote: [0; 40],

@@ -135,7 +135,11 @@ fn a1_cmd_reference(motors: &[PackedMotor]) -> Vec<u8> {
 /// to q = 0.1 rad with Kp = 5, Kd = 1 and τ_ff = −0.65 N·m; FR thigh pure torque 2.5 N·m with
 /// the PosStopF/VelStopF sentinels; FL calf damping Kd = 3.
 fn worked_example() -> (LowCmd, Vec<PackedMotor>) {
-    let mut cmd = LowCmd::default();
+    // Every slot not set below is zero here (not the SDK's InitCmdData defaults).
+    let mut cmd = LowCmd {
+        motor_cmd: [wire::WireMotorCmd::default(); wire::MOTOR_SLOTS],
+        ..LowCmd::default()
+    };
     cmd.motor_cmd[0] = wire::WireMotorCmd {
         mode: 0x0A,
         q: 0.1,
