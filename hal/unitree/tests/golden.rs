@@ -1,6 +1,7 @@
-//! Golden bytes: packets built here field by field from the documented offsets (the facts in
-//! the `wire` module docs: legged_sdk headers and the disassembled refineCmd/refineState), with
-//! an independently written CRC, compared byte for byte with the encoder and fed to the decoder.
+//! Golden bytes the SDK captures (`sdk_captures.rs`) do not cover: the CRC against the catalogue
+//! definition of CRC-32/MPEG-2 at every packet length, the A1 layout (legged_sdk 3.3, no
+//! captures) built field by field from the documented offsets, the extreme clamps and the
+//! wire-range constants, refusal of non-finite commands, and rejection of damaged packets.
 
 use hal_unitree::wire::{self, KD_MAX, KP_MAX, LowCmd, LowState, Robot, TAU_MAX, TAU_MIN};
 use hal_unitree::{crc, decode_low_cmd, decode_low_state, encode_low_cmd, encode_low_state};
@@ -94,26 +95,6 @@ fn f32_le(x: f32) -> [u8; 4] {
     x.to_le_bytes()
 }
 
-/// A Go1 LowCmd, byte by byte: head FE EF @0, levelFlag FF @2, motors from @22 in 27-byte
-/// records (mode @0, q f32 @1, dq f32 @5, τ i16 @9, Kp u16 @11, Kd u16 @13), CRC @610.
-fn go1_cmd_reference(motors: &[PackedMotor]) -> Vec<u8> {
-    let mut p = vec![0u8; 614];
-    p[0] = 0xFE;
-    p[1] = 0xEF;
-    p[2] = 0xFF;
-    for (i, &(mode, q, dq, tau, kp, kd)) in motors.iter().enumerate() {
-        let at = 22 + 27 * i;
-        p[at] = mode;
-        p[at + 1..at + 5].copy_from_slice(&f32_le(q));
-        p[at + 5..at + 9].copy_from_slice(&f32_le(dq));
-        p[at + 9..at + 11].copy_from_slice(&tau.to_le_bytes());
-        p[at + 11..at + 13].copy_from_slice(&kp.to_le_bytes());
-        p[at + 13..at + 15].copy_from_slice(&kd.to_le_bytes());
-    }
-    seal_reference(&mut p);
-    p
-}
-
 /// The same record on the A1 wire: levelFlag FF @0, motors from @10, CRC @606.
 fn a1_cmd_reference(motors: &[PackedMotor]) -> Vec<u8> {
     let mut p = vec![0u8; 610];
@@ -177,31 +158,6 @@ fn worked_example() -> (LowCmd, Vec<PackedMotor>) {
 }
 
 #[test]
-fn go1_low_cmd_worked_example_is_byte_exact() {
-    let (cmd, motors) = worked_example();
-    let expected = go1_cmd_reference(&motors);
-    let mut out = [0u8; 700];
-    let n = encode_low_cmd(Robot::Go1, &cmd, &mut out).unwrap();
-    assert_eq!(n, 614);
-    assert_eq!(&out[..n], &expected[..]);
-    // The first motor record spelled out literally (q = 0.1f32 = 0x3DCCCCCD).
-    assert_eq!(
-        &out[22..37],
-        &[
-            0x0A, 0xCD, 0xCC, 0xCC, 0x3D, 0, 0, 0, 0, 0x5A, 0xFF, 0xA0, 0x00, 0x10, 0x00
-        ]
-    );
-    // Robot side decodes what the host sent.
-    let mut back = LowCmd::default();
-    decode_low_cmd(Robot::Go1, &out[..n], &mut back).unwrap();
-    assert_eq!(back.motor_cmd[0].tau, -166.0 / 256.0);
-    assert_eq!(back.motor_cmd[0].kp, 5.0);
-    assert_eq!(back.motor_cmd[0].kd, 1.0);
-    assert_eq!(back.motor_cmd[1].q, 2.146e9);
-    assert_eq!(back.motor_cmd[5].kd, 3.0);
-}
-
-#[test]
 fn a1_low_cmd_worked_example_is_byte_exact() {
     let (cmd, motors) = worked_example();
     let expected = a1_cmd_reference(&motors);
@@ -251,82 +207,6 @@ fn non_finite_commands_are_refused_and_nothing_is_written() {
     }
 }
 
-/// A Go1 LowState built byte by byte at the documented offsets.
-fn go1_state_reference() -> Vec<u8> {
-    let mut p = vec![0u8; 807];
-    p[0] = 0xFE;
-    p[1] = 0xEF;
-    p[2] = 0xFF;
-    // IMU @22: quaternion (w, x, y, z), gyroscope @38, accelerometer @50, rpy @62, temperature @74.
-    for (i, v) in [0.9f32, 0.1, -0.2, 0.3].iter().enumerate() {
-        p[22 + 4 * i..26 + 4 * i].copy_from_slice(&f32_le(*v));
-    }
-    for (i, v) in [0.01f32, -0.02, 0.03].iter().enumerate() {
-        p[38 + 4 * i..42 + 4 * i].copy_from_slice(&f32_le(*v));
-    }
-    for (i, v) in [0.1f32, 0.2, 9.81].iter().enumerate() {
-        p[50 + 4 * i..54 + 4 * i].copy_from_slice(&f32_le(*v));
-    }
-    p[74] = 33;
-    // Motor records @75, 32 bytes: mode @0, q @1, dq @5, ddq i16 @9, tauEst i16 @11 (÷256),
-    // q_raw @13, dq_raw @17, ddq_raw i16 @21, temperature i8 @23.
-    for i in 0..12 {
-        let at = 75 + 32 * i;
-        p[at] = 0x0A;
-        p[at + 1..at + 5].copy_from_slice(&f32_le(0.5 + i as f32));
-        p[at + 5..at + 9].copy_from_slice(&f32_le(-1.25 * i as f32));
-        p[at + 9..at + 11].copy_from_slice(&(3i16 * i as i16).to_le_bytes());
-        p[at + 11..at + 13].copy_from_slice(&(-256i16 * i as i16 + 128).to_le_bytes());
-        p[at + 23] = (30 + i) as u8;
-    }
-    p[75 + 32 * 11 + 23] = (-5i8) as u8; // a negative temperature
-    // BMS @715: SOC @718, current i32 @719, cycle u16 @723, cell voltages u8 @729 (×32 mV).
-    p[718] = 87;
-    p[719..723].copy_from_slice(&(-1500i32).to_le_bytes());
-    p[723..725].copy_from_slice(&42u16.to_le_bytes());
-    p[729] = 130; // 4160 mV
-    // footForce i16[4] @739, footForceEst @747, tick u32 @755.
-    for (i, f) in [10i16, -20, 300, 0].iter().enumerate() {
-        p[739 + 2 * i..741 + 2 * i].copy_from_slice(&f.to_le_bytes());
-    }
-    p[755..759].copy_from_slice(&123_456u32.to_le_bytes());
-    p[759] = 0x55; // wirelessRemote[0]
-    seal_reference(&mut p);
-    p
-}
-
-#[test]
-fn go1_low_state_decodes_fields_at_documented_offsets() {
-    let p = go1_state_reference();
-    let mut s = LowState::default();
-    decode_low_state(Robot::Go1, &p, &mut s).unwrap();
-    assert_eq!(s.imu.quaternion, [0.9, 0.1, -0.2, 0.3]);
-    assert_eq!(s.imu.gyroscope, [0.01, -0.02, 0.03]);
-    assert_eq!(s.imu.accelerometer, [0.1, 0.2, 9.81]);
-    assert_eq!(s.imu.temperature, 33);
-    for i in 0..12 {
-        let m = &s.motor_state[i];
-        assert_eq!(m.mode, 0x0A);
-        assert_eq!(m.q, 0.5 + i as f32);
-        assert_eq!(m.dq, -1.25 * i as f32);
-        assert_eq!(m.ddq, 3.0 * i as f32);
-        assert_eq!(m.tau_est, (-256.0 * i as f32 + 128.0) / 256.0);
-    }
-    assert_eq!(s.motor_state[0].temperature, 30);
-    assert_eq!(s.motor_state[11].temperature, -5);
-    assert_eq!(s.bms.soc, 87);
-    assert_eq!(s.bms.current_ma, -1500);
-    assert_eq!(s.bms.cycle, 42);
-    assert_eq!(s.bms.cell_voltage_mv[0], 4160);
-    assert_eq!(s.foot_force, [10, -20, 300, 0]);
-    assert_eq!(s.tick, 123_456);
-    assert_eq!(s.wireless_remote[0], 0x55);
-    // Robot side re-encodes the same bytes.
-    let mut out = [0u8; 807];
-    encode_low_state(Robot::Go1, &s, &mut out).unwrap();
-    assert_eq!(&out[..], &p[..]);
-}
-
 #[test]
 fn a1_low_state_decodes_fields_at_documented_offsets() {
     let mut p = vec![0u8; 771];
@@ -363,7 +243,8 @@ fn wire_lengths_match_the_sdk() {
 
 #[test]
 fn corrupted_and_truncated_packets_are_rejected() {
-    let p = go1_state_reference();
+    // A valid Go1 LowState: the one Unitree's SDK decoded in the captures.
+    let p = include_bytes!("data/sdk-v3.8/state.bin").to_vec();
     let mut s = LowState::default();
     let mut bad = p.clone();
     bad[100] ^= 0x01;
