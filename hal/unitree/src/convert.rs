@@ -13,7 +13,8 @@ use hal::{MotorCommand, MotorMode, NUM_MOTORS, RobotCommand, RobotState};
 
 impl LowCmd {
     /// The packet the host sends for `command`: SDK defaults for the header (head 0xFE 0xEF,
-    /// levelFlag 0xFF), motor slots 0..12 from `command`, slots 12..20 zero (mode 0x00).
+    /// levelFlag 0xFF), motor slots 0..12 from `command`, slots 12..20 as the SDK's
+    /// `InitCmdData` leaves them ([`WireMotorCmd::SDK_INIT`]).
     ///
     /// Values are copied unchanged; the encoder clamps τ, Kp, Kd to the wire ranges and refuses
     /// non-finite values.
@@ -200,6 +201,27 @@ impl hal::Error for ReceiveError {
         match self {
             ReceiveError::Codec(e) => hal::Error::kind(e),
             ReceiveError::Stale { .. } => hal::ErrorKind::Stale,
+        }
+    }
+}
+
+impl core::fmt::Display for ReceiveError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ReceiveError::Codec(e) => e.fmt(f),
+            ReceiveError::Stale { last, got } => {
+                write!(f, "tick {got} does not advance past {last}")
+            }
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for ReceiveError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            ReceiveError::Codec(e) => Some(e),
+            ReceiveError::Stale { .. } => None,
         }
     }
 }
