@@ -14,21 +14,20 @@ if ! command -v cargo >/dev/null || ! command -v rustup >/dev/null; then
   exit 1
 fi
 
-installed_components=$(rustup component list --installed)
-while read -r component _; do
-  if ! grep -q "^$component-" <<<"$installed_components"; then
-    echo "rust_tools.sh: adding the $component component" >&2
-    rustup component add "$component" >&2
-  fi
-done < <(pin_list rustup)
-
-installed_targets=$(rustup target list --installed)
-while read -r target _; do
-  if ! grep -qx "$target" <<<"$installed_targets"; then
-    echo "rust_tools.sh: adding the $target target" >&2
-    rustup target add "$target" >&2
-  fi
-done < <(pin_list target)
+# ensure_rustup KIND: adds every pinned rustup component or target (KIND) that is missing.
+ensure_rustup() {
+  local kind=$1 installed name
+  installed=$(rustup "$kind" list --installed)
+  while read -r name _; do
+    # Components are listed with their host triple appended, targets as they are.
+    if ! grep -qE "^$name(-|\$)" <<<"$installed"; then
+      echo "rust_tools.sh: adding the $name $kind" >&2
+      rustup "$kind" add "$name" >&2
+    fi
+  done < <(pin_list "$kind")
+}
+ensure_rustup component
+ensure_rustup target
 
 nextest_version=$(pin_version cargo cargo-nextest)
 nextest_ok() { # $1: a cargo-nextest binary
