@@ -18,7 +18,9 @@ trap 'rm -rf "$tmp"' EXIT
 "$PYTHON" "$here/compare_reference.py" "$root/firmware/model/tests/data" "$tmp"
 
 # The comparison must also fail when it should: a copy of the fresh data with one output moved by
-# 1e-8 relative (the tests' own tolerance is 1e-9) has to be refused.
+# 1e-8 relative (the tests' own tolerance is 1e-9) has to be refused. The output moved is the
+# largest entry of its quantity, because both the tests and compare_reference.py scale errors by
+# that entry (moving a small entry by 1e-8 of itself stays below their thresholds).
 mkdir "$tmp/stale"
 "$PYTHON" - "$tmp" <<'PY'
 import json, os, sys
@@ -27,7 +29,8 @@ for robot in ("a1", "go1"):
     with open(os.path.join(tmp, f"{robot}.json")) as f:
         doc = json.load(f)
     if robot == "go1":
-        doc["cases"][17]["nle"][4] *= 1 + 1e-8
+        nle = doc["cases"][17]["nle"]
+        nle[max(range(len(nle)), key=lambda k: abs(nle[k]))] *= 1 + 1e-8
     with open(os.path.join(tmp, "stale", f"{robot}.json"), "w") as f:
         json.dump(doc, f)
 PY
