@@ -9,6 +9,8 @@ use quad_model::{
 
 const GO1_URDF: &str = include_str!("../urdf/go1.urdf");
 const A1_URDF: &str = include_str!("../urdf/a1.urdf");
+/// Written by the export_urdf tool from the built-in records (no registry carries Unitree's file).
+const ALIENGO_URDF: &str = include_str!("../urdf/aliengo.urdf");
 
 fn assert_same_model(a: &Model, b: &Model) {
     for i in 0..N_BODIES {
@@ -42,6 +44,14 @@ fn assert_same_model(a: &Model, b: &Model) {
 fn built_in_go1_and_a1_equal_their_urdf() {
     assert_same_model(&Model::go1(), &Model::from_urdf_str(GO1_URDF).unwrap());
     assert_same_model(&Model::a1(), &Model::from_urdf_str(A1_URDF).unwrap());
+}
+
+#[test]
+fn built_in_aliengo_equals_its_urdf() {
+    assert_same_model(
+        &Model::aliengo(),
+        &Model::from_urdf_str(ALIENGO_URDF).unwrap(),
+    );
 }
 
 #[test]
