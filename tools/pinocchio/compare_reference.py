@@ -13,14 +13,34 @@ import json
 import os
 import sys
 
+from robots import ROBOTS
+
 TOLERANCE = 2e-10
 INPUTS = {"q", "v", "a", "case"}
+
+
+def scaled_error(ours, reference):
+    """max |ours - reference| / max |reference|: how the tests measure a quantity's error."""
+    scale = max([1e-300] + [abs(x) for x in reference])
+    return max(abs(a - b) for a, b in zip(ours, reference)) / scale
+
+
+def fail(title, problems, hint=None):
+    """Prints the first 40 problems under `title` (and `hint`) to stderr and exits non-zero."""
+    print(title, file=sys.stderr)
+    for p in problems[:40]:
+        print("  " + p, file=sys.stderr)
+    if len(problems) > 40:
+        print(f"  ... and {len(problems) - 40} more", file=sys.stderr)
+    if hint:
+        print(hint, file=sys.stderr)
+    sys.exit(1)
 
 
 def main():
     committed_dir, fresh_dir = sys.argv[1], sys.argv[2]
     problems = []
-    for robot in ("a1", "go1"):
+    for robot in ROBOTS:
         with open(os.path.join(committed_dir, f"{robot}.json")) as f:
             old = json.load(f)
         with open(os.path.join(fresh_dir, f"{robot}.json")) as f:
@@ -48,20 +68,14 @@ def main():
                     if len(ref) != len(fresh):
                         problems.append(f"{robot} {section}[{i}].{key}: length {len(ref)} vs {len(fresh)}")
                         continue
-                    scale = max([1e-300] + [abs(x) for x in fresh])
-                    err = max(abs(a - b) for a, b in zip(ref, fresh)) / scale
+                    err = scaled_error(ref, fresh)
                     worst = max(worst, err)
                     if err > TOLERANCE:
                         problems.append(f"{robot} {section}[{i}].{key}: scaled error {err:.3e} > {TOLERANCE:g}")
         print(f"check_reference: {robot}: {len(new['cases'])} cases, {len(new['full'])} full, worst scaled difference {worst:.3e}")
     if problems:
-        print("check_reference: committed reference data does NOT match Pinocchio:", file=sys.stderr)
-        for p in problems[:40]:
-            print("  " + p, file=sys.stderr)
-        if len(problems) > 40:
-            print(f"  ... and {len(problems) - 40} more", file=sys.stderr)
-        print("Regenerate with tools/pinocchio/generate_reference.py firmware/model/tests/data and review.", file=sys.stderr)
-        sys.exit(1)
+        fail("check_reference: committed reference data does NOT match Pinocchio:", problems,
+             "Regenerate with tools/pinocchio/generate_reference.py firmware/model/tests/data and review.")
     print("check_reference: committed data reproduces from Pinocchio")
 
 

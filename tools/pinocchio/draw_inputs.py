@@ -6,7 +6,8 @@ regenerates only Pinocchio's outputs. (Repeating the draw is not reproducible bi
 bit of a normalized quaternion depends on the numpy version and the CPU's vector path.)
 
 Per case: base position uniform in [-1, 1]^3 m (4 decimals), a uniformly random unit quaternion
-(x, y, z, w), joint angles uniform within the URDF limits (5 decimals), v uniform in [-2, 2] and
+(x, y, z, w), joint angles uniform within the URDF limits ([-pi, pi] for a continuous joint;
+5 decimals), v uniform in [-2, 2] and
 a in [-5, 5] (4 decimals), all in the project's joint order (FR, FL, RR, RL; hip, thigh, calf).
 
 Usage: draw_inputs.py ROBOT SEED [--cases N]   (refuses to overwrite an existing inputs file)
@@ -17,9 +18,9 @@ import os
 import sys
 
 import numpy as np
-import pinocchio as pin
 
-from generate_reference import INPUTS_DIR, LEGS, PARTS, urdf_path
+from generate_reference import INPUTS_DIR
+from robots import LEGS, PARTS, load
 
 
 def main():
@@ -32,13 +33,15 @@ def main():
     if os.path.exists(out):
         sys.exit(f"draw_inputs: {out} exists; inputs are drawn once (delete it to redraw on purpose)")
 
-    model = pin.buildModelFromUrdf(urdf_path(args.robot), pin.JointModelFreeFlyer())
+    model = load(args.robot)[0]
     lower, upper = [], []
     for leg in LEGS:
         for part in PARTS:
             idx_q = model.joints[model.getJointId(f"{leg}_{part}_joint")].idx_q
-            lower.append(model.lowerPositionLimit[idx_q])
-            upper.append(model.upperPositionLimit[idx_q])
+            lo, hi = model.lowerPositionLimit[idx_q], model.upperPositionLimit[idx_q]
+            # A continuous joint has no URDF limits: one full turn.
+            lower.append(lo if np.isfinite(lo) else -np.pi)
+            upper.append(hi if np.isfinite(hi) else np.pi)
 
     rng = np.random.default_rng(args.seed)
     cases = []

@@ -14,8 +14,7 @@ Usage: gen_builtin.py ROBOT URDF_PATH SOURCE_NOTE > firmware/model/src/builtin/R
 import sys
 import xml.etree.ElementTree as ET
 
-LEGS = ["FR", "FL", "RR", "RL"]  # Unitree motor order, used everywhere in the project
-PARTS = ["hip", "thigh", "calf"]
+from robots import LEGS, PARTS
 
 
 def floats(text, n):

@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Generates the Pinocchio reference data that quad_model's tests compare against.
 
-For A1 and Go1 (URDFs of the pip package example-robot-data, loaded by Pinocchio with a free-flyer
-root joint) it reads the committed inputs (configurations, velocities and accelerations in
+For A1, Go1 and Aliengo (the URDFs named in robots.py: example-robot-data's for A1 and Go1, the
+committed export_urdf output for Aliengo; loaded by Pinocchio with a free-flyer root joint) it reads the committed inputs (configurations, velocities and accelerations in
 firmware/model/tests/data/inputs/ROBOT.json, drawn once by draw_inputs.py) and records what
 Pinocchio computes: RNEA, nonlinear effects, gravity, foot positions, velocities and classical
 accelerations at zero joint acceleration (J̇·v), foot Jacobians, CoM, its Jacobian, the centroidal
@@ -24,35 +24,21 @@ unchanged, so the result does not depend on this machine's numpy or vector unit;
 significant digits (rounding at most 5e-11 relative, 20
 times below the tests' 1e-9). integrate/difference are recorded for the first LIE_CASES cases.
 
-Usage: generate_reference.py OUT_DIR   (writes OUT_DIR/{a1,go1}.json)
+Usage: generate_reference.py OUT_DIR   (writes OUT_DIR/ROBOT.json for every robot of robots.py)
 """
 import hashlib
 import json
 import os
 import sys
-import sysconfig
 
 import numpy as np
 import pinocchio as pin
 
-LEGS = ["FR", "FL", "RR", "RL"]
-PARTS = ["hip", "thigh", "calf"]
+from robots import LEGS, PARTS, ROBOTS, load
+
 FULL_CASES = 3
 LIE_CASES = 20
 INPUTS_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "firmware", "model", "tests", "data", "inputs")
-
-
-def urdf_path(robot):
-    """The URDF inside the installed example-robot-data (data-only cmeel package)."""
-    roots = {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]}
-    for root in roots:
-        path = os.path.join(
-            root, "cmeel.prefix", "share", "example-robot-data", "robots",
-            f"{robot}_description", "urdf", f"{robot}.urdf",
-        )
-        if os.path.isfile(path):
-            return path
-    sys.exit(f"generate_reference: {robot}.urdf not found under {sorted(roots)}; install example-robot-data")
 
 
 def read_inputs(robot):
@@ -83,14 +69,11 @@ def vec(xs):
 def main():
     out_dir = sys.argv[1]
     os.makedirs(out_dir, exist_ok=True)
-    for robot in ("a1", "go1"):
-        path = urdf_path(robot)
+    for robot in ROBOTS:
+        # The Rust tests load the committed copies; load() checks they are the very files
+        # Pinocchio reads.
+        model, path, label = load(robot)
         text = open(path, "rb").read()
-        # The Rust tests load the committed copies; they must be the very files Pinocchio read.
-        copy = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "firmware", "model", "urdf", f"{robot}.urdf")
-        if open(copy, "rb").read() != text:
-            sys.exit(f"generate_reference: {copy} differs from {path}; re-copy it")
-        model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
         data = model.createData()
         assert model.nq == 19 and model.nv == 18, (model.nq, model.nv)
 
@@ -186,7 +169,7 @@ def main():
             "generator": "tools/pinocchio/generate_reference.py",
             "pinocchio_version": pin.__version__,
             "robot": robot,
-            "urdf": f"example-robot-data robots/{robot}_description/urdf/{robot}.urdf",
+            "urdf": label,
             "urdf_sha256": hashlib.sha256(text).hexdigest(),
             "joint_order": [f"{leg}_{part}_joint" for leg in LEGS for part in PARTS],
             "pinocchio_joint_order": [n for n in model.names[2:]],

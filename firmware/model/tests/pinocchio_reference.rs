@@ -1,8 +1,10 @@
-//! quad_model against Pinocchio 4.1 on A1 and Go1: every algorithm, 100 random configurations,
-//! velocities and accelerations per robot, for the model loaded from the URDF copies *and* for
-//! the built-in parameter sets.
+//! quad_model against Pinocchio 4.1 on A1, Go1 and Aliengo: every algorithm, 100 random
+//! configurations, velocities and accelerations per robot, for the model loaded from the URDFs in
+//! firmware/model/urdf/ *and* for the built-in parameter sets. (Aliengo's URDF is written from its
+//! built-in records by the export_urdf tool; its Pinocchio run still checks the whole of quad_model's
+//! dynamics, and the URDF-loaded model checks the loader on that file.)
 //!
-//! The data (tests/data/{a1,go1}.json) is written by tools/pinocchio/generate_reference.py, already
+//! The data (tests/data/ROBOT.json) is written by tools/pinocchio/generate_reference.py, already
 //! permuted from Pinocchio's joint order (FL, FR, RL, RR) into Unitree's (FR, FL, RR, RL);
 //! tools/pinocchio/check_reference.sh regenerates it and fails if it no longer matches.
 //!
@@ -25,6 +27,7 @@ fn reference(robot: &str) -> Value {
     let text = match robot {
         "a1" => include_str!("data/a1.json"),
         "go1" => include_str!("data/go1.json"),
+        "aliengo" => include_str!("data/aliengo.json"),
         _ => unreachable!(),
     };
     serde_json::from_str(text).expect("reference JSON parses")
@@ -34,6 +37,7 @@ fn urdf_model(robot: &str) -> Model {
     let text = match robot {
         "a1" => include_str!("../urdf/a1.urdf"),
         "go1" => include_str!("../urdf/go1.urdf"),
+        "aliengo" => include_str!("../urdf/aliengo.urdf"),
         _ => unreachable!(),
     };
     Model::from_urdf_str(text).expect("URDF loads")
@@ -255,4 +259,14 @@ fn a1_from_urdf_matches_pinocchio() {
 #[test]
 fn a1_built_in_matches_pinocchio() {
     compare(&Model::a1(), "a1", "a1 (built-in)");
+}
+
+#[test]
+fn aliengo_from_urdf_matches_pinocchio() {
+    compare(&urdf_model("aliengo"), "aliengo", "aliengo (URDF)");
+}
+
+#[test]
+fn aliengo_built_in_matches_pinocchio() {
+    compare(&Model::aliengo(), "aliengo", "aliengo (built-in)");
 }
