@@ -12,8 +12,13 @@
 //!   are solved by a Riccati recursion; no heap allocation in [`OcpSolver::solve`].
 //! * [`OcpSolution`]: primal-dual solution and warm-start input ([`OcpSolution::shift`] for
 //!   receding horizons).
-//! * [`oracle`]: the same QP as one sparse conic problem for Clarabel, to check our solver in
-//!   the tests of every crate.
+//! * `oracle` (feature `oracle`): the same QP as one sparse conic problem for Clarabel, to
+//!   check our solver in the tests of every crate.
+//! * `testing` (feature `testing`): synthetic QPs shaped like the two MPCs, for tests and the
+//!   solver benchmark.
+//!
+//! Both scaffolding modules are opt-in features, so that a default build compiles neither them
+//! nor Clarabel.
 //!
 //! # Conventions
 //! * `dims.len() = N + 1`; the terminal stage has `nu = 0`. Stage k's `A, B, b` map to stage
@@ -36,8 +41,8 @@
 //! 3. Before the next update, `sol.shift()` to move the plan one node forward.
 //!
 //! Recommended settings for that loop: `warm_start: WarmStart::PrimalDual` (≈ 4–7 iterations on
-//! the MPC-shaped problems of [`testing`], against 12–18 cold). Compare against the
-//! [`oracle`] with `tol_comp: 1e-10` (the default 1e-8 gives ~1e-4 accuracy on degenerate
+//! the MPC-shaped problems of `testing`, against 12–18 cold). Compare against the
+//! `oracle` with `tol_comp: 1e-10` (the default 1e-8 gives ~1e-4 accuracy on degenerate
 //! problems, see `tests/against_clarabel.rs`).
 //!
 //! # Limitations
@@ -78,9 +83,11 @@
 #![allow(clippy::needless_range_loop)]
 
 mod kernels;
+#[cfg(feature = "oracle")]
 pub mod oracle;
 mod qp;
 mod solver;
+#[cfg(feature = "testing")]
 pub mod testing;
 
 /// The nalgebra version of the data types, re-exported so that consumers match it.

@@ -1,8 +1,9 @@
 //! The stagewise QP as one sparse conic QP for Clarabel, the independent oracle.
 //!
-//! Kept public (not behind `cfg(test)`) so that the tests of every crate that builds an
-//! [`OcpQp`] (the local and the global MPC) can check our solver against Clarabel on their own
-//! problems. The real-time path never touches this module: it allocates freely.
+//! Public behind the `oracle` feature (not `cfg(test)`) so that the tests of every crate that
+//! builds an [`OcpQp`] (the local and the global MPC) can check our solver against Clarabel on
+//! their own problems; a default build leaves Clarabel out. The real-time path never touches
+//! this module: it allocates freely.
 //!
 //! Variable order: `[u_0, x_1, u_1, x_2, …, u_{N-1}, x_N]` (`x_0 = x0` is eliminated, so its
 //! bounds are dropped exactly as the solver drops them). Rows: the dynamics as a zero cone, then

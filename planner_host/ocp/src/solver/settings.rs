@@ -2,7 +2,7 @@
 
 use crate::qp::OcpError;
 
-/// How [`OcpSolver::solve`] initialises its iterate.
+/// How [`OcpSolver::solve`](super::OcpSolver::solve) initialises its iterate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum WarmStart {
     /// From zero states and inputs (`x_0 = x0`), zero multipliers, slacks from `mu0`.
