@@ -8,6 +8,7 @@
 use std::sync::Arc;
 
 use nalgebra::{Vector2, Vector3};
+use quad_model::N_LEGS;
 
 /// A swing foot's reference path over time (world frame). Implemented for the terrain crate's
 /// swing trajectory; any smooth path that starts at lift-off and ends at the touchdown target works.
@@ -84,7 +85,7 @@ impl std::error::Error for ContactPlanError {}
 #[derive(Clone, Debug, Default)]
 pub struct ContactPlan {
     /// Per leg, its swings sorted by time and disjoint.
-    pub swings: [Vec<Swing>; 4],
+    pub swings: [Vec<Swing>; N_LEGS],
 }
 
 impl ContactPlan {

@@ -32,6 +32,7 @@
 //! fixed point is unchanged).
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use quad_model::N_LEGS;
 
 use crate::layout::{NU, NX, P, QJ, TH, V, W};
 use crate::rotation::{omega_world_to_euler_rate, rotation_zyx};
@@ -78,17 +79,17 @@ impl RigidBodyParams {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LegKinematics {
     /// `h_i`: foot contact point relative to the base origin, base frame, m.
-    pub h: [Vector3<f64>; 4],
+    pub h: [Vector3<f64>; N_LEGS],
     /// `J_i = ∂h_i/∂q_i` (3×3, columns hip, thigh, calf).
-    pub jac: [Matrix3<f64>; 4],
+    pub jac: [Matrix3<f64>; N_LEGS],
     /// A (damped near singular postures) inverse of `J_i`.
-    pub jac_inv: [Matrix3<f64>; 4],
+    pub jac_inv: [Matrix3<f64>; N_LEGS],
 }
 
 impl LegKinematics {
     /// Builds the inverses (damped least squares with `damping²` added to `J Jᵀ` so a straight
     /// leg yields bounded joint velocities instead of a failure).
-    pub fn new(h: [Vector3<f64>; 4], jac: [Matrix3<f64>; 4], damping: f64) -> Self {
+    pub fn new(h: [Vector3<f64>; N_LEGS], jac: [Matrix3<f64>; N_LEGS], damping: f64) -> Self {
         let jac_inv = core::array::from_fn(|i| {
             let j = jac[i];
             let jjt = j * j.transpose() + Matrix3::identity() * (damping * damping);
@@ -107,13 +108,13 @@ pub struct IntervalModel<'a> {
     /// Rigid-body parameters.
     pub params: &'a RigidBodyParams,
     /// Contact flag of each leg over the interval.
-    pub contact: [bool; 4],
+    pub contact: [bool; N_LEGS],
     /// Interval length, s.
     pub dt_s: f64,
 }
 
 /// Ground reaction forces (world) implied by a reduced input.
-pub fn forces(contact: &[bool; 4], u: &ReducedInput) -> [Vector3<f64>; 4] {
+pub fn forces(contact: &[bool; N_LEGS], u: &ReducedInput) -> [Vector3<f64>; N_LEGS] {
     core::array::from_fn(|i| {
         if contact[i] {
             Vector3::new(u[3 * i], u[3 * i + 1], u[3 * i + 2])
@@ -129,8 +130,8 @@ fn step_impl(
     m: &IntervalModel<'_>,
     x: &StateVector,
     u: &ReducedInput,
-    h: &[Vector3<f64>; 4],
-    jac_inv: &[Matrix3<f64>; 4],
+    h: &[Vector3<f64>; N_LEGS],
+    jac_inv: &[Matrix3<f64>; N_LEGS],
 ) -> (StateVector, SVector<f64, 12>) {
     let dt = m.dt_s;
     let p = x.fixed_rows::<3>(P).into_owned();
@@ -143,7 +144,7 @@ fn step_impl(
 
     let mut f_sum = Vector3::zeros();
     let mut tau = Vector3::zeros();
-    for i in 0..4 {
+    for i in 0..N_LEGS {
         f_sum += f[i];
         tau += (r * h[i] - com_w).cross(&f[i]);
     }
@@ -155,7 +156,7 @@ fn step_impl(
     let v_mid = v + 0.5 * dt * a;
     let w_mid = w + 0.5 * dt * alpha;
     let mut qd = SVector::<f64, 12>::zeros();
-    for i in 0..4 {
+    for i in 0..N_LEGS {
         let qd_i = if m.contact[i] {
             // Base-frame velocity of the (fixed) foot point relative to the base, negated.
             let rt = r.transpose();
@@ -243,7 +244,7 @@ pub fn linearize(
     for j in 0..12 {
         a[(QJ + j, QJ + j)] = 1.0;
     }
-    for leg in 0..4 {
+    for leg in 0..N_LEGS {
         let mut d_h = SMatrix::<f64, NX, 3>::zeros();
         for c in 0..3 {
             let e = fd_step(kin.h[leg][c]);
@@ -321,7 +322,7 @@ mod tests {
             .copy_from(&Vector3::new(0.5, 0.1, -0.05));
         x.fixed_rows_mut::<3>(W)
             .copy_from(&Vector3::new(0.2, -0.3, 0.4));
-        for leg in 0..4 {
+        for leg in 0..N_LEGS {
             x[QJ + 3 * leg] = 0.05 * leg as f64;
             x[QJ + 3 * leg + 1] = 0.8;
             x[QJ + 3 * leg + 2] = -1.6;
@@ -343,7 +344,7 @@ mod tests {
         for (slot, dt) in [0.02, 0.01].into_iter().enumerate() {
             let m = IntervalModel {
                 params: &p,
-                contact: [true; 4],
+                contact: [true; N_LEGS],
                 dt_s: dt,
             };
             let (xn, _) = step(&m, &x, &u, &kin);
@@ -386,7 +387,7 @@ mod tests {
         let kin = toy_kin(&x.fixed_rows::<12>(QJ).into_owned());
         let m = IntervalModel {
             params: &p,
-            contact: [false; 4],
+            contact: [false; N_LEGS],
             dt_s: 0.1,
         };
         let (xn, _) = step(&m, &x, &ReducedInput::zeros(), &kin);

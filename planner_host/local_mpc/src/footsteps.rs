@@ -9,6 +9,7 @@
 use std::sync::Arc;
 
 use nalgebra::Vector3;
+use quad_model::N_LEGS;
 use terrain::{
     FootholdPlanner, FootholdSettings, GaitSchedule, PlannedFoothold, SafeRegions, SwingPhase,
     SwingSettings, SwingTrajectory, TerrainError,
@@ -76,7 +77,7 @@ pub struct FootstepInput<'a> {
     pub horizon_s: f64,
     /// Measured foot contact points (soles, world, as [`crate::LocalMpc::leg_kinematics`] gives
     /// them), m.
-    pub feet: &'a [Vector3<f64>; 4],
+    pub feet: &'a [Vector3<f64>; N_LEGS],
     /// Measured base velocity (world), m/s.
     pub v: Vector3<f64>,
     /// Desired base velocity now (world), m/s.
@@ -90,7 +91,7 @@ pub struct FootstepInput<'a> {
 pub struct FootstepPlanner {
     footholds: FootholdPlanner,
     swing_settings: SwingSettings,
-    last_stance: [Option<Vector3<f64>>; 4],
+    last_stance: [Option<Vector3<f64>>; N_LEGS],
     planned: Vec<PlannedFoothold>,
     phases: Vec<SwingPhase>,
 }
@@ -105,7 +106,7 @@ impl FootstepPlanner {
         Ok(Self {
             footholds: FootholdPlanner::new(regions, foothold_settings)?,
             swing_settings,
-            last_stance: [None; 4],
+            last_stance: [None; N_LEGS],
             planned: Vec::new(),
             phases: Vec::new(),
         })
@@ -135,7 +136,7 @@ impl FootstepPlanner {
         }
         let t0 = input.t_now_s;
         let t1 = t0 + input.horizon_s;
-        for leg in 0..4 {
+        for leg in 0..N_LEGS {
             if schedule.in_contact(leg, t0) || self.last_stance[leg].is_none() {
                 self.last_stance[leg] = Some(input.feet[leg]);
             }
@@ -155,7 +156,7 @@ impl FootstepPlanner {
             &mut self.planned,
         );
         let mut plan = ContactPlan::default();
-        for leg in 0..4 {
+        for leg in 0..N_LEGS {
             schedule.swing_phases(leg, t0, t1, &mut self.phases);
             let mut p_lift = self.last_stance[leg].unwrap_or(input.feet[leg]);
             for phase in &self.phases {

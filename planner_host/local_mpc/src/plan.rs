@@ -6,6 +6,7 @@
 //! end at the projected footholds the MPC constrained its touchdowns to.
 
 use nalgebra::{SVector, Vector3};
+use quad_model::N_LEGS;
 
 use crate::contact::{ContactPlan, Touchdown};
 use crate::dynamics::{ReducedInput, StateVector};
@@ -37,13 +38,13 @@ pub struct LocalPlan {
     /// Reduced QP inputs per interval (N).
     pub inputs: Vec<ReducedInput>,
     /// `F_opt` per interval and leg (world, N; zero for swing legs).
-    pub forces: Vec<[Vector3<f64>; 4]>,
+    pub forces: Vec<[Vector3<f64>; N_LEGS]>,
     /// `q̇_opt` per interval (N): the swing legs' inputs and the stance legs' implied velocities.
     pub joint_velocities: Vec<SVector<f64, 12>>,
     /// Contact mode of each interval as the MPC modelled it (N).
-    pub modes: Vec<[bool; 4]>,
+    pub modes: Vec<[bool; N_LEGS]>,
     /// Foot contact points (soles, world) at each node (N + 1), m.
-    pub feet: Vec<[Vector3<f64>; 4]>,
+    pub feet: Vec<[Vector3<f64>; N_LEGS]>,
     /// Every touchdown within the horizon.
     pub touchdowns: Vec<PlannedTouchdown>,
     /// The contact plan (schedule, swing paths, footholds) the plan was made for.
@@ -63,19 +64,19 @@ pub struct PlanSample {
     /// Desired generalized acceleration (feed-forward `ν̈_d`, 18).
     pub vdot_d: SVector<f64, 18>,
     /// Planned ground reaction force per leg (world), N.
-    pub f_opt: [Vector3<f64>; 4],
+    pub f_opt: [Vector3<f64>; N_LEGS],
     /// Contact flag per leg (from the contact schedule).
-    pub contact: [bool; 4],
+    pub contact: [bool; N_LEGS],
     /// Desired foot position (world): the swing path, or the planned stance foot, m. Like every
     /// foot position of the plan, it is the contact point (sole) on the terrain surface; the
     /// robot model's foot point (`quad_model` foot-sphere centre) is `Model::foot_radius` above.
-    pub p_foot_d: [Vector3<f64>; 4],
+    pub p_foot_d: [Vector3<f64>; N_LEGS],
     /// Desired foot velocity (world), m/s.
-    pub v_foot_d: [Vector3<f64>; 4],
+    pub v_foot_d: [Vector3<f64>; N_LEGS],
     /// Desired foot acceleration (world), m/s².
-    pub a_foot_d: [Vector3<f64>; 4],
+    pub a_foot_d: [Vector3<f64>; N_LEGS],
     /// Projected safe foothold of the current or next swing of each leg (world), m.
-    pub p_proj: [Vector3<f64>; 4],
+    pub p_proj: [Vector3<f64>; N_LEGS],
 }
 
 impl LocalPlan {
@@ -122,7 +123,7 @@ impl LocalPlan {
     }
 
     /// Forces, joint velocities and modelled contact modes held at `t_s`.
-    pub fn input_at(&self, t_s: f64) -> ([Vector3<f64>; 4], SVector<f64, 12>, [bool; 4]) {
+    pub fn input_at(&self, t_s: f64) -> ([Vector3<f64>; N_LEGS], SVector<f64, 12>, [bool; N_LEGS]) {
         let (k, _) = self.locate(t_s);
         (self.forces[k], self.joint_velocities[k], self.modes[k])
     }
@@ -176,14 +177,14 @@ impl LocalPlan {
             q_opt,
             v_opt,
             vdot_d,
-            f_opt: [Vector3::zeros(); 4],
-            contact: [true; 4],
-            p_foot_d: [Vector3::zeros(); 4],
-            v_foot_d: [Vector3::zeros(); 4],
-            a_foot_d: [Vector3::zeros(); 4],
-            p_proj: [Vector3::zeros(); 4],
+            f_opt: [Vector3::zeros(); N_LEGS],
+            contact: [true; N_LEGS],
+            p_foot_d: [Vector3::zeros(); N_LEGS],
+            v_foot_d: [Vector3::zeros(); N_LEGS],
+            a_foot_d: [Vector3::zeros(); N_LEGS],
+            p_proj: [Vector3::zeros(); N_LEGS],
         };
-        for leg in 0..4 {
+        for leg in 0..N_LEGS {
             let in_contact = self.contacts.in_contact(leg, t_s);
             out.contact[leg] = in_contact;
             out.f_opt[leg] = if in_contact {

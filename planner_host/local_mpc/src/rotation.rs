@@ -68,11 +68,6 @@ pub fn omega_world_to_euler_rate(theta: &Vector3<f64>) -> Matrix3<f64> {
     )
 }
 
-/// `[a]×`: the cross-product matrix, `[a]×·b = a × b`.
-pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
-    Matrix3::new(0.0, -a[2], a[1], a[2], 0.0, -a[0], -a[1], a[0], 0.0)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

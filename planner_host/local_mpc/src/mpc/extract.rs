@@ -2,6 +2,7 @@
 //! (states, inputs, forces, joint velocities, feet, touchdowns).
 
 use nalgebra::Vector3;
+use quad_model::N_LEGS;
 
 use super::{LocalMpc, foot_position_jacobian};
 use crate::contact::ContactPlan;
@@ -40,7 +41,7 @@ impl LocalMpc {
         for k in 0..=n {
             let dx = &self.solution.x[k];
             let dxs = StateVector::from_fn(|i, _| dx[i]);
-            let f: [Vector3<f64>; 4] = core::array::from_fn(|leg| {
+            let f: [Vector3<f64>; N_LEGS] = core::array::from_fn(|leg| {
                 let (p, j) = foot_position_jacobian(&self.xs[k], &self.kin[k], leg);
                 p + j * dxs
             });
@@ -48,7 +49,7 @@ impl LocalMpc {
         }
         let mut touchdowns = Vec::new();
         for k in 1..=n {
-            for leg in 0..4 {
+            for leg in 0..N_LEGS {
                 let prev_swing = !self.modes[k - 1][leg];
                 let now_stance = if k == n {
                     contacts.in_contact(leg, self.times[k])

@@ -12,6 +12,7 @@
 
 use nalgebra::{SMatrix, SVector, Vector2, Vector3};
 use ocp_qp::{INF, Stage};
+use quad_model::N_LEGS;
 
 use super::{LocalMpc, LocalMpcSettings, foot_position_jacobian};
 use crate::contact::{ContactPlan, Touchdown};
@@ -96,7 +97,7 @@ impl LocalMpc {
             stage.D.fill(0.0);
             stage.lg.fill(-INF);
             stage.ug.fill(INF);
-            for leg in 0..4 {
+            for leg in 0..N_LEGS {
                 let r0 = leg * rows_per_leg;
                 if !terminal && self.modes[k][leg] {
                     let f = self.us[k].fixed_rows::<3>(3 * leg).into_owned();
@@ -199,7 +200,7 @@ fn formulate_tracking_cost(
 fn formulate_inputs(
     stage: &mut Stage,
     s: &LocalMpcSettings,
-    mode: &[bool; 4],
+    mode: &[bool; N_LEGS],
     u_guess: &ReducedInput,
     dt: f64,
     weight: f64,
@@ -208,7 +209,7 @@ fn formulate_inputs(
     let n_stance = mode.iter().filter(|c| **c).count().max(1) as f64;
     stage.R.fill(0.0);
     stage.S.fill(0.0);
-    for leg in 0..4 {
+    for leg in 0..N_LEGS {
         for c in 0..3 {
             let i = 3 * leg + c;
             let u = u_guess[i];

@@ -7,6 +7,7 @@ use crate::dynamics::StateVector;
 use crate::layout::TH;
 use crate::rotation::unwrap_angle;
 use crate::target::RobotTarget;
+use quad_model::N_LEGS;
 
 /// Node offsets `τ_0 = 0 < … < τ_N = T`: `fine` intervals of `fine_dt`, then even ones.
 pub fn time_grid(horizon_s: f64, intervals: usize, fine: usize, fine_dt_s: f64) -> Vec<f64> {
@@ -82,7 +83,7 @@ impl LocalMpc {
         let mid = |k: usize| 0.5 * (self.times[k] + self.times[k + 1]);
         let (first, last) = (mid(0), mid(n - 1));
         let mut count = 0;
-        for leg in 0..4 {
+        for leg in 0..N_LEGS {
             for sw in &contacts.swings[leg] {
                 if sw.touchdown_s <= first || sw.liftoff_s >= last {
                     continue;

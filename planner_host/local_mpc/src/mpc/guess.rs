@@ -2,6 +2,7 @@
 //! target with the measured joints when there is none.
 
 use nalgebra::Vector3;
+use quad_model::N_LEGS;
 
 use super::LocalMpc;
 use crate::dynamics::{GRAVITY, StateVector};
@@ -13,7 +14,8 @@ impl LocalMpc {
     pub(super) fn initialize_guess(&mut self, x_measured: &StateVector) {
         let n = self.settings.intervals;
         let weight = self.params.mass_kg * -GRAVITY[2];
-        let share = |mode: &[bool; 4]| weight / mode.iter().filter(|c| **c).count().max(1) as f64;
+        let share =
+            |mode: &[bool; N_LEGS]| weight / mode.iter().filter(|c| **c).count().max(1) as f64;
         match &self.plan {
             Some(prev) => {
                 for k in 0..=n {
@@ -23,7 +25,7 @@ impl LocalMpc {
                     let mid = 0.5 * (self.times[k] + self.times[k + 1]);
                     let (f_prev, qd_prev, c_prev) = prev.input_at(mid);
                     let mode = self.modes[k];
-                    for leg in 0..4 {
+                    for leg in 0..N_LEGS {
                         let slot: Vector3<f64> = if mode[leg] {
                             if c_prev[leg] {
                                 f_prev[leg]
@@ -49,7 +51,7 @@ impl LocalMpc {
                 }
                 for k in 0..n {
                     let mode = self.modes[k];
-                    for leg in 0..4 {
+                    for leg in 0..N_LEGS {
                         let slot = if mode[leg] {
                             Vector3::new(0.0, 0.0, share(&mode))
                         } else {

@@ -68,6 +68,7 @@ pub use update::{UpdateInfo, UpdateStatus};
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use ocp_qp::{OcpQp, OcpSolution, OcpSolver, StageDims};
+use quad_model::N_LEGS;
 
 use crate::dynamics::{
     IntervalModel, LegKinematics, ReducedInput, RigidBodyParams, StateVector, step,
@@ -75,8 +76,9 @@ use crate::dynamics::{
 use crate::kinematics::RobotKinematics;
 use crate::layout::{NU, NX, P, QJ, TH, V, W};
 use crate::plan::LocalPlan;
-use crate::rotation::{euler_rate_to_omega_world, rotation_zyx, skew};
+use crate::rotation::{euler_rate_to_omega_world, rotation_zyx};
 use crate::target::RobotTarget;
+use quad_model::spatial::skew;
 
 /// The per-robot local MPC.
 #[derive(Debug)]
@@ -98,7 +100,7 @@ pub struct LocalMpc {
     times: Vec<f64>,
     xs: Vec<StateVector>,
     us: Vec<ReducedInput>,
-    modes: Vec<[bool; 4]>,
+    modes: Vec<[bool; N_LEGS]>,
     kin: Vec<LegKinematics>,
     targets: Vec<RobotTarget>,
     plan: Option<LocalPlan>,
@@ -165,7 +167,7 @@ impl LocalMpc {
             .ok_or(LocalMpcError::DegenerateModel)?;
         let limits = model.limits();
         let offsets = time_grid(s.horizon_s, s.intervals, s.fine_intervals, s.fine_dt_s);
-        let ng = 4 * formulate::rows_per_leg(s.max_half_planes);
+        let ng = N_LEGS * formulate::rows_per_leg(s.max_half_planes);
         let n = s.intervals;
         let mut dims: Vec<StageDims> = (0..n).map(|_| StageDims::new(NX, NU, ng)).collect();
         dims.push(StageDims::new(NX, 0, ng));
@@ -185,7 +187,7 @@ impl LocalMpc {
             times: vec![0.0; n + 1],
             xs: vec![StateVector::zeros(); n + 1],
             us: vec![ReducedInput::zeros(); n],
-            modes: vec![[true; 4]; n],
+            modes: vec![[true; N_LEGS]; n],
             kin: vec![neutral_kin; n + 1],
             targets: Vec::with_capacity(n + 1),
             plan: None,
@@ -259,7 +261,7 @@ impl LocalMpc {
         &mut self,
         x: &StateVector,
         u: &ReducedInput,
-        contact: [bool; 4],
+        contact: [bool; N_LEGS],
         dt_s: f64,
     ) -> (StateVector, SVector<f64, 12>) {
         let kin = self.kinematics.legs(
