@@ -70,6 +70,8 @@
 
 pub mod contact;
 pub mod dynamics;
+#[cfg(feature = "fixtures")]
+pub mod fixtures;
 pub mod footsteps;
 pub mod kinematics;
 pub mod layout;

@@ -10,19 +10,12 @@
 
 use std::time::Instant;
 
-use local_mpc::footsteps::{FootstepInput, FootstepPlanner};
-use local_mpc::layout::{P, QJ, TH, V};
-use local_mpc::mpc::state_from_pinocchio;
-use local_mpc::nalgebra::{SVector, Vector3};
-use local_mpc::rotation::rotation_zyx;
-use local_mpc::{LocalMpc, LocalMpcSettings, RobotTarget, StateVector, UpdateStatus};
-use quad_model::{Leg, Model};
-use terrain::{
-    FootholdSettings, GaitParams, GaitSchedule, KinematicLimits, SafeRegions, SwingSettings,
-};
+use local_mpc::fixtures::Harness;
+use local_mpc::nalgebra::Vector3;
+use local_mpc::{LocalMpcSettings, UpdateStatus};
+use terrain::SafeRegions;
 use tools::{LatencyStats, json_line};
 
-const BASE_HEIGHT_M: f64 = 0.28;
 const SPEED_M_S: f64 = 0.3;
 
 struct Run {
@@ -46,7 +39,7 @@ fn regions() -> SafeRegions {
 }
 
 /// Runs `updates` closed-loop updates (after `warmup` untimed ones) with `intervals` nodes.
-fn run(model: &Model, intervals: usize, warmup: usize, updates: usize) -> Run {
+fn run(intervals: usize, warmup: usize, updates: usize) -> Run {
     // Same fine start as the default grid; N only changes how finely the rest is cut.
     let mut settings = LocalMpcSettings {
         intervals,
@@ -68,32 +61,14 @@ fn run(model: &Model, intervals: usize, warmup: usize, updates: usize) -> Run {
     if let Ok(m) = std::env::var("LOCAL_MPC_MU0") {
         settings.solver.mu0 = m.parse().expect("mu0");
     }
-    let mut mpc = LocalMpc::new(model, settings).expect("local MPC");
-    let foothold_settings = FootholdSettings {
-        limits: KinematicLimits {
-            nominal_reach_m: 0.30,
-            max_reach_m: 0.38,
-            weight: 20.0,
-            min_hip_clearance_m: 0.12,
-        },
-        ..FootholdSettings::default()
-    };
-    let mut footsteps =
-        FootstepPlanner::new(regions(), foothold_settings, SwingSettings::default())
-            .expect("planner");
-    let gait = GaitSchedule::new(0.0, GaitParams::trot(0.5, 0.6)).expect("gait");
-    let mut q = model.standing_configuration(BASE_HEIGHT_M);
-    q[0] = -0.05;
-    let mut x: StateVector = state_from_pinocchio(&q, &SVector::zeros(), 0.0);
-    let p0 = x.fixed_rows::<3>(P).into_owned();
-    let v_des = Vector3::new(SPEED_M_S, 0.0, 0.0);
-    let target = move |t: f64| RobotTarget {
-        p: p0 + v_des * t,
-        theta: Vector3::zeros(),
-        v: v_des,
-        omega: Vector3::zeros(),
-    };
-    let hips: [Vector3<f64>; 4] = core::array::from_fn(|i| model.hip_position(Leg::ALL[i]));
+    // The tests' closed loop (`local_mpc::fixtures`), from x = -0.05 m on the stepping stones.
+    let mut h = Harness::new(
+        regions(),
+        -0.05,
+        0.0,
+        Vector3::new(SPEED_M_S, 0.0, 0.0),
+        settings,
+    );
     let mut out = Run {
         update_us: Vec::new(),
         update_cpu_us: Vec::new(),
@@ -105,30 +80,14 @@ fn run(model: &Model, intervals: usize, warmup: usize, updates: usize) -> Run {
         failures: 0,
         n: intervals,
     };
-    let mut t = 0.0;
     for i in 0..warmup + updates {
-        let kin = mpc.leg_kinematics(&x.fixed_rows::<12>(QJ).into_owned());
-        let r = rotation_zyx(&x.fixed_rows::<3>(TH).into_owned());
-        let feet: [Vector3<f64>; 4] = core::array::from_fn(|l| x.fixed_rows::<3>(P) + r * kin.h[l]);
-        let input = FootstepInput {
-            t_now_s: t,
-            horizon_s: mpc.settings().horizon_s,
-            feet: &feet,
-            v: x.fixed_rows::<3>(V).into_owned(),
-            v_des,
-            z_des_m: BASE_HEIGHT_M,
-        };
+        let feet = h.feet(&h.x.clone());
         let t_fs = Instant::now();
-        let contacts = footsteps
-            .plan(&gait, &input, |leg, tt| {
-                let tg = target(tt);
-                tg.p + rotation_zyx(&tg.theta) * hips[leg]
-            })
-            .expect("footstep plan");
+        let contacts = h.plan_contacts_from(&feet);
         let fs_us = t_fs.elapsed().as_secs_f64() * 1e6;
         let cpu0 = thread_cpu_ns();
         let t_up = Instant::now();
-        let info = mpc.update(t, &x, &target, &contacts);
+        let info = h.update_with(contacts);
         let up_us = t_up.elapsed().as_secs_f64() * 1e6;
         let cpu_us = match (cpu0, thread_cpu_ns()) {
             (Some(a), Some(b)) => Some(b.saturating_sub(a) as f64 * 1e-3),
@@ -150,11 +109,9 @@ fn run(model: &Model, intervals: usize, warmup: usize, updates: usize) -> Run {
             out.defects.push(info.defect_inf_norm);
         }
         // Advance the prediction model by the first interval of the (latest) plan.
-        let Some(plan) = mpc.plan() else { continue };
-        let dt = plan.times_s[1] - plan.times_s[0];
-        let (u0, mode0) = (plan.inputs[0], plan.modes[0]);
-        x = mpc.predict(&x, &u0, mode0, dt).0;
-        t += dt;
+        if h.mpc.plan().is_some() {
+            h.advance();
+        }
     }
     out
 }
@@ -171,13 +128,12 @@ fn mean(v: &[f64]) -> f64 {
 }
 
 fn main() {
-    let model = Model::go1();
     let default_n = LocalMpcSettings::default().intervals;
     println!(
         "bench_local_mpc: Go1, trot 0.3 m/s on stepping stones, 3 s horizon, one SQP-RTI iteration per update"
     );
 
-    let mut main_run = run(&model, default_n, 10, 300);
+    let mut main_run = run(default_n, 10, 300);
     let update = LatencyStats::from_samples_us(&mut main_run.update_us);
     let update_cpu = (!main_run.update_cpu_us.is_empty())
         .then(|| LatencyStats::from_samples_us(&mut main_run.update_cpu_us));
@@ -209,7 +165,7 @@ fn main() {
         &[12, 18, 24, 32, 48, 64]
     };
     for &n in sizes {
-        let mut r = run(&model, n, 5, 100);
+        let mut r = run(n, 5, 100);
         let iters = mean(&r.qp_iterations);
         let defect = mean(&r.defects);
         let s = LatencyStats::from_samples_us(&mut r.update_us);
