@@ -11,13 +11,7 @@ use nalgebra::Vector3;
 fn flat_ground_trot_tracks_constant_velocity() {
     let settings = LocalMpcSettings::default();
     let (mu, f_max) = (settings.mu, settings.f_z_max_n);
-    let mut h = Harness::new(
-        flat_floor(),
-        0.0,
-        0.0,
-        Vector3::new(0.3, 0.0, 0.0),
-        settings,
-    );
+    let mut h = flat_trot(Vector3::new(0.3, 0.0, 0.0), settings);
     let band = h.mpc.settings().swing_height_tolerance_m;
     let mut swings_seen = 0;
     // Where each stance foot was when its current stance began (None while swinging).
@@ -82,13 +76,7 @@ fn feet_are_contact_points_on_the_terrain_surface() {
     // The footholds and swing paths lie on the terrain surface, so the MPC's foot point must be
     // the sole (the model's foot-sphere centre minus its radius), or every touchdown would be
     // planned a radius into the ground.
-    let mut h = Harness::new(
-        flat_floor(),
-        0.0,
-        0.0,
-        Vector3::new(0.3, 0.0, 0.0),
-        LocalMpcSettings::default(),
-    );
+    let mut h = flat_trot(Vector3::new(0.3, 0.0, 0.0), LocalMpcSettings::default());
     let feet = h.feet(&h.x.clone());
     for (leg, f) in feet.iter().enumerate() {
         assert!(
@@ -223,13 +211,7 @@ fn max_abs(a: &[nalgebra::DVector<f64>]) -> f64 {
 
 #[test]
 fn ocp_solver_matches_clarabel_on_recorded_qps() {
-    let mut h = Harness::new(
-        flat_floor(),
-        0.0,
-        0.0,
-        Vector3::new(0.4, 0.1, 0.0),
-        LocalMpcSettings::default(),
-    );
+    let mut h = flat_trot(Vector3::new(0.4, 0.1, 0.0), LocalMpcSettings::default());
     let mut recorded = Vec::new();
     for step in 0..40 {
         let info = h.update();
@@ -308,13 +290,7 @@ fn ocp_solver_matches_clarabel_on_recorded_qps() {
 fn update_in_place_equals_fresh_solve() {
     let settings = LocalMpcSettings::default();
     let solver_settings = settings.solver;
-    let mut h = Harness::new(
-        flat_floor(),
-        0.0,
-        0.0,
-        Vector3::new(0.3, 0.0, 0.0),
-        settings,
-    );
+    let mut h = flat_trot(Vector3::new(0.3, 0.0, 0.0), settings);
     for step in 0..25 {
         let info = h.update();
         assert_eq!(info.status, UpdateStatus::Solved, "step {step}");
@@ -352,13 +328,7 @@ fn a_grid_too_coarse_for_the_gait_is_reported() {
         intervals: 9,
         ..LocalMpcSettings::default()
     };
-    let mut h = Harness::new(
-        flat_floor(),
-        0.0,
-        0.0,
-        Vector3::new(0.3, 0.0, 0.0),
-        settings,
-    );
+    let mut h = flat_trot(Vector3::new(0.3, 0.0, 0.0), settings);
     let info = h.update();
     assert_eq!(info.status, UpdateStatus::Solved);
     assert!(info.unresolved_swings > 0, "{info:?}");
@@ -368,17 +338,8 @@ fn a_grid_too_coarse_for_the_gait_is_reported() {
 fn update_in_place_equals_a_freshly_built_mpc() {
     // An MPC whose QP, solver and buffers have been rewritten many times, and one built from
     // scratch and handed the same previous plan, produce the same QP and the same plan.
-    let mut h = Harness::new(
-        flat_floor(),
-        0.0,
-        0.0,
-        Vector3::new(0.3, 0.1, 0.0),
-        LocalMpcSettings::default(),
-    );
-    for _ in 0..15 {
-        assert_eq!(h.update().status, UpdateStatus::Solved);
-        h.advance();
-    }
+    let mut h = flat_trot(Vector3::new(0.3, 0.1, 0.0), LocalMpcSettings::default());
+    walk(&mut h, 15);
     let previous = h.mpc.plan().unwrap().clone();
     let mut fresh = LocalMpc::new(&h.model, LocalMpcSettings::default()).unwrap();
     fresh.set_plan(previous);
@@ -475,17 +436,8 @@ fn stepping_stone_touchdowns_stay_inside_their_regions() {
 
 #[test]
 fn failures_keep_the_previous_plan_and_never_produce_nan() {
-    let mut h = Harness::new(
-        flat_floor(),
-        0.0,
-        0.0,
-        Vector3::new(0.3, 0.0, 0.0),
-        LocalMpcSettings::default(),
-    );
-    for _ in 0..5 {
-        assert_eq!(h.update().status, UpdateStatus::Solved);
-        h.advance();
-    }
+    let mut h = flat_trot(Vector3::new(0.3, 0.0, 0.0), LocalMpcSettings::default());
+    walk(&mut h, 5);
     let before = h.mpc.plan().unwrap().clone();
     let same_plan = |mpc: &LocalMpc| {
         let p = mpc.plan().expect("plan kept");
@@ -598,17 +550,8 @@ fn failures_keep_the_previous_plan_and_never_produce_nan() {
 
 #[test]
 fn plan_sample_gives_a_consistent_wbc_reference() {
-    let mut h = Harness::new(
-        flat_floor(),
-        0.0,
-        0.0,
-        Vector3::new(0.3, 0.0, 0.0),
-        LocalMpcSettings::default(),
-    );
-    for _ in 0..12 {
-        assert_eq!(h.update().status, UpdateStatus::Solved);
-        h.advance();
-    }
+    let mut h = flat_trot(Vector3::new(0.3, 0.0, 0.0), LocalMpcSettings::default());
+    walk(&mut h, 12);
     assert_eq!(h.update().status, UpdateStatus::Solved);
     let plan = h.mpc.plan().unwrap().clone();
     let mut t = plan.t0_s();

@@ -30,18 +30,9 @@ fn plan_gap(h: &mut Harness) -> f64 {
 
 #[test]
 fn sqp_iterations_at_fixed_time_close_the_shooting_gaps() {
-    let mut h = Harness::new(
-        flat_floor(),
-        0.0,
-        0.0,
-        Vector3::new(0.3, 0.0, 0.0),
-        LocalMpcSettings::default(),
-    );
+    let mut h = flat_trot(Vector3::new(0.3, 0.0, 0.0), LocalMpcSettings::default());
     // Mid-trot, so swings, touchdowns and the coarse tail are all in the horizon.
-    for _ in 0..8 {
-        assert_eq!(h.update().status, UpdateStatus::Solved);
-        h.advance();
-    }
+    walk(&mut h, 8);
     let mut defects = Vec::new();
     for _ in 0..8 {
         let info = h.update();

@@ -8,6 +8,19 @@ use local_mpc::*;
 use nalgebra::Vector3;
 use quad_model::Model;
 
+/// The Go1 trotting on the flat floor from the origin at velocity `v` (m/s), with `settings`.
+pub fn flat_trot(v: Vector3<f64>, settings: LocalMpcSettings) -> Harness {
+    Harness::new(flat_floor(), 0.0, 0.0, v, settings)
+}
+
+/// Runs `updates` closed-loop updates, each of which must solve, advancing after each.
+pub fn walk(h: &mut Harness, updates: usize) {
+    for _ in 0..updates {
+        assert_eq!(h.update().status, UpdateStatus::Solved);
+        h.advance();
+    }
+}
+
 /// The plan honours its own constraints: swing-foot height bands along the swing paths at every
 /// swing node, and joint limits at every node after the first.
 pub fn assert_swing_heights_and_joint_limits(plan: &LocalPlan, model: &Model, band_m: f64) {
