@@ -60,14 +60,13 @@ fn random_small_qps_match_clarabel() {
         let n = 1 + case % 8;
         let vary = case % 3 == 0;
         let dims = random_dims(&mut rng, n, 5, 3, 3, vary);
-        let mut qp = OcpQp::new(&dims).unwrap();
         let style = BoundStyle {
             p_finite: [0.0, 0.3, 0.7, 1.0][case % 4],
             p_tight: 0.3,
             // Every other case has sparse dynamics (the column-sparse Riccati products).
             p_zero_dyn: if case % 2 == 0 { 0.0 } else { 0.85 },
         };
-        fill_random(&mut rng, &mut qp, style);
+        let qp = random_qp(&mut rng, &dims, style);
         iters.push(check(&qp, &format!("case {case} dims {dims:?}")));
     }
     let max_it = iters.iter().max().unwrap();
@@ -87,10 +86,9 @@ fn mpc_sized_qps_match_clarabel() {
             .enumerate()
             .map(|(k, _)| ocp_qp::StageDims::new(nx, if k < n { nu } else { 0 }, ng))
             .collect();
-        let mut qp = OcpQp::new(&dims).unwrap();
-        fill_random(
+        let qp = random_qp(
             &mut rng,
-            &mut qp,
+            &dims,
             BoundStyle {
                 p_finite: 0.5,
                 p_tight: 0.2,

@@ -62,10 +62,9 @@ fn unconstrained_lqr_matches_dense_kkt_in_one_iteration() {
     let mut rng = rng(11);
     for case in 0..40 {
         let dims = random_dims(&mut rng, 1 + case % 10, 6, 4, 2, case % 2 == 0);
-        let mut qp = OcpQp::new(&dims).unwrap();
-        fill_random(
+        let qp = random_qp(
             &mut rng,
-            &mut qp,
+            &dims,
             BoundStyle {
                 p_finite: 0.0,
                 p_tight: 0.0,
@@ -148,10 +147,9 @@ fn infeasible_problems_are_reported_like_clarabel() {
         if how == 2 {
             dims[0].ng = 1;
         }
-        let mut qp = OcpQp::new(&dims).unwrap();
-        fill_random(
+        let mut qp = random_qp(
             &mut rng,
-            &mut qp,
+            &dims,
             BoundStyle {
                 p_finite: 0.5,
                 p_tight: 0.0,

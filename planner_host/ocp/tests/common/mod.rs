@@ -58,6 +58,13 @@ pub struct BoundStyle {
     pub p_zero_dyn: f64,
 }
 
+/// A new QP of sizes `dims` filled by [`fill_random`] (its feasible trajectory dropped).
+pub fn random_qp(rng: &mut impl Rng, dims: &[StageDims], style: BoundStyle) -> OcpQp {
+    let mut qp = OcpQp::new(dims).unwrap();
+    fill_random(rng, &mut qp, style);
+    qp
+}
+
 /// Fills `qp` (with the sizes of `dims`) with random data; returns the feasible trajectory.
 pub fn fill_random(
     rng: &mut impl Rng,
