@@ -13,7 +13,8 @@ pub use ocp_qp::INF;
 pub enum QpBackend {
     /// `ocp_qp::OcpSolver` with these settings (the real-time path).
     Ocp(OcpSettings),
-    /// Clarabel via `ocp_qp::oracle` (allocates; for checks and comparison).
+    /// Clarabel via `ocp_qp::oracle` (allocates; for checks and comparison; feature `clarabel`).
+    #[cfg(feature = "clarabel")]
     Clarabel,
 }
 
@@ -78,6 +79,7 @@ impl QpWorkspace {
     pub fn new(dims: &[StageDims], backend: QpBackend) -> Result<Self, OcpError> {
         let solver = match backend {
             QpBackend::Ocp(settings) => Some(OcpSolver::new(dims, settings)?),
+            #[cfg(feature = "clarabel")]
             QpBackend::Clarabel => None,
         };
         Ok(Self {
@@ -200,6 +202,7 @@ impl QpWorkspace {
                 };
                 (status, info.iterations)
             }
+            #[cfg(feature = "clarabel")]
             None => {
                 let oracle = ocp_qp::oracle::solve_with_clarabel(&self.qp);
                 use ocp_qp::oracle::ClarabelStatus as C;
@@ -221,6 +224,10 @@ impl QpWorkspace {
                 }
                 (status, oracle.iterations as usize)
             }
+            // Without the `clarabel` feature every backend is `Ocp`, whose solver `new` always
+            // builds; should that ever change, the update reports a failed QP rather than panic.
+            #[cfg(not(feature = "clarabel"))]
+            None => (QpStatus::NumericalError, 0),
         }
     }
 }

@@ -111,7 +111,9 @@ fn main() {
             warm_start: ocp_qp::WarmStart::Cold,
             ..s
         },
-        global_mpc::QpBackend::Clarabel => ocp_qp::OcpSettings::default(),
+        #[allow(unreachable_patterns)]
+        // `Clarabel` exists only with global_mpc's `clarabel` feature.
+        _ => ocp_qp::OcpSettings::default(),
     };
     let mut solver = match ocp_qp::OcpSolver::new(&dims, qp_settings) {
         Ok(s) => s,
