@@ -1,8 +1,9 @@
 //! Built-in parameter sets, so the firmware needs no files.
 //!
 //! Each robot's file holds Unitree's URDF records verbatim (see its header for the exact source);
-//! they are merged into bodies by the same code as the URDF loader, and a test checks that the
-//! built-in A1 and Go1 equal the models loaded from the URDF copies in `firmware/model/urdf/`.
+//! they are merged into bodies by the same code as the URDF loader, and tests check that each
+//! built-in equals the model loaded from its URDF in `firmware/model/urdf/` (A1 and Go1: copies of
+//! example-robot-data; Aliengo: written from these records by `export_urdf`, see the README there).
 //!
 //! Position limits are replaced by Unitree's legged_sdk software limits (what the robot's
 //! PositionProtect enforces); velocity and torque limits stay the URDF's:
