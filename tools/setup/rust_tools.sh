@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Makes sure the Rust tools the test command uses are there, at the versions tools/setup/pins.txt
 # gives: the rustfmt and clippy components and the bare-metal target (through rustup), and
-# cargo-nextest. A cargo-nextest of the pinned version already on PATH is used as it is; otherwise
+# cargo-nextest; and the C compiler Rust links with (gcc from apt where it is missing and we are root). A cargo-nextest of the pinned version already on PATH is used as it is; otherwise
 # the pinned version is built once with `cargo install --locked` into .deps/cargo (a few minutes)
 # and reused from there. Prints the folder to put first on PATH (empty when none is needed).
 set -euo pipefail
@@ -12,6 +12,15 @@ source "$here/pins.sh"
 if ! command -v cargo >/dev/null || ! command -v rustup >/dev/null; then
   echo "rust_tools.sh: cargo and rustup are needed (https://rustup.rs)" >&2
   exit 1
+fi
+
+# Rust links through the system C compiler (`cc`), and a few dependencies build C code with it.
+if ! command -v cc >/dev/null; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    echo "rust_tools.sh: no C compiler (cc) for linking; installing gcc" >&2
+    apt-get update -qq >&2 && apt-get install -y -qq gcc libc6-dev >&2
+  fi
+  command -v cc >/dev/null || { echo "rust_tools.sh: no C compiler (cc); install gcc (Debian/Ubuntu: apt-get install gcc)" >&2; exit 1; }
 fi
 
 # ensure_rustup KIND: adds every pinned rustup component or target (KIND) that is missing.
