@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Makes sure the Rust tools the test command uses are there, at the versions tools/setup/pins.txt
-# gives: the rustfmt and clippy components and the bare-metal target (through rustup), and
-# cargo-nextest; and the C compiler Rust links with (gcc from apt where it is missing and we are root). A cargo-nextest of the pinned version already on PATH is used as it is; otherwise
-# the pinned version is built once with `cargo install --locked` into .deps/cargo (a few minutes)
-# and reused from there. Prints the folder to put first on PATH (empty when none is needed).
+# gives: the C compiler Rust links with (gcc from apt where it is missing and we are root), the
+# rustfmt and clippy components and the bare-metal target (through rustup), and cargo-nextest. A
+# cargo-nextest of the pinned version already on PATH is used as it is; otherwise the pinned
+# version is built once with `cargo install --locked` into .deps/cargo (a few minutes) and reused
+# from there. Prints the folder to put first on PATH (empty when none is needed).
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 root=$(cd "$here/../.." && pwd)
