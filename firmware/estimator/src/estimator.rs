@@ -1,0 +1,581 @@
+//! [`StateEstimator`]: the linear Kalman filter over IMU acceleration and leg kinematics.
+//!
+//! # State x (18), world frame
+//!
+//! | rows | symbol | meaning |
+//! |---|---|---|
+//! | 0..3 | p | base origin position, m |
+//! | 3..6 | v | base origin velocity, m/s |
+//! | 6 + 3i..9 + 3i | p_i | foot point (foot-sphere centre) of leg i (FR, FL, RR, RL), m |
+//!
+//! # Prediction (input: the IMU's specific force a_imu, body frame)
+//!
+//! a = R·a_imu + g;  p ← p + dt·v + ½dt²·a,  v ← v + dt·a,  p_i ← p_i.
+//! Q = diag(σ_p²·dt, σ_a²·dt, s_i·σ_f²·dt) with s_i = 1 + (1 − trust_i)·high_suspect.
+//!
+//! # Measurements z (28), world-aligned
+//!
+//! | rows | measurement | model (H) | variance |
+//! |---|---|---|---|
+//! | 3i..3i + 3 | R·fk_i(q): the foot relative to the base | p_i − p | σ_fk² |
+//! | 12 + 3i..15 + 3i | −R·(J_i·q̇ + ω × fk_i): the base velocity if the foot is still | v | s_i·σ_v² |
+//! | 24 + i | terrain height at foot i + foot radius | p_i,z | s_i·σ_h² |
+//!
+//! A leg whose terrain height is not given has its height row dropped (zero row in H, zero
+//! innovation: exactly no information). The foot rows' sign — relative position = p_i − p, i.e.
+//! +1 on the foot and −1 on the base — is the one the reference notes warn about; the synthetic
+//! tests check the filter's foot positions against the kinematics so a flipped sign fails.
+//!
+//! # Why this design
+//!
+//! Orientation and angular velocity come from the IMU's own attitude filter, so the remaining
+//! problem is linear and a plain Kalman filter is exact for it (no linearization); contact
+//! enters only through covariances, so the matrices keep one structure every tick. Update in
+//! Joseph form ((I − KH)P(I − KH)ᵀ + KRKᵀ) keeps P symmetric positive semi-definite under
+//! round-off at 800 Hz. Everything is `SMatrix` inline storage: no allocation.
+//!
+//! Not modelled: the IMU's offset from the base origin (its centripetal and tangential
+//! accelerations enter as acceleration noise) and accelerometer bias (vertical bias is what the
+//! foot height rows observe; horizontal position and yaw are unobservable and drift).
+
+use hal::RobotState;
+use nalgebra::{Cholesky, Matrix3, SMatrix, SVector, Vector3};
+use quad_model::{
+    ConfigVector, Data, Leg, Model, N_LEGS, NJ, TangentVector, compute_foot_jacobians,
+};
+
+use crate::settings::{EstimatorError, EstimatorSettings};
+
+/// Size of the filter state: base position (3), base velocity (3), four foot positions (12).
+pub const NX: usize = 6 + 3 * N_LEGS;
+/// Number of measurement rows: foot relative positions (12), foot velocities (12), heights (4).
+pub const NZ: usize = 7 * N_LEGS;
+
+const P_ROW: usize = 0;
+const V_ROW: usize = 3;
+const FOOT_ROW: usize = 6;
+const Z_VEL: usize = 3 * N_LEGS;
+const Z_HEIGHT: usize = 6 * N_LEGS;
+
+/// The filter state x (18).
+pub type StateVector = SVector<f64, NX>;
+/// The state covariance P (18 × 18).
+pub type StateCovariance = SMatrix<f64, NX, NX>;
+
+/// Largest accepted accelerometer reading per axis, m/s² (≈ 30 g): far beyond a walking robot's
+/// IMU range, so only garbage is refused.
+pub const MAX_SPECIFIC_FORCE_MPS2: f64 = 300.0;
+/// Largest accepted gyroscope reading per axis, rad/s (≈ 2,900 °/s).
+pub const MAX_ANGULAR_RATE_RADPS: f64 = 50.0;
+/// Largest accepted joint angle magnitude, rad (a few turns: encoders may count multi-turn).
+pub const MAX_JOINT_ANGLE_RAD: f64 = 20.0;
+/// Largest accepted joint velocity magnitude, rad/s.
+pub const MAX_JOINT_SPEED_RADPS: f64 = 200.0;
+/// Largest accepted terrain height magnitude, m.
+pub const MAX_TERRAIN_HEIGHT_M: f64 = 1.0e3;
+/// Largest accepted time step, s (a longer gap means the estimate is stale: reset instead).
+pub const MAX_DT_S: f64 = 0.1;
+
+/// Which input of [`StateEstimator::update`] was refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InputFault {
+    /// A NaN or ±∞ in the robot state.
+    NonFinite,
+    /// The IMU quaternion's squared norm is outside (0.81, 1.21): not a rotation (smaller drift
+    /// is normalized away).
+    Quaternion,
+    /// An IMU or encoder reading beyond the `MAX_*` bounds of this module.
+    OutOfRange,
+    /// A contact trust that is NaN or outside [0, 1].
+    ContactTrust,
+    /// A terrain height that is not finite or beyond [`MAX_TERRAIN_HEIGHT_M`].
+    TerrainHeight,
+    /// dt not in (0, [`MAX_DT_S`]] s.
+    TimeStep,
+}
+
+/// Outcome of one [`StateEstimator::update`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EstimatorStatus {
+    /// Predicted and corrected.
+    Ok,
+    /// First valid sample (after construction or [`StateEstimator::reset`]): the state was set
+    /// from the kinematics (base at rest, its height from the trusted feet with a terrain height,
+    /// horizontal position kept), no filtering yet.
+    Initialized,
+    /// The input was refused; nothing changed.
+    InvalidInput(InputFault),
+    /// The innovation covariance was not positive definite or the result was not finite: the
+    /// state was kept as before the tick and the covariance reset to its initial value, so the
+    /// next valid tick starts afresh.
+    NumericalFailure,
+}
+
+impl EstimatorStatus {
+    /// True when the tick produced an estimate (`Ok` or `Initialized`).
+    pub fn is_ok(self) -> bool {
+        matches!(self, EstimatorStatus::Ok | EstimatorStatus::Initialized)
+    }
+}
+
+/// Inputs of a tick after validation, in the filter's units and types.
+struct Sample {
+    quaternion_xyzw: [f64; 4],
+    gyro: Vector3<f64>,
+    accel: Vector3<f64>,
+    joint_q: [f64; NJ],
+    joint_dq: [f64; NJ],
+}
+
+fn within(x: f32, bound: f64) -> bool {
+    (x as f64).abs() <= bound
+}
+
+/// Checks and widens the inputs; nothing of the filter is touched.
+fn validate(
+    state: &RobotState,
+    contact_trust: &[f64; N_LEGS],
+    terrain_height_at_feet: &[Option<f64>; N_LEGS],
+    dt_s: f64,
+) -> Result<Sample, InputFault> {
+    if !state.is_finite() {
+        return Err(InputFault::NonFinite);
+    }
+    if !(dt_s.is_finite() && dt_s > 0.0 && dt_s <= MAX_DT_S) {
+        return Err(InputFault::TimeStep);
+    }
+    if !contact_trust.iter().all(|t| (0.0..=1.0).contains(t)) {
+        return Err(InputFault::ContactTrust);
+    }
+    if !terrain_height_at_feet
+        .iter()
+        .flatten()
+        .all(|h| h.is_finite() && h.abs() <= MAX_TERRAIN_HEIGHT_M)
+    {
+        return Err(InputFault::TerrainHeight);
+    }
+    let imu = &state.imu;
+    let in_range = imu
+        .accelerometer
+        .iter()
+        .all(|a| within(*a, MAX_SPECIFIC_FORCE_MPS2))
+        && imu
+            .gyroscope
+            .iter()
+            .all(|w| within(*w, MAX_ANGULAR_RATE_RADPS))
+        && state
+            .motors
+            .iter()
+            .all(|m| within(m.q, MAX_JOINT_ANGLE_RAD) && within(m.dq, MAX_JOINT_SPEED_RADPS));
+    if !in_range {
+        return Err(InputFault::OutOfRange);
+    }
+    let quat = imu.quaternion_xyzw.map(f64::from);
+    let n2: f64 = quat.iter().map(|c| c * c).sum();
+    if !(n2 > 0.81 && n2 < 1.21) {
+        return Err(InputFault::Quaternion);
+    }
+    let inv = 1.0 / libm::sqrt(n2);
+    let mut sample = Sample {
+        quaternion_xyzw: quat.map(|c| c * inv),
+        gyro: Vector3::from(imu.gyroscope.map(f64::from)),
+        accel: Vector3::from(imu.accelerometer.map(f64::from)),
+        joint_q: [0.0; NJ],
+        joint_dq: [0.0; NJ],
+    };
+    for (j, m) in state.motors.iter().enumerate() {
+        sample.joint_q[j] = m.q as f64;
+        sample.joint_dq[j] = m.dq as f64;
+    }
+    Ok(sample)
+}
+
+/// The base and foot state of a quadruped from its IMU and joint encoders (see the module docs
+/// for the filter). Build once with [`StateEstimator::new`]; call [`StateEstimator::update`]
+/// once per control tick; read the estimate through the accessors. Never allocates, never
+/// panics.
+#[derive(Clone, Debug)]
+pub struct StateEstimator {
+    model: Model,
+    data: Data,
+    settings: EstimatorSettings,
+    initialized: bool,
+    /// x: base position, base velocity, foot positions (world).
+    x: StateVector,
+    /// P: covariance of x.
+    p: StateCovariance,
+    /// World ← base rotation of the last accepted sample.
+    r_wb: Matrix3<f64>,
+    quaternion_xyzw: [f64; 4],
+    /// Base angular velocity in the base frame (the gyroscope), rad/s.
+    omega_base: Vector3<f64>,
+    joint_q: [f64; NJ],
+    joint_dq: [f64; NJ],
+    // Work buffers of the update (inline storage, kept here so a tick's stack stays small).
+    h: SMatrix<f64, NZ, NX>,
+    z: SVector<f64, NZ>,
+    r_diag: SVector<f64, NZ>,
+    /// `S⁻¹·H·P`, solved in place, later read as Kᵀ.
+    kt: SMatrix<f64, NZ, NX>,
+}
+
+impl StateEstimator {
+    /// An estimator for `model` (only its kinematics and gravity are used) with `settings`,
+    /// checked once. The state is uninitialized until the first valid [`Self::update`].
+    pub fn new(model: &Model, settings: EstimatorSettings) -> Result<Self, EstimatorError> {
+        settings.validate()?;
+        let mut estimator = StateEstimator {
+            model: model.clone(),
+            data: Data::new(model),
+            settings,
+            initialized: false,
+            x: StateVector::zeros(),
+            p: StateCovariance::zeros(),
+            r_wb: Matrix3::identity(),
+            quaternion_xyzw: [0.0, 0.0, 0.0, 1.0],
+            omega_base: Vector3::zeros(),
+            joint_q: [0.0; NJ],
+            joint_dq: [0.0; NJ],
+            h: SMatrix::zeros(),
+            z: SVector::zeros(),
+            r_diag: SVector::zeros(),
+            kt: SMatrix::zeros(),
+        };
+        estimator.p = estimator.initial_covariance();
+        Ok(estimator)
+    }
+
+    /// The settings in use.
+    pub fn settings(&self) -> &EstimatorSettings {
+        &self.settings
+    }
+
+    /// Forgets the estimate (keeps the horizontal base position): the next valid sample
+    /// initializes the state again.
+    pub fn reset(&mut self) {
+        self.initialized = false;
+        self.p = self.initial_covariance();
+    }
+
+    /// Moves the estimated base to `position_m` (world), the feet with it, covariance unchanged:
+    /// for the start pose in a map (x, y and yaw are unobservable from proprioception). Before
+    /// the first sample it sets the horizontal start; the height is then taken from the feet.
+    pub fn set_base_position(&mut self, position_m: Vector3<f64>) {
+        let shift = position_m - self.base_position();
+        for k in 0..=N_LEGS {
+            let row = if k == 0 {
+                P_ROW
+            } else {
+                FOOT_ROW + 3 * (k - 1)
+            };
+            for a in 0..3 {
+                self.x[row + a] += shift[a];
+            }
+        }
+    }
+
+    fn initial_covariance(&self) -> StateCovariance {
+        let sp2 = self.settings.initial_position_std_m * self.settings.initial_position_std_m;
+        let sv2 = self.settings.initial_velocity_std_mps * self.settings.initial_velocity_std_mps;
+        let mut p = StateCovariance::zeros();
+        for i in 0..NX {
+            p[(i, i)] = if (V_ROW..V_ROW + 3).contains(&i) {
+                sv2
+            } else {
+                sp2
+            };
+        }
+        p
+    }
+
+    /// One tick: the HAL `state` (IMU and encoders), each leg's contact trust ∈ [0, 1] from the
+    /// plan's schedule (see [`crate::scheduled_trust`]), the terrain (ground surface) height
+    /// under each foot, m, world (`None` drops that foot's height row; on flat ground at z = 0
+    /// pass `Some(0.0)`), and the time since the previous tick, s.
+    ///
+    /// Invalid input is refused as a whole ([`EstimatorStatus::InvalidInput`]) and changes
+    /// nothing, so the estimate stays the last good one and the next good sample continues it.
+    pub fn update(
+        &mut self,
+        state: &RobotState,
+        contact_trust: [f64; N_LEGS],
+        terrain_height_at_feet: [Option<f64>; N_LEGS],
+        dt_s: f64,
+    ) -> EstimatorStatus {
+        let sample = match validate(state, &contact_trust, &terrain_height_at_feet, dt_s) {
+            Ok(s) => s,
+            Err(fault) => return EstimatorStatus::InvalidInput(fault),
+        };
+        let [qx, qy, qz, qw] = sample.quaternion_xyzw;
+        self.r_wb = quad_model::spatial::quaternion_to_matrix(qx, qy, qz, qw);
+        self.quaternion_xyzw = sample.quaternion_xyzw;
+        self.omega_base = sample.gyro;
+        self.joint_q = sample.joint_q;
+        self.joint_dq = sample.joint_dq;
+        // Kinematics with the base at the world origin and at rest: foot_position is R·fk_i and
+        // J_i·v is R·(J_i·q̇ + ω × fk_i), the two measurement inputs.
+        let (q_rel, v_rel) = self.relative_q_v();
+        compute_foot_jacobians(&self.model, &mut self.data, &q_rel);
+        if !self.initialized {
+            self.initialize(&contact_trust, &terrain_height_at_feet);
+            return EstimatorStatus::Initialized;
+        }
+        let x_before = self.x;
+        self.predict(&sample.accel, &contact_trust, dt_s);
+        self.build_measurements(&v_rel, &contact_trust, &terrain_height_at_feet);
+        let corrected = self.correct();
+        if corrected && self.x.iter().all(|c| c.is_finite()) && self.p.iter().all(|c| c.is_finite())
+        {
+            EstimatorStatus::Ok
+        } else {
+            self.x = x_before;
+            self.p = self.initial_covariance();
+            EstimatorStatus::NumericalFailure
+        }
+    }
+
+    /// `q` with the base at the origin and the measured orientation and joints; `v` with zero
+    /// base linear velocity, the gyroscope and the joint velocities.
+    fn relative_q_v(&self) -> (ConfigVector, TangentVector) {
+        let mut q = ConfigVector::zeros();
+        let mut v = TangentVector::zeros();
+        for k in 0..4 {
+            q[3 + k] = self.quaternion_xyzw[k];
+        }
+        for a in 0..3 {
+            v[3 + a] = self.omega_base[a];
+        }
+        for j in 0..NJ {
+            q[7 + j] = self.joint_q[j];
+            v[6 + j] = self.joint_dq[j];
+        }
+        (q, v)
+    }
+
+    /// Foot-sphere centre height above the ground surface in stance, m.
+    fn foot_height_over_terrain(&self) -> f64 {
+        self.model.foot_radius()
+    }
+
+    fn initialize(
+        &mut self,
+        contact_trust: &[f64; N_LEGS],
+        terrain_height_at_feet: &[Option<f64>; N_LEGS],
+    ) {
+        // Height: the mean over trusted feet standing on a known terrain height.
+        let (mut sum, mut n) = (0.0, 0.0);
+        for leg in Leg::ALL {
+            let i = leg.index();
+            if let (true, Some(h)) = (contact_trust[i] >= 0.5, terrain_height_at_feet[i]) {
+                sum += h + self.foot_height_over_terrain() - self.data.foot_position[i].z;
+                n += 1.0;
+            }
+        }
+        if n > 0.0 {
+            self.x[P_ROW + 2] = sum / n;
+        }
+        for a in 0..3 {
+            self.x[V_ROW + a] = 0.0;
+        }
+        for i in 0..N_LEGS {
+            for a in 0..3 {
+                self.x[FOOT_ROW + 3 * i + a] = self.x[P_ROW + a] + self.data.foot_position[i][a];
+            }
+        }
+        self.p = self.initial_covariance();
+        self.initialized = true;
+    }
+
+    /// Variance multiplier of a foot of contact trust `trust`: 1 + (1 − trust)·high_suspect.
+    fn suspicion(&self, trust: f64) -> f64 {
+        1.0 + (1.0 - trust) * self.settings.untrusted_contact_scale
+    }
+
+    fn predict(&mut self, accel_body: &Vector3<f64>, contact_trust: &[f64; N_LEGS], dt: f64) {
+        let a = self.r_wb * accel_body + self.model.gravity();
+        for k in 0..3 {
+            self.x[P_ROW + k] += dt * self.x[V_ROW + k] + 0.5 * dt * dt * a[k];
+            self.x[V_ROW + k] += dt * a[k];
+        }
+        // P ← A·P·Aᵀ with A = I + dt·E (E: v into p), written out: only the p rows and columns
+        // change, P_p· += dt·P_v·, then P_·p += dt·P_·v.
+        for r in 0..3 {
+            for c in 0..NX {
+                self.p[(P_ROW + r, c)] += dt * self.p[(V_ROW + r, c)];
+            }
+        }
+        for c in 0..3 {
+            for r in 0..NX {
+                self.p[(r, P_ROW + c)] += dt * self.p[(r, V_ROW + c)];
+            }
+        }
+        let s = &self.settings;
+        let q_p = s.base_position_walk_m_per_sqrt_s * s.base_position_walk_m_per_sqrt_s * dt;
+        let q_v = s.acceleration_walk_mps_per_sqrt_s * s.acceleration_walk_mps_per_sqrt_s * dt;
+        let q_f = s.foot_position_walk_m_per_sqrt_s * s.foot_position_walk_m_per_sqrt_s * dt;
+        for k in 0..3 {
+            self.p[(P_ROW + k, P_ROW + k)] += q_p;
+            self.p[(V_ROW + k, V_ROW + k)] += q_v;
+        }
+        for (i, t) in contact_trust.iter().enumerate() {
+            let q_i = q_f * self.suspicion(*t);
+            for k in 0..3 {
+                let r = FOOT_ROW + 3 * i + k;
+                self.p[(r, r)] += q_i;
+            }
+        }
+    }
+
+    fn build_measurements(
+        &mut self,
+        v_rel: &TangentVector,
+        contact_trust: &[f64; N_LEGS],
+        terrain_height_at_feet: &[Option<f64>; N_LEGS],
+    ) {
+        let s = self.settings;
+        let var_fk = s.foot_position_std_m * s.foot_position_std_m;
+        let var_v = s.foot_velocity_std_mps * s.foot_velocity_std_mps;
+        let var_h = s.foot_height_std_m * s.foot_height_std_m;
+        self.h.fill(0.0);
+        for i in 0..N_LEGS {
+            let scale = self.suspicion(contact_trust[i]);
+            let foot_velocity = self.data.foot_jacobian[i] * v_rel;
+            for k in 0..3 {
+                // Relative position: z = p_i − p.
+                let row = 3 * i + k;
+                self.h[(row, P_ROW + k)] = -1.0;
+                self.h[(row, FOOT_ROW + 3 * i + k)] = 1.0;
+                self.z[row] = self.data.foot_position[i][k];
+                self.r_diag[row] = var_fk;
+                // Stance foot at rest: z = v.
+                let row = Z_VEL + 3 * i + k;
+                self.h[(row, V_ROW + k)] = 1.0;
+                self.z[row] = -foot_velocity[k];
+                self.r_diag[row] = var_v * scale;
+            }
+            let row = Z_HEIGHT + i;
+            self.r_diag[row] = var_h * scale;
+            match terrain_height_at_feet[i] {
+                Some(h) => {
+                    self.h[(row, FOOT_ROW + 3 * i + 2)] = 1.0;
+                    self.z[row] = h + self.foot_height_over_terrain();
+                }
+                // Dropped: a zero row with zero innovation carries no information.
+                None => self.z[row] = 0.0,
+            }
+        }
+    }
+
+    /// The Kalman correction with the rows in `h`, `z`, `r_diag`; false if S is not positive
+    /// definite (then x and P are unchanged).
+    fn correct(&mut self) -> bool {
+        let hp = self.h * self.p;
+        let mut s = hp * self.h.transpose();
+        for i in 0..NZ {
+            s[(i, i)] += self.r_diag[i];
+        }
+        let Some(chol) = Cholesky::new(s) else {
+            return false;
+        };
+        // Kᵀ = S⁻¹·H·P (P and S symmetric).
+        self.kt = hp;
+        chol.solve_mut(&mut self.kt);
+        let innovation = self.z - self.h * self.x;
+        self.x += self.kt.tr_mul(&innovation);
+        // Joseph form: P ← (I − KH)·P·(I − KH)ᵀ + K·R·Kᵀ.
+        let mut i_kh = -self.kt.tr_mul(&self.h);
+        for i in 0..NX {
+            i_kh[(i, i)] += 1.0;
+        }
+        let mut krk = StateCovariance::zeros();
+        for m in 0..NZ {
+            let k_col = self.kt.row(m);
+            krk += k_col.transpose() * k_col * self.r_diag[m];
+        }
+        let p = i_kh * self.p * i_kh.transpose() + krk;
+        self.p = (p + p.transpose()) * 0.5;
+        true
+    }
+
+    /// Whether the state has been initialized from a valid sample.
+    pub fn is_initialized(&self) -> bool {
+        self.initialized
+    }
+
+    /// The filter state x (see the module docs for its layout).
+    pub fn state(&self) -> &StateVector {
+        &self.x
+    }
+
+    /// The state covariance P.
+    pub fn covariance(&self) -> &StateCovariance {
+        &self.p
+    }
+
+    /// Base origin position in the world, m.
+    pub fn base_position(&self) -> Vector3<f64> {
+        self.x.fixed_rows::<3>(P_ROW).into()
+    }
+
+    /// Base origin velocity in the world frame, m/s.
+    pub fn base_velocity_world(&self) -> Vector3<f64> {
+        self.x.fixed_rows::<3>(V_ROW).into()
+    }
+
+    /// Base origin velocity in the base frame, m/s (`v[0..3]` of the Pinocchio convention).
+    pub fn base_velocity_base(&self) -> Vector3<f64> {
+        self.r_wb.tr_mul(&self.base_velocity_world())
+    }
+
+    /// Base orientation, unit quaternion (x, y, z, w), from the IMU.
+    pub fn orientation_xyzw(&self) -> [f64; 4] {
+        self.quaternion_xyzw
+    }
+
+    /// World ← base rotation matrix, from the IMU.
+    pub fn rotation(&self) -> &Matrix3<f64> {
+        &self.r_wb
+    }
+
+    /// Base angular velocity in the base frame, rad/s (the gyroscope).
+    pub fn angular_velocity_base(&self) -> Vector3<f64> {
+        self.omega_base
+    }
+
+    /// Estimated foot points (foot-sphere centres) in the world, m, Unitree order.
+    pub fn foot_positions(&self) -> [Vector3<f64>; N_LEGS] {
+        core::array::from_fn(|i| self.x.fixed_rows::<3>(FOOT_ROW + 3 * i).into())
+    }
+
+    /// Pinocchio-convention configuration: [base position (world), quaternion (x, y, z, w),
+    /// joint angles (encoders)], what `mra_wbc::MraWbc::tick` takes.
+    pub fn q(&self) -> ConfigVector {
+        let mut q = ConfigVector::zeros();
+        let p = self.base_position();
+        for a in 0..3 {
+            q[a] = p[a];
+        }
+        for k in 0..4 {
+            q[3 + k] = self.quaternion_xyzw[k];
+        }
+        for j in 0..NJ {
+            q[7 + j] = self.joint_q[j];
+        }
+        q
+    }
+
+    /// Pinocchio-convention velocity: [base linear velocity (base frame), base angular velocity
+    /// (base frame), joint velocities (encoders)].
+    pub fn v(&self) -> TangentVector {
+        let mut v = TangentVector::zeros();
+        let lin = self.base_velocity_base();
+        for a in 0..3 {
+            v[a] = lin[a];
+            v[3 + a] = self.omega_base[a];
+        }
+        for j in 0..NJ {
+            v[6 + j] = self.joint_dq[j];
+        }
+        v
+    }
+}
