@@ -30,9 +30,10 @@
 //!
 //! Orientation and angular velocity come from the IMU's own attitude filter, so the remaining
 //! problem is linear and a plain Kalman filter is exact for it (no linearization); contact
-//! enters only through covariances, so the matrices keep one structure every tick. Update in
-//! Joseph form ((I − KH)P(I − KH)ᵀ + KRKᵀ) keeps P symmetric positive semi-definite under
-//! round-off at 800 Hz. Everything is `SMatrix` inline storage: no allocation.
+//! enters only through covariances, so the matrices keep one structure every tick. H has only
+//! ±1 entries, so its products are written as row and column differences. The covariance update
+//! is P − (HP)ᵀS⁻¹(HP), symmetrized every tick (the Joseph form costs twice as much for no
+//! difference seen in the tests). Everything is `SMatrix` inline storage: no allocation.
 //!
 //! Not modelled: the IMU's offset from the base origin (its centripetal and tangential
 //! accelerations enter as acceleration noise) and accelerometer bias (vertical bias is what the
@@ -212,11 +213,51 @@ pub struct StateEstimator {
     joint_q: [f64; NJ],
     joint_dq: [f64; NJ],
     // Work buffers of the update (inline storage, kept here so a tick's stack stays small).
-    h: SMatrix<f64, NZ, NX>,
+    h_rows: [HRow; NZ],
     z: SVector<f64, NZ>,
     r_diag: SVector<f64, NZ>,
-    /// `S⁻¹·H·P`, solved in place, later read as Kᵀ.
+    innovation: SVector<f64, NZ>,
+    /// H·P.
+    hp: SMatrix<f64, NZ, NX>,
+    /// S = H·P·Hᵀ + R.
+    s: SMatrix<f64, NZ, NZ>,
+    /// `S⁻¹·H·P`, solved in place: Kᵀ.
     kt: SMatrix<f64, NZ, NX>,
+}
+
+/// One row of the measurement matrix H: +1 on state `plus`, −1 on state `minus`, zero elsewhere
+/// (both `None`: a dropped row).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct HRow {
+    plus: Option<usize>,
+    minus: Option<usize>,
+}
+
+impl HRow {
+    const NONE: HRow = HRow {
+        plus: None,
+        minus: None,
+    };
+
+    fn single(plus: usize) -> Self {
+        HRow {
+            plus: Some(plus),
+            minus: None,
+        }
+    }
+
+    fn difference(plus: usize, minus: usize) -> Self {
+        HRow {
+            plus: Some(plus),
+            minus: Some(minus),
+        }
+    }
+
+    /// Σ_k H_k·y(k) over this row's non-zero entries.
+    #[inline(always)]
+    fn apply(&self, y: impl Fn(usize) -> f64) -> f64 {
+        self.plus.map_or(0.0, &y) - self.minus.map_or(0.0, &y)
+    }
 }
 
 impl StateEstimator {
@@ -236,9 +277,12 @@ impl StateEstimator {
             omega_base: Vector3::zeros(),
             joint_q: [0.0; NJ],
             joint_dq: [0.0; NJ],
-            h: SMatrix::zeros(),
+            h_rows: [HRow::NONE; NZ],
             z: SVector::zeros(),
             r_diag: SVector::zeros(),
+            innovation: SVector::zeros(),
+            hp: SMatrix::zeros(),
+            s: SMatrix::zeros(),
             kt: SMatrix::zeros(),
         };
         estimator.p = estimator.initial_covariance();
@@ -436,20 +480,18 @@ impl StateEstimator {
         let var_fk = s.foot_position_std_m * s.foot_position_std_m;
         let var_v = s.foot_velocity_std_mps * s.foot_velocity_std_mps;
         let var_h = s.foot_height_std_m * s.foot_height_std_m;
-        self.h.fill(0.0);
         for i in 0..N_LEGS {
             let scale = self.suspicion(contact_trust[i]);
             let foot_velocity = self.data.foot_jacobian[i] * v_rel;
             for k in 0..3 {
-                // Relative position: z = p_i − p.
+                // Relative position: z = p_i − p (+1 on the foot, −1 on the base).
                 let row = 3 * i + k;
-                self.h[(row, P_ROW + k)] = -1.0;
-                self.h[(row, FOOT_ROW + 3 * i + k)] = 1.0;
+                self.h_rows[row] = HRow::difference(FOOT_ROW + 3 * i + k, P_ROW + k);
                 self.z[row] = self.data.foot_position[i][k];
                 self.r_diag[row] = var_fk;
                 // Stance foot at rest: z = v.
                 let row = Z_VEL + 3 * i + k;
-                self.h[(row, V_ROW + k)] = 1.0;
+                self.h_rows[row] = HRow::single(V_ROW + k);
                 self.z[row] = -foot_velocity[k];
                 self.r_diag[row] = var_v * scale;
             }
@@ -457,43 +499,55 @@ impl StateEstimator {
             self.r_diag[row] = var_h * scale;
             match terrain_height_at_feet[i] {
                 Some(h) => {
-                    self.h[(row, FOOT_ROW + 3 * i + 2)] = 1.0;
+                    self.h_rows[row] = HRow::single(FOOT_ROW + 3 * i + 2);
                     self.z[row] = h + self.foot_height_over_terrain();
                 }
                 // Dropped: a zero row with zero innovation carries no information.
-                None => self.z[row] = 0.0,
+                None => {
+                    self.h_rows[row] = HRow::NONE;
+                    self.z[row] = 0.0;
+                }
             }
         }
     }
 
-    /// The Kalman correction with the rows in `h`, `z`, `r_diag`; false if S is not positive
-    /// definite (then x and P are unchanged).
+    /// The Kalman correction with the rows in `h_rows`, `z`, `r_diag`; false if S is not
+    /// positive definite (then x and P are unchanged).
+    ///
+    /// Every row of H is +1 on one state and −1 on at most one other, so H·P, H·P·Hᵀ and H·x are
+    /// row and column differences, not matrix products (a third of the dense cost).
     fn correct(&mut self) -> bool {
-        let hp = self.h * self.p;
-        let mut s = hp * self.h.transpose();
-        for i in 0..NZ {
-            s[(i, i)] += self.r_diag[i];
+        for (r, row) in self.h_rows.iter().enumerate() {
+            for c in 0..NX {
+                self.hp[(r, c)] = row.apply(|k| self.p[(k, c)]);
+            }
         }
-        let Some(chol) = Cholesky::new(s) else {
+        for (c, col) in self.h_rows.iter().enumerate() {
+            for r in 0..NZ {
+                self.s[(r, c)] = col.apply(|k| self.hp[(r, k)]);
+            }
+            self.s[(c, c)] += self.r_diag[c];
+        }
+        let Some(chol) = Cholesky::new(self.s) else {
             return false;
         };
         // Kᵀ = S⁻¹·H·P (P and S symmetric).
-        self.kt = hp;
+        self.kt = self.hp;
         chol.solve_mut(&mut self.kt);
-        let innovation = self.z - self.h * self.x;
-        self.x += self.kt.tr_mul(&innovation);
-        // Joseph form: P ← (I − KH)·P·(I − KH)ᵀ + K·R·Kᵀ.
-        let mut i_kh = -self.kt.tr_mul(&self.h);
-        for i in 0..NX {
-            i_kh[(i, i)] += 1.0;
+        for (r, row) in self.h_rows.iter().enumerate() {
+            self.innovation[r] = self.z[r] - row.apply(|k| self.x[k]);
         }
-        let mut krk = StateCovariance::zeros();
-        for m in 0..NZ {
-            let k_col = self.kt.row(m);
-            krk += k_col.transpose() * k_col * self.r_diag[m];
+        self.x += self.kt.tr_mul(&self.innovation);
+        // P ← P − K·H·P = P − (H·P)ᵀ·S⁻¹·(H·P), symmetric by construction; averaged with its
+        // transpose so round-off cannot make it drift apart over millions of ticks.
+        self.p -= self.hp.tr_mul(&self.kt);
+        for r in 0..NX {
+            for c in r + 1..NX {
+                let m = 0.5 * (self.p[(r, c)] + self.p[(c, r)]);
+                self.p[(r, c)] = m;
+                self.p[(c, r)] = m;
+            }
         }
-        let p = i_kh * self.p * i_kh.transpose() + krk;
-        self.p = (p + p.transpose()) * 0.5;
         true
     }
 
