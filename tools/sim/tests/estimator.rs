@@ -36,8 +36,9 @@ fn sway(t: f64) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
     let mut a = Vector3::zeros();
     for (k, (amp, f)) in SWAY.iter().enumerate() {
         let w = TAU * f;
-        // Starting at rest at the nominal pose: offset amp·(1 − cos ωt) would jump in velocity
-        // for sin; sin² ramps position, velocity and acceleration up from zero.
+        // The amplitude ramps up linearly over the first second, so the sway starts from the
+        // nominal pose without a jump in position; the terms under `t < 1` are the ramp's
+        // derivatives.
         let ramp = (t / 1.0).min(1.0);
         p[k] = ramp * amp * (w * t).sin();
         v[k] = ramp * amp * w * (w * t).cos() + if t < 1.0 { amp * (w * t).sin() } else { 0.0 };
