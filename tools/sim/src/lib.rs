@@ -12,7 +12,8 @@
 //! [`convention`] (MuJoCo's (w, x, y, z) quaternions to the project's (x, y, z, w)),
 //! [`mjcf`] (MJCF text generation), [`world`] (stepping, motor model, sensors, ground truth),
 //! [`udp`] (loopback Unitree wire serving), [`stand`] (the MRA-WBC team-stand comparison run by
-//! `src/bin/stand.rs` and its test).
+//! `src/bin/stand.rs` and its test), [`walk`] (the walking loop: local MPC on its own thread per
+//! robot → MRA-WBC → safety layer, lockstep with the physics).
 //!
 //! Timing: control (HAL) ticks at 800 Hz like the WBC, two MuJoCo steps of 0.625 ms per tick
 //! (`implicitfast` integrator, elliptic friction cones); the motor law runs at every physics step.
@@ -39,6 +40,7 @@ pub mod robot;
 pub mod scenario;
 pub mod stand;
 pub mod udp;
+pub mod walk;
 pub mod world;
 
 pub use robot::RobotKind;
