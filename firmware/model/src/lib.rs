@@ -22,7 +22,9 @@
 //! * Foot Jacobians, foot velocities, `J̇·v`, the CoM, its Jacobian and the centroidal momentum
 //!   are expressed in **world-aligned** axes (`LOCAL_WORLD_ALIGNED` in Pinocchio's terms).
 //! * The foot point is the centre of the foot sphere (the URDF foot link's origin); the ground
-//!   contact lies [`Model::foot_radius`] below it.
+//!   contact lies [`Model::foot_radius`] below it. Planners, footholds and the plan message work
+//!   with the contact point (it lies on the terrain they plan on); every crossing between the two
+//!   goes through [`contact_point_from_foot_centre`] and [`foot_centre_from_contact_point`].
 //! * SI units throughout; gravity (0, 0, −9.81) m/s² in the world frame.
 //!
 //! # Model and data
@@ -76,6 +78,27 @@ pub use model::{
     BodyCollision, BodyInertia, JointLimits, JointPlacement, Leg, MAX_COLLISIONS, Model,
     ModelError, N_BODIES, is_valid_configuration,
 };
+
+/// The ground contact point of a foot whose sphere centre (the model's foot point) is
+/// `p_centre`: `foot_radius_m` below it along the vertical, the lowest point of the sphere,
+/// which is where it touches the horizontal bar tops and floors the planners plan on. `p_centre`
+/// and the result are in the same frame, whose z axis is taken as the vertical (world z; the
+/// local MPC applies it in the base frame, the same while the base is level).
+pub fn contact_point_from_foot_centre(
+    p_centre: &nalgebra::Vector3<f64>,
+    foot_radius_m: f64,
+) -> nalgebra::Vector3<f64> {
+    nalgebra::Vector3::new(p_centre.x, p_centre.y, p_centre.z - foot_radius_m)
+}
+
+/// The foot-sphere centre (the model's foot point) of a foot touching at `p_contact`: the
+/// inverse of [`contact_point_from_foot_centre`].
+pub fn foot_centre_from_contact_point(
+    p_contact: &nalgebra::Vector3<f64>,
+    foot_radius_m: f64,
+) -> nalgebra::Vector3<f64> {
+    nalgebra::Vector3::new(p_contact.x, p_contact.y, p_contact.z + foot_radius_m)
+}
 
 /// Size of the configuration vector `q`.
 pub const NQ: usize = 19;

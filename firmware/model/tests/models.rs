@@ -372,3 +372,22 @@ fn rotated_joint_placement_equals_an_angle_offset() {
         );
     }
 }
+
+#[test]
+fn foot_point_contact_point_is_the_lowest_point_of_the_foot_sphere() {
+    use quad_model::{contact_point_from_foot_centre, foot_centre_from_contact_point};
+    for model in [Model::a1(), Model::go1(), Model::aliengo()] {
+        // Standing on the z = 0 floor: the sphere centre is one radius up, the contact on the floor.
+        let q = model.standing_configuration(0.3);
+        let mut data = Data::new(&model);
+        forward_kinematics(&model, &mut data, &q);
+        for leg in Leg::ALL {
+            let centre = data.foot_position[leg.index()];
+            let contact = contact_point_from_foot_centre(&centre, model.foot_radius());
+            assert!(contact.z.abs() < 1e-9, "{} contact z {}", model.name(), contact.z);
+            assert_eq!((contact.x, contact.y), (centre.x, centre.y));
+            let back = foot_centre_from_contact_point(&contact, model.foot_radius());
+            assert!((back - centre).norm() < 1e-15);
+        }
+    }
+}

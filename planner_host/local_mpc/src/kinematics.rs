@@ -56,8 +56,10 @@ impl RobotKinematics {
         self.set_joints(q_j);
         quad_model::forward_kinematics(&self.model, &mut self.data, &self.q);
         quad_model::compute_foot_jacobians(&self.model, &mut self.data, &self.q);
-        let sole = Vector3::new(0.0, 0.0, self.model.foot_radius());
-        let h = core::array::from_fn(|i| self.data.foot_position[i] - sole);
+        let radius = self.model.foot_radius();
+        let h = core::array::from_fn(|i| {
+            quad_model::contact_point_from_foot_centre(&self.data.foot_position[i], radius)
+        });
         let jac = core::array::from_fn(|i| {
             self.data.foot_jacobian[i]
                 .fixed_view::<3, 3>(0, 6 + 3 * i)
