@@ -24,7 +24,7 @@ step "format"
 cargo fmt --all --check
 
 step "no_std: firmware core, hal core and the Unitree and CAN codecs build for a bare-metal target (no alloc, no std)"
-cargo build --quiet --target thumbv7em-none-eabihf --no-default-features -p quad_model -p mra_wbc -p hal -p hal_unitree -p hal_can
+cargo build --quiet --target thumbv7em-none-eabihf --no-default-features -p quad_model -p robot_plan -p mra_wbc -p hal -p hal_unitree -p hal_can
 
 step "clippy"
 cargo clippy --quiet --workspace --all-targets -- -D warnings

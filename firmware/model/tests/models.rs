@@ -384,7 +384,12 @@ fn foot_point_contact_point_is_the_lowest_point_of_the_foot_sphere() {
         for leg in Leg::ALL {
             let centre = data.foot_position[leg.index()];
             let contact = contact_point_from_foot_centre(&centre, model.foot_radius());
-            assert!(contact.z.abs() < 1e-9, "{} contact z {}", model.name(), contact.z);
+            assert!(
+                contact.z.abs() < 1e-9,
+                "{} contact z {}",
+                model.name(),
+                contact.z
+            );
             assert_eq!((contact.x, contact.y), (centre.x, centre.y));
             let back = foot_centre_from_contact_point(&contact, model.foot_radius());
             assert!((back - centre).norm() < 1e-15);

@@ -165,7 +165,10 @@ impl core::fmt::Display for PlanError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             PlanError::WrongVersion { found } => {
-                write!(f, "plan format version {found}, expected {PLAN_FORMAT_VERSION}")
+                write!(
+                    f,
+                    "plan format version {found}, expected {PLAN_FORMAT_VERSION}"
+                )
             }
             PlanError::NodeCount => write!(f, "plan node count out of 1..={MAX_PLAN_NODES}"),
             PlanError::SwingCount { leg } => {
@@ -246,10 +249,7 @@ impl PlanMessage {
                 return Err(PlanError::SwingCount { leg });
             }
         }
-        if !self.t_state_s.is_finite()
-            || !bounded(self.foot_radius_m)
-            || self.foot_radius_m < 0.0
-        {
+        if !self.t_state_s.is_finite() || !bounded(self.foot_radius_m) || self.foot_radius_m < 0.0 {
             return Err(PlanError::NotFinite);
         }
         for (k, node) in self.nodes().iter().enumerate() {
@@ -304,7 +304,9 @@ impl PlanMessage {
 
     /// The first swing of `leg` that has not touched down at `t_s`.
     pub fn next_swing(&self, leg: usize, t_s: f64) -> Option<&PlanSwing> {
-        self.swings(leg).iter().find(|s| s.curve.t_touchdown_s > t_s)
+        self.swings(leg)
+            .iter()
+            .find(|s| s.curve.t_touchdown_s > t_s)
     }
 
     /// Node `k` with `t_k ≤ t < t_{k+1}` and the fraction of the way to node `k + 1`; before
@@ -378,8 +380,7 @@ impl PlanMessage {
                 Some(sw) => {
                     out.contact[leg] = false;
                     out.f_opt[leg] = Vector3::zeros();
-                    out.p_foot_d[leg] =
-                        foot_centre_from_contact_point(&sw.curve.position(t_s), r);
+                    out.p_foot_d[leg] = foot_centre_from_contact_point(&sw.curve.position(t_s), r);
                     out.v_foot_d[leg] = sw.curve.velocity(t_s);
                     out.a_foot_d[leg] = sw.curve.acceleration(t_s);
                     out.p_proj[leg] = foot_centre_from_contact_point(&vec3(&sw.p_proj_m), r);
@@ -402,7 +403,12 @@ impl PlanMessage {
     }
 
     /// Length of the byte form, bytes.
-    pub const BYTE_LEN: usize = 4 + 4 + 8 + 8 + 8 + 4 * N_LEGS
+    pub const BYTE_LEN: usize = 4
+        + 4
+        + 8
+        + 8
+        + 8
+        + 4 * N_LEGS
         + MAX_PLAN_NODES * (8 * (1 + NQ + 2 * NV + 6 * N_LEGS) + N_LEGS + 4)
         + N_LEGS * MAX_SWINGS_PER_LEG * (8 * (10 + 3) + 8);
 
@@ -427,7 +433,10 @@ impl PlanMessage {
                 .chain(n.f_grf_n.iter().flatten())
                 .chain(n.p_foot_m.iter().flatten())
                 .for_each(|x| w.f64(*x));
-            n.contact.iter().chain(n.reserved.iter()).for_each(|b| w.u8(*b));
+            n.contact
+                .iter()
+                .chain(n.reserved.iter())
+                .for_each(|b| w.u8(*b));
         }
         for sw in self.swings.iter().flatten() {
             let c = &sw.curve;

@@ -1,5 +1,5 @@
 //! The values the controller exchanges with the loop: the plan sample it tracks
-//! ([`WbcReference`]), what a tick returns ([`WbcOutput`]: torques, the hybrid command for the
+//! ([`WbcReference`], defined by the `robot_plan` crate), what a tick returns ([`WbcOutput`]: torques, the hybrid command for the
 //! HAL, [`WbcDiagnostics`] with a [`WbcStatus`]), why construction fails ([`WbcError`]), and the
 //! check every input passes before a tick uses it.
 //!
@@ -13,75 +13,14 @@ use quad_model::{ConfigVector, N_LEGS, NJ, NV, TangentVector};
 use crate::lyapunov::LyapunovError;
 use crate::qp::QpInfo;
 
-/// What the WBC tracks this tick (from the local MPC plan). World-frame feet, SI units.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct WbcReference {
-    /// Planned configuration (base pose and joint angles).
-    pub q_opt: ConfigVector,
-    /// Planned generalized velocity (base-local twist, joint rates).
-    pub v_opt: TangentVector,
-    /// Desired generalized acceleration ν̈_d (feed-forward; zeros when unknown).
-    pub vdot_d: TangentVector,
-    /// Planned ground-reaction forces F_opt on the robot (world, N); ignored for swing legs.
-    pub f_opt: [Vector3<f64>; N_LEGS],
-    /// Stance (true) / swing per leg, Unitree order FR, FL, RR, RL.
-    pub contact: [bool; N_LEGS],
-    /// Swing-foot desired position (world, m).
-    pub p_foot_d: [Vector3<f64>; N_LEGS],
-    /// Swing-foot desired velocity (world, m/s).
-    pub v_foot_d: [Vector3<f64>; N_LEGS],
-    /// Swing-foot desired acceleration (world, m/s²).
-    pub a_foot_d: [Vector3<f64>; N_LEGS],
-    /// Projected safe footholds (touchdown targets; reported as foothold errors).
-    pub p_proj: [Vector3<f64>; N_LEGS],
-}
-
-impl WbcReference {
-    /// Standing still at `q_opt` on four feet, each carrying a quarter of `weight_n` (N); the
-    /// foot targets are zero (set them with [`WbcReference::with_footholds`]).
-    pub fn standing(q_opt: ConfigVector, weight_n: f64) -> Self {
-        Self {
-            q_opt,
-            v_opt: TangentVector::zeros(),
-            vdot_d: TangentVector::zeros(),
-            f_opt: [Vector3::new(0.0, 0.0, weight_n / N_LEGS as f64); N_LEGS],
-            contact: [true; N_LEGS],
-            p_foot_d: [Vector3::zeros(); N_LEGS],
-            v_foot_d: [Vector3::zeros(); N_LEGS],
-            a_foot_d: [Vector3::zeros(); N_LEGS],
-            p_proj: [Vector3::zeros(); N_LEGS],
-        }
-    }
-
-    /// The same plan with `feet` (world) as the swing targets and projected footholds of every
-    /// leg (e.g. the measured stance feet), so that `foothold_error` means something.
-    pub fn with_footholds(mut self, feet: [Vector3<f64>; N_LEGS]) -> Self {
-        self.p_foot_d = feet;
-        self.p_proj = feet;
-        self
-    }
-
-    pub(crate) fn is_bounded(&self) -> bool {
-        let v3 = |a: &[Vector3<f64>; N_LEGS]| a.iter().all(|v| v.iter().all(|x| bounded(*x)));
-        self.q_opt.iter().all(|x| bounded(*x))
-            && self.v_opt.iter().all(|x| bounded(*x))
-            && self.vdot_d.iter().all(|x| bounded(*x))
-            && v3(&self.f_opt)
-            && v3(&self.p_foot_d)
-            && v3(&self.v_foot_d)
-            && v3(&self.a_foot_d)
-            && v3(&self.p_proj)
-    }
-}
-
-/// Largest magnitude accepted for any input entry (SI units: m, rad, m/s, N, ...). Far beyond
-/// any physical state, but small enough that squares in V = ηᵀPη, the QP data and the f32 motor
-/// command stay finite: a finite 1e300 would otherwise turn into ∞ and then NaN (0·∞) downstream.
-pub const MAX_INPUT_MAGNITUDE: f64 = 1e6;
-
-pub(crate) fn bounded(x: f64) -> bool {
-    x.abs() <= MAX_INPUT_MAGNITUDE
-}
+/// Largest magnitude accepted for any input entry (the plan crate's bound, shared with its
+/// message check).
+pub use robot_plan::MAX_INPUT_MAGNITUDE;
+/// What the WBC tracks this tick: the plan crate's per-tick sample (one definition for planner
+/// and firmware; `robot_plan::PlanMessage::sample` gives it at the tick time). Its feet are the
+/// model's foot point (sphere centre), as the WBC's kinematics computes them.
+pub use robot_plan::PlanSample as WbcReference;
+pub(crate) use robot_plan::bounded;
 
 /// Quaternion (x, y, z, w) of `q` scaled to unit norm, if its norm is within 10 % of 1
 /// (estimators and integrators drift slightly; anything further off is not a rotation).

@@ -5,21 +5,9 @@
 //! structure, so the optimization can be tested on any schedule. A leg is in stance whenever it is
 //! not inside one of its swings.
 
-use std::sync::Arc;
-
 use nalgebra::{Vector2, Vector3};
 use quad_model::N_LEGS;
-
-/// A swing foot's reference path over time (world frame). Implemented for the terrain crate's
-/// swing trajectory; any smooth path that starts at lift-off and ends at the touchdown target works.
-pub trait SwingPath: Send + Sync + core::fmt::Debug {
-    /// Foot position at `t_s`, m.
-    fn position(&self, t_s: f64) -> Vector3<f64>;
-    /// Foot velocity at `t_s`, m/s.
-    fn velocity(&self, t_s: f64) -> Vector3<f64>;
-    /// Foot acceleration at `t_s`, m/s².
-    fn acceleration(&self, t_s: f64) -> Vector3<f64>;
-}
+use robot_plan::SwingCurve;
 
 /// Where a swing must end: the projected foothold and the convex safe region around it.
 #[derive(Clone, Debug, PartialEq)]
@@ -49,8 +37,9 @@ pub struct Swing {
     pub liftoff_s: f64,
     /// Touchdown time, s (> lift-off).
     pub touchdown_s: f64,
-    /// The foot's reference path between the two.
-    pub path: Arc<dyn SwingPath>,
+    /// The foot contact point's reference path between the two (the terrain crate plans it so
+    /// that it clears the terrain; the plan message carries it to the WBC as is).
+    pub path: SwingCurve,
     /// The landing target.
     pub touchdown: Touchdown,
 }

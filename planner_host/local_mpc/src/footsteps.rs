@@ -6,8 +6,6 @@
 //! point from one update to the next and only its landing point is re-projected (the velocity
 //! feedback of the Raibert heuristic moves it). Later swings start where the previous one lands.
 
-use std::sync::Arc;
-
 use nalgebra::Vector3;
 use quad_model::N_LEGS;
 use terrain::{
@@ -15,20 +13,8 @@ use terrain::{
     SwingSettings, SwingTrajectory, TerrainError,
 };
 
-use crate::contact::{ContactPlan, Swing, SwingPath, Touchdown};
+use crate::contact::{ContactPlan, Swing, Touchdown};
 use crate::dynamics::GRAVITY;
-
-impl SwingPath for SwingTrajectory {
-    fn position(&self, t_s: f64) -> Vector3<f64> {
-        SwingTrajectory::position(self, t_s)
-    }
-    fn velocity(&self, t_s: f64) -> Vector3<f64> {
-        SwingTrajectory::velocity(self, t_s)
-    }
-    fn acceleration(&self, t_s: f64) -> Vector3<f64> {
-        SwingTrajectory::acceleration(self, t_s)
-    }
-}
 
 /// Why no contact plan could be made.
 #[derive(Clone, Debug, PartialEq)]
@@ -195,7 +181,7 @@ impl FootstepPlanner {
                 plan.swings[leg].push(Swing {
                     liftoff_s: phase.liftoff_s,
                     touchdown_s: phase.touchdown_s,
-                    path: Arc::new(path),
+                    path: path.curve(),
                     touchdown: Touchdown {
                         p_proj: fh.p_proj,
                         region: fh.region,

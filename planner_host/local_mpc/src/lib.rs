@@ -83,8 +83,10 @@ pub mod target;
 /// The linear-algebra crate of the public API (so dependents need not pin it themselves).
 pub use nalgebra;
 
-pub use contact::{ContactPlan, Swing, SwingPath, Touchdown};
+pub use contact::{ContactPlan, Swing, Touchdown};
 pub use dynamics::{ReducedInput, RigidBodyParams, StateVector};
 pub use mpc::{LocalMpc, LocalMpcError, LocalMpcSettings, UpdateInfo, UpdateStatus};
-pub use plan::{LocalPlan, PlanSample, PlannedTouchdown};
+pub use plan::{LocalPlan, PlannedTouchdown};
+/// The plan message and the per-tick sample, shared with the firmware.
+pub use robot_plan::{self, PlanMessage, PlanSample};
 pub use target::{RobotTarget, robot_target, robot_targets};

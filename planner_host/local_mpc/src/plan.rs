@@ -1,12 +1,16 @@
-//! The local MPC's output: the optimal trajectory over the horizon and what the whole-body
-//! controller tracks at each of its ticks ([`LocalPlan::sample`]).
+//! The local MPC's output: the optimal trajectory over the horizon, what the whole-body
+//! controller tracks at each of its ticks ([`LocalPlan::sample`]) and the message that carries
+//! the plan to it ([`LocalPlan::to_message`]).
 //!
 //! States are interpolated linearly between nodes and inputs held over each interval (the
 //! discretization's zero-order hold); the swing feet follow the contact plan's swing paths, which
 //! end at the projected footholds the MPC constrained its touchdowns to.
 
 use nalgebra::{SVector, Vector3};
-use quad_model::N_LEGS;
+use quad_model::{N_LEGS, foot_centre_from_contact_point};
+use robot_plan::{
+    MAX_PLAN_NODES, MAX_SWINGS_PER_LEG, PlanError, PlanMessage, PlanSample, PlanSwing,
+};
 
 use crate::contact::{ContactPlan, Touchdown};
 use crate::dynamics::{ReducedInput, StateVector};
@@ -51,32 +55,9 @@ pub struct LocalPlan {
     pub contacts: ContactPlan,
     /// Mass of the prediction model, kg.
     pub mass_kg: f64,
-}
-
-/// What the whole-body controller needs at one tick; the fields mirror `mra_wbc::WbcReference`
-/// (Pinocchio conventions: `q` = [p, quat (x, y, z, w), q_j], `v` = [v_base, ω_base (base frame), q̇_j]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PlanSample {
-    /// Desired configuration `q_opt` (19).
-    pub q_opt: SVector<f64, 19>,
-    /// Desired generalized velocity `v_opt` (18).
-    pub v_opt: SVector<f64, 18>,
-    /// Desired generalized acceleration (feed-forward `ν̈_d`, 18).
-    pub vdot_d: SVector<f64, 18>,
-    /// Planned ground reaction force per leg (world), N.
-    pub f_opt: [Vector3<f64>; N_LEGS],
-    /// Contact flag per leg (from the contact schedule).
-    pub contact: [bool; N_LEGS],
-    /// Desired foot position (world): the swing path, or the planned stance foot, m. Like every
-    /// foot position of the plan, it is the contact point (sole) on the terrain surface; the
-    /// robot model's foot point (`quad_model` foot-sphere centre) is `Model::foot_radius` above.
-    pub p_foot_d: [Vector3<f64>; N_LEGS],
-    /// Desired foot velocity (world), m/s.
-    pub v_foot_d: [Vector3<f64>; N_LEGS],
-    /// Desired foot acceleration (world), m/s².
-    pub a_foot_d: [Vector3<f64>; N_LEGS],
-    /// Projected safe foothold of the current or next swing of each leg (world), m.
-    pub p_proj: [Vector3<f64>; N_LEGS],
+    /// Foot radius of the robot model, m: its foot point (sphere centre) is this far above
+    /// each contact point of the plan.
+    pub foot_radius_m: f64,
 }
 
 impl LocalPlan {
@@ -128,7 +109,10 @@ impl LocalPlan {
         (self.forces[k], self.joint_velocities[k], self.modes[k])
     }
 
-    /// The WBC reference at `t_s`.
+    /// The WBC reference at `t_s`: the state interpolated in the MPC's own coordinates (ZYX
+    /// Euler angles, world velocities), inputs held, swing feet on their curves; feet as the
+    /// model's foot point (see [`PlanSample`]). At node times it equals what the plan's message
+    /// samples ([`LocalPlan::to_message`]).
     pub fn sample(&self, t_s: f64) -> PlanSample {
         let (k, a) = self.locate(t_s);
         let x = self.state_at(t_s);
@@ -173,17 +157,10 @@ impl LocalPlan {
             let qdd = (self.joint_velocities[k + 1] - qd) / (0.5 * (dt + next_dt));
             vdot_d.fixed_rows_mut::<12>(6).copy_from(&qdd);
         }
-        let mut out = PlanSample {
-            q_opt,
-            v_opt,
-            vdot_d,
-            f_opt: [Vector3::zeros(); N_LEGS],
-            contact: [true; N_LEGS],
-            p_foot_d: [Vector3::zeros(); N_LEGS],
-            v_foot_d: [Vector3::zeros(); N_LEGS],
-            a_foot_d: [Vector3::zeros(); N_LEGS],
-            p_proj: [Vector3::zeros(); N_LEGS],
-        };
+        let mut out = PlanSample::standing(q_opt, 0.0);
+        out.v_opt = v_opt;
+        out.vdot_d = vdot_d;
+        let centre = |p: &Vector3<f64>| foot_centre_from_contact_point(p, self.foot_radius_m);
         for leg in 0..N_LEGS {
             let in_contact = self.contacts.in_contact(leg, t_s);
             out.contact[leg] = in_contact;
@@ -195,21 +172,70 @@ impl LocalPlan {
             let stance_foot = self.feet[k][leg] * (1.0 - a) + self.feet[k + 1][leg] * a;
             match self.contacts.swing_at(leg, t_s) {
                 Some(sw) => {
-                    out.p_foot_d[leg] = sw.path.position(t_s);
+                    out.p_foot_d[leg] = centre(&sw.path.position(t_s));
                     out.v_foot_d[leg] = sw.path.velocity(t_s);
                     out.a_foot_d[leg] = sw.path.acceleration(t_s);
-                    out.p_proj[leg] = sw.touchdown.p_proj;
+                    out.p_proj[leg] = centre(&sw.touchdown.p_proj);
                 }
                 None => {
-                    out.p_foot_d[leg] = stance_foot;
-                    out.p_proj[leg] = match self.contacts.next_swing(leg, t_s) {
+                    out.p_foot_d[leg] = centre(&stance_foot);
+                    out.p_proj[leg] = centre(&match self.contacts.next_swing(leg, t_s) {
                         Some(sw) => sw.touchdown.p_proj,
                         None => stance_foot,
-                    };
+                    });
                 }
             }
         }
         out
+    }
+
+    /// The plan as the message the WBC receives, numbered `sequence`, written into `out`
+    /// (whose previous content is overwritten entirely; the message is ~26 kB, so the caller
+    /// keeps one). Node k holds the sample at `t_k` (base pose and twist, joint rates and
+    /// feed-forward acceleration of the interval after it) with the raw forces, the contact
+    /// points and the modelled mode of that interval (the last node those of the last interval);
+    /// every swing of the contact plan goes in as its curve. Fails when the plan has more nodes
+    /// or swings than the message holds, or when the result does not validate (e.g. NaN).
+    pub fn to_message(&self, sequence: u64, out: &mut PlanMessage) -> Result<(), PlanError> {
+        let nodes = self.times_s.len();
+        if !self.is_well_formed() || nodes > MAX_PLAN_NODES {
+            return Err(PlanError::NodeCount);
+        }
+        *out = PlanMessage::EMPTY;
+        out.sequence = sequence;
+        out.t_state_s = self.t0_s();
+        out.foot_radius_m = self.foot_radius_m;
+        out.node_count = nodes as u32;
+        for (k, &t_k) in self.times_s.iter().enumerate() {
+            let s = self.sample(t_k);
+            let interval = k.min(nodes - 2);
+            let node = &mut out.nodes[k];
+            node.t_s = t_k;
+            node.q.copy_from_slice(s.q_opt.as_slice());
+            node.v.copy_from_slice(s.v_opt.as_slice());
+            node.vdot.copy_from_slice(s.vdot_d.as_slice());
+            for leg in 0..N_LEGS {
+                node.f_grf_n[leg] = self.forces[interval][leg].into();
+                node.p_foot_m[leg] = self.feet[k][leg].into();
+                node.contact[leg] = u8::from(self.modes[interval][leg]);
+            }
+        }
+        for leg in 0..N_LEGS {
+            let swings = &self.contacts.swings[leg];
+            if swings.len() > MAX_SWINGS_PER_LEG {
+                return Err(PlanError::SwingCount { leg });
+            }
+            out.swing_count[leg] = swings.len() as u32;
+            for (slot, sw) in out.swings[leg].iter_mut().zip(swings) {
+                *slot = PlanSwing {
+                    curve: sw.path,
+                    p_proj_m: sw.touchdown.p_proj.into(),
+                    region: u32::try_from(sw.touchdown.region).unwrap_or(u32::MAX),
+                    reserved: 0,
+                };
+            }
+        }
+        out.validate()
     }
 
     /// The per-node and per-interval lists have the lengths the accessors index with (a plan

@@ -575,9 +575,13 @@ fn plan_sample_gives_a_consistent_wbc_reference() {
             } else {
                 swing_samples += 1;
                 assert_eq!(s.f_opt[leg], Vector3::zeros());
-                // The swing reference ends on the foothold the WBC is told about.
+                // The swing reference ends on the foothold the WBC is told about (the sample
+                // holds the model's foot point, the plan the contact point under it).
                 let sw = plan.contacts.swing_at(leg, t).unwrap();
-                assert_eq!(s.p_proj[leg], sw.touchdown.p_proj);
+                assert_eq!(
+                    quad_model::contact_point_from_foot_centre(&s.p_proj[leg], plan.foot_radius_m),
+                    sw.touchdown.p_proj
+                );
                 assert!((sw.path.position(sw.touchdown_s) - sw.touchdown.p_proj).norm() < 1e-9);
             }
         }

@@ -1,5 +1,8 @@
 //! Swing-foot trajectories from liftoff to touchdown that clear the terrain in between.
 //!
+//! The curve's shape and its evaluation are `robot_plan::SwingCurve`'s (the plan message carries
+//! it to the WBC); this module chooses its apex and hold so that it clears the terrain.
+//!
 //! Why this design: the x-y path is the straight segment from liftoff to touchdown timed by a
 //! quintic smoothstep (after a short vertical lift and before a short vertical landing, the
 //! `xy_hold`), and the height rises to an apex at mid-swing and descends, each half a
@@ -14,7 +17,8 @@
 //! the check holds for the continuous path, not only at samples.
 
 use crate::SafeRegions;
-use nalgebra::{Vector2, Vector3};
+use nalgebra::Vector3;
+use robot_plan::SwingCurve;
 use std::fmt;
 
 /// Tunables of [`SwingTrajectory::plan`].
@@ -80,18 +84,6 @@ impl fmt::Display for SwingError {
 }
 
 impl std::error::Error for SwingError {}
-
-/// Quintic smoothstep q(s) = 10s³ − 15s⁴ + 6s⁵ and its first two derivatives, s clamped to [0, 1].
-#[inline]
-fn quintic(s: f64) -> (f64, f64, f64) {
-    let s = s.clamp(0.0, 1.0);
-    let s2 = s * s;
-    (
-        s2 * s * (10.0 - 15.0 * s + 6.0 * s2),
-        30.0 * s2 * (1.0 - s) * (1.0 - s),
-        60.0 * s * (1.0 - s) * (1.0 - 2.0 * s),
-    )
-}
 
 /// A swing of one foot (the contact point) from liftoff to touchdown.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -214,96 +206,46 @@ impl SwingTrajectory {
         self.t_touchdown_s - self.t_liftoff_s
     }
 
-    /// Normalised time in [0, 1].
-    #[inline]
-    fn tau(&self, t: f64) -> f64 {
-        let tau = (t - self.t_liftoff_s) / self.duration_s();
-        // A NaN time reads as liftoff rather than spreading NaN into the WBC.
-        if tau.is_nan() {
-            0.0
-        } else {
-            tau.clamp(0.0, 1.0)
+    /// The curve this swing follows: its evaluation is `robot_plan`'s, shared with the plan
+    /// message the WBC evaluates, so planner and controller cannot disagree on the path.
+    pub fn curve(&self) -> SwingCurve {
+        SwingCurve {
+            t_liftoff_s: self.t_liftoff_s,
+            t_touchdown_s: self.t_touchdown_s,
+            p_liftoff_m: self.p_liftoff.into(),
+            p_touchdown_m: self.p_touchdown.into(),
+            z_apex_m: self.z_apex,
+            xy_hold: self.xy_hold,
         }
-    }
-
-    /// (z, dz/dτ, d²z/dτ²) at normalised time τ.
-    #[inline]
-    fn height(&self, tau: f64) -> (f64, f64, f64) {
-        let (z0, z1, za) = (self.p_liftoff.z, self.p_touchdown.z, self.z_apex);
-        if tau <= 0.5 {
-            let (q, dq, ddq) = quintic(2.0 * tau);
-            (
-                z0 + (za - z0) * q,
-                (za - z0) * 2.0 * dq,
-                (za - z0) * 4.0 * ddq,
-            )
-        } else {
-            let (q, dq, ddq) = quintic(2.0 * tau - 1.0);
-            (
-                za + (z1 - za) * q,
-                (z1 - za) * 2.0 * dq,
-                (z1 - za) * 4.0 * ddq,
-            )
-        }
-    }
-
-    /// x-y progress (q, dq/dτ, d²q/dτ²): a quintic over `[hold, 1 − hold]`.
-    #[inline]
-    fn xy_progress(&self, tau: f64) -> (f64, f64, f64) {
-        let span = 1.0 - 2.0 * self.xy_hold;
-        let (q, dq, ddq) = quintic((tau - self.xy_hold) / span);
-        (q, dq / span, ddq / (span * span))
-    }
-
-    /// x-y at normalised time τ.
-    #[inline]
-    fn xy(&self, tau: f64) -> Vector2<f64> {
-        let (q, _, _) = self.xy_progress(tau);
-        self.p_liftoff.xy() + (self.p_touchdown.xy() - self.p_liftoff.xy()) * q
     }
 
     /// Position (m, world) at time `t` (s), clamped to the endpoints outside the swing.
     pub fn position(&self, t: f64) -> Vector3<f64> {
-        let tau = self.tau(t);
-        let xy = self.xy(tau);
-        Vector3::new(xy.x, xy.y, self.height(tau).0)
+        self.curve().position(t)
     }
 
     /// Velocity (m/s) at `t`; zero outside the swing.
     pub fn velocity(&self, t: f64) -> Vector3<f64> {
-        if !(t >= self.t_liftoff_s && t <= self.t_touchdown_s) {
-            return Vector3::zeros();
-        }
-        let tau = self.tau(t);
-        let d = self.duration_s();
-        let (_, dq, _) = self.xy_progress(tau);
-        let dxy = (self.p_touchdown.xy() - self.p_liftoff.xy()) * (dq / d);
-        Vector3::new(dxy.x, dxy.y, self.height(tau).1 / d)
+        self.curve().velocity(t)
     }
 
     /// Acceleration (m/s²) at `t`; zero outside the swing.
     pub fn acceleration(&self, t: f64) -> Vector3<f64> {
-        if !(t >= self.t_liftoff_s && t <= self.t_touchdown_s) {
-            return Vector3::zeros();
-        }
-        let tau = self.tau(t);
-        let d2 = self.duration_s() * self.duration_s();
-        let (_, _, ddq) = self.xy_progress(tau);
-        let axy = (self.p_touchdown.xy() - self.p_liftoff.xy()) * (ddq / d2);
-        Vector3::new(axy.x, axy.y, self.height(tau).2 / d2)
+        self.curve().acceleration(t)
     }
 
     /// Worst `required − available` height (m) over the monotone intervals; ≤ 0 means clear.
     fn worst_deficit(&self, terrain: &SafeRegions, s: &SwingSettings, e0: f64, e1: f64) -> f64 {
+        let curve = self.curve();
         let n = 2 * s.intervals_per_half;
         let (a, b) = (self.p_liftoff.xy(), self.p_touchdown.xy());
         let mut worst = f64::NEG_INFINITY;
         for k in 0..n {
             let (t0, t1) = (k as f64 / n as f64, (k + 1) as f64 / n as f64);
-            let (p0, p1) = (self.xy(t0), self.xy(t1));
+            let (p0, p1) = (curve.xy(t0), curve.xy(t1));
             let mid = 0.5 * (p0 + p1);
             let sweep = s.foot_radius_m + 0.5 * (p1 - p0).norm();
-            let z_low = self.height(t0).0.min(self.height(t1).0);
+            let z_low = curve.height(t0).0.min(curve.height(t1).0);
             let Some(h) = terrain.max_height_in_disk(&mid, sweep) else {
                 continue;
             };

@@ -92,6 +92,7 @@ impl LocalMpc {
             touchdowns,
             contacts: contacts.clone(),
             mass_kg: self.params.mass_kg,
+            foot_radius_m: self.kinematics.model().foot_radius(),
         })
     }
 }
