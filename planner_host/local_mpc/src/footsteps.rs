@@ -5,6 +5,14 @@
 //! The planner remembers where each foot last stood, so a swing in progress keeps its lift-off
 //! point from one update to the next and only its landing point is re-projected (the velocity
 //! feedback of the Raibert heuristic moves it). Later swings start where the previous one lands.
+//!
+//! Landing lock: once a swing is past [`FootstepPlanner::landing_lock_fraction`] of its duration
+//! (default 0: as soon as it has lifted off), its landing (projected foothold and region) is
+//! frozen until it touches down. Why: when the nominal foothold sits midway between two bars, the
+//! velocity feedback of a re-plan can flip the projection to the next bar (0.30 m away) tens of
+//! milliseconds before touchdown; the prediction model cannot follow that late and the foot
+//! lands over the gap. A landing chosen at lift-off is reachable because the whole swing is
+//! planned towards it.
 
 use nalgebra::Vector3;
 use quad_model::N_LEGS;
@@ -80,7 +88,19 @@ pub struct FootstepPlanner {
     last_stance: [Option<Vector3<f64>>; N_LEGS],
     planned: Vec<PlannedFoothold>,
     phases: Vec<SwingPhase>,
+    landing_lock_fraction: f64,
+    locked: [Option<LockedLanding>; N_LEGS],
 }
+
+/// The frozen landing of a swing in progress.
+#[derive(Clone, Debug)]
+struct LockedLanding {
+    touchdown_s: f64,
+    touchdown: Touchdown,
+}
+
+/// Default [`FootstepPlanner::landing_lock_fraction`]: lock at lift-off.
+pub const DEFAULT_LANDING_LOCK_FRACTION: f64 = 0.0;
 
 impl FootstepPlanner {
     /// A planner on `regions`.
@@ -95,7 +115,50 @@ impl FootstepPlanner {
             last_stance: [None; N_LEGS],
             planned: Vec::new(),
             phases: Vec::new(),
+            landing_lock_fraction: DEFAULT_LANDING_LOCK_FRACTION,
+            locked: [const { None }; N_LEGS],
         })
+    }
+
+    /// Fraction of a swing's duration (in [0, 1]) after which its landing no longer moves
+    /// (see the module docs). Default [`DEFAULT_LANDING_LOCK_FRACTION`] (0, at lift-off);
+    /// larger values let the velocity feedback correct a landing for longer, at the risk of a
+    /// late jump to another region; 1 turns the lock off.
+    pub fn landing_lock_fraction(&self) -> f64 {
+        self.landing_lock_fraction
+    }
+
+    /// Sets [`FootstepPlanner::landing_lock_fraction`]; `None` (and no change) outside [0, 1].
+    pub fn set_landing_lock_fraction(&mut self, fraction: f64) -> Option<()> {
+        if !(0.0..=1.0).contains(&fraction) {
+            return None;
+        }
+        self.landing_lock_fraction = fraction;
+        Some(())
+    }
+
+    /// The landing of `leg`'s swing `phase` if it is locked at `t_now_s`; drops a lock whose
+    /// swing has landed.
+    fn locked_landing(
+        &mut self,
+        leg: usize,
+        phase: &SwingPhase,
+        t_now_s: f64,
+    ) -> Option<Touchdown> {
+        let lock = self.locked[leg].as_ref()?;
+        if t_now_s >= lock.touchdown_s {
+            self.locked[leg] = None;
+            return None;
+        }
+        ((lock.touchdown_s - phase.touchdown_s).abs() < 1e-6).then(|| lock.touchdown.clone())
+    }
+
+    /// True when `phase` is past the lock point at `t_now_s` (and has not landed).
+    fn past_lock_point(&self, phase: &SwingPhase, t_now_s: f64) -> bool {
+        let lock_s =
+            phase.liftoff_s + self.landing_lock_fraction * (phase.touchdown_s - phase.liftoff_s);
+        // Fraction 1 never locks: the swing has landed when its touchdown is reached.
+        self.landing_lock_fraction < 1.0 && t_now_s >= lock_s && t_now_s < phase.touchdown_s
     }
 
     /// The safe regions.
@@ -145,33 +208,25 @@ impl FootstepPlanner {
         for leg in 0..N_LEGS {
             schedule.swing_phases(leg, t0, t1, &mut self.phases);
             let mut p_lift = self.last_stance[leg].unwrap_or(input.feet[leg]);
-            for phase in &self.phases {
-                let planned = self
-                    .planned
-                    .iter()
-                    .filter(|p| p.leg == leg)
-                    .min_by(|a, b| {
-                        let da = (a.touchdown_s - phase.touchdown_s).abs();
-                        let db = (b.touchdown_s - phase.touchdown_s).abs();
-                        da.partial_cmp(&db).unwrap_or(core::cmp::Ordering::Equal)
-                    })
-                    .filter(|p| (p.touchdown_s - phase.touchdown_s).abs() < 1e-6);
-                let Some(planned) = planned else {
-                    return Err(FootstepError::NoFoothold {
-                        leg,
-                        touchdown_s: phase.touchdown_s,
-                    });
+            let phases = core::mem::take(&mut self.phases);
+            for phase in &phases {
+                let touchdown = match self.locked_landing(leg, phase, t0) {
+                    Some(locked) => locked,
+                    None => {
+                        let touchdown = self.projected_landing(leg, phase)?;
+                        if self.past_lock_point(phase, t0) {
+                            self.locked[leg] = Some(LockedLanding {
+                                touchdown_s: phase.touchdown_s,
+                                touchdown: touchdown.clone(),
+                            });
+                        }
+                        touchdown
+                    }
                 };
-                if planned.status.is_err() {
-                    return Err(FootstepError::NoFoothold {
-                        leg,
-                        touchdown_s: phase.touchdown_s,
-                    });
-                }
-                let fh = &planned.foothold;
+                let p_proj = touchdown.p_proj;
                 let path = SwingTrajectory::plan(
                     p_lift,
-                    fh.p_proj,
+                    p_proj,
                     phase.liftoff_s,
                     phase.touchdown_s,
                     self.footholds.regions(),
@@ -182,15 +237,46 @@ impl FootstepPlanner {
                     liftoff_s: phase.liftoff_s,
                     touchdown_s: phase.touchdown_s,
                     path: path.curve(),
-                    touchdown: Touchdown {
-                        p_proj: fh.p_proj,
-                        region: fh.region,
-                        half_planes: fh.constraint.iter().map(|h| (h.a, h.b)).collect(),
-                    },
+                    touchdown,
                 });
-                p_lift = fh.p_proj;
+                p_lift = p_proj;
             }
+            self.phases = phases;
         }
         Ok(plan)
+    }
+
+    /// The projected foothold this update planned for `leg`'s swing `phase`.
+    fn projected_landing(
+        &self,
+        leg: usize,
+        phase: &SwingPhase,
+    ) -> Result<Touchdown, FootstepError> {
+        let planned = self
+            .planned
+            .iter()
+            .filter(|p| p.leg == leg)
+            .min_by(|a, b| {
+                let da = (a.touchdown_s - phase.touchdown_s).abs();
+                let db = (b.touchdown_s - phase.touchdown_s).abs();
+                da.partial_cmp(&db).unwrap_or(core::cmp::Ordering::Equal)
+            })
+            .filter(|p| (p.touchdown_s - phase.touchdown_s).abs() < 1e-6);
+        let no_foothold = FootstepError::NoFoothold {
+            leg,
+            touchdown_s: phase.touchdown_s,
+        };
+        let Some(planned) = planned else {
+            return Err(no_foothold);
+        };
+        if planned.status.is_err() {
+            return Err(no_foothold);
+        }
+        let fh = &planned.foothold;
+        Ok(Touchdown {
+            p_proj: fh.p_proj,
+            region: fh.region,
+            half_planes: fh.constraint.iter().map(|h| (h.a, h.b)).collect(),
+        })
     }
 }
