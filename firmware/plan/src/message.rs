@@ -264,7 +264,8 @@ impl PlanMessage {
             if !numbers || !node.t_s.is_finite() {
                 return Err(PlanError::NotFinite);
             }
-            if k > 0 && !(node.t_s > self.nodes[k - 1].t_s) {
+            // Both times are finite here, so `<=` also covers "not after".
+            if k > 0 && node.t_s <= self.nodes[k - 1].t_s {
                 return Err(PlanError::TimesNotIncreasing { node: k });
             }
             let n2: f64 = node.q[3..7].iter().map(|x| x * x).sum();
