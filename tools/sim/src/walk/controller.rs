@@ -3,18 +3,17 @@
 //! the base state ([`StateSource`]) → sample the newest plan at the sample's time → MRA-WBC →
 //! write the hybrid command through the [`SafetyLayer`].
 //!
-//! The plan is handed over whole by the caller ([`RobotController::install_plan`]); the
-//! controller keeps tracking the previous one until then, and holds the pose it first measured
-//! until a first plan arrives. The plan's foot points are contact points on the sole, the WBC's
-//! (`quad_model`'s) are the foot-sphere centres: [`reference_at`] is the one place that turns a
-//! plan sample into the WBC's reference, foot point included.
+//! The plan arrives as the firmware's plan message ([`robot_plan::PlanMessage`], handed over by
+//! the caller through [`RobotController::install_plan`], which validates it); the controller
+//! keeps tracking the previous one until then, and holds the pose it first measured until a first
+//! plan arrives. Each tick evaluates the message at the sample's own time (swing feet exactly on
+//! their curves; foot points converted to the WBC's foot-sphere centres by the message itself).
 
 use hal::safety::{SafetyConfig, SafetyConfigError, SafetyLayer};
 use hal::{Hal, RobotCommand, RobotState};
-use local_mpc::LocalPlan;
 use mra_wbc::{MraWbc, WbcError, WbcOutput, WbcReference, WbcSettings, WbcStatus};
-use nalgebra::Vector3;
 use quad_model::{ConfigVector, Model, N_LEGS, NJ, TangentVector};
+use robot_plan::PlanMessage;
 
 /// Where the WBC's base state comes from: the seam for the state estimator. The simulator's
 /// ground truth implements it today ([`super::GroundTruth`]); the firmware's estimator will.
@@ -28,25 +27,6 @@ pub trait StateSource {
         contact: &[bool; N_LEGS],
         dt_s: f64,
     ) -> Option<(ConfigVector, TangentVector)>;
-}
-
-/// The WBC reference at absolute time `t_s` from `plan`: the plan sample, with the plan's sole
-/// points raised by `foot_radius_m` (world z: the soles stand on horizontal ground) to the
-/// foot-sphere centres the WBC's model tracks.
-pub fn reference_at(plan: &LocalPlan, t_s: f64, foot_radius_m: f64) -> WbcReference {
-    let s = plan.sample(t_s);
-    let lift = Vector3::new(0.0, 0.0, foot_radius_m);
-    WbcReference {
-        q_opt: s.q_opt,
-        v_opt: s.v_opt,
-        vdot_d: s.vdot_d,
-        f_opt: s.f_opt,
-        contact: s.contact,
-        p_foot_d: s.p_foot_d.map(|p| p + lift),
-        v_foot_d: s.v_foot_d,
-        a_foot_d: s.a_foot_d,
-        p_proj: s.p_proj.map(|p| p + lift),
-    }
 }
 
 /// Adds the torque the motors' rotors need for the joint accelerations the WBC chose,
@@ -92,6 +72,8 @@ pub struct ControllerCounters {
     pub missed_estimates: u64,
     /// Ticks that held the first measured pose because no plan had arrived yet.
     pub ticks_without_plan: u64,
+    /// Plans refused by [`RobotController::install_plan`] (malformed messages).
+    pub rejected_plans: u64,
     /// Ticks whose command the safety layer refused to pass (an error on write).
     pub refused_writes: u64,
 }
@@ -121,10 +103,9 @@ pub struct RobotController<H: Hal, S: StateSource> {
     safety: SafetyLayer<H>,
     state_source: S,
     wbc: MraWbc,
-    plan: Option<LocalPlan>,
+    plan: Option<Box<PlanMessage>>,
     hold: Option<WbcReference>,
     weight_n: f64,
-    foot_radius_m: f64,
     rotor_inertia: [f64; NJ],
     dt_s: f64,
     sample: RobotState,
@@ -153,7 +134,6 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
             plan: None,
             hold: None,
             weight_n: model.total_mass() * local_mpc::dynamics::GRAVITY[2].abs(),
-            foot_radius_m: model.foot_radius(),
             rotor_inertia: core::array::from_fn(|j| rotor_inertia_kg_m2[j % 3]),
             dt_s,
             sample: RobotState::default(),
@@ -162,9 +142,20 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
         })
     }
 
-    /// Makes `plan` the one tracked from the next tick on (the previous one is dropped).
-    pub fn install_plan(&mut self, plan: LocalPlan) {
-        self.plan = Some(plan);
+    /// Makes `plan` the one tracked from the next tick on (the previous one is dropped), after
+    /// checking it ([`PlanMessage::validate`]); a malformed plan is refused, counted, and the
+    /// previous plan stays.
+    pub fn install_plan(&mut self, plan: Box<PlanMessage>) -> Result<(), robot_plan::PlanError> {
+        match plan.validate() {
+            Ok(()) => {
+                self.plan = Some(plan);
+                Ok(())
+            }
+            Err(e) => {
+                self.counters.rejected_plans += 1;
+                Err(e)
+            }
+        }
     }
 
     /// One tick: read → estimate → plan sample → WBC → safety → write.
@@ -175,7 +166,7 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
         }
         let t_s = self.sample.timestamp_ns as f64 * 1e-9;
         let reference = match (&self.plan, &self.hold) {
-            (Some(plan), _) => Some(reference_at(plan, t_s, self.foot_radius_m)),
+            (Some(plan), _) => Some(plan.sample(t_s)),
             (None, Some(hold)) => Some(*hold),
             (None, None) => None,
         };

@@ -35,7 +35,7 @@ use quad_model::{ConfigVector, N_LEGS, TangentVector};
 use terrain::{FootholdSettings, GaitParams, GaitSchedule, SafeRegions, SwingSettings};
 
 pub use controller::{
-    ControllerCounters, ControllerError, RobotController, StateSource, TickError, reference_at,
+    ControllerCounters, ControllerError, RobotController, StateSource, TickError,
 };
 pub use planner::{PlanOutcome, PlannerError, PlannerSettings, RobotPlanner};
 pub use route::{Route, RouteError, RouteSegment};
@@ -232,6 +232,7 @@ impl WalkReport {
             "shooting_gap_max": self.shooting_gap_max,
             "degraded_wbc_ticks": self.controller.degraded_wbc_ticks,
             "ticks_without_plan": self.controller.ticks_without_plan,
+            "rejected_plans": self.controller.rejected_plans,
             "missed_samples": self.controller.missed_samples,
             "damped_commands": self.damped_commands,
             "shaped_commands": self.shaped_commands,
@@ -353,7 +354,8 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
                 pending = false;
                 metrics.record_update(&outcome);
                 if let Some(plan) = outcome.plan {
-                    controller.install_plan(plan);
+                    // A refused plan is counted by the controller, which keeps the previous one.
+                    let _ = controller.install_plan(plan);
                 }
             }
             // A tick without a sample or estimate sends nothing; the safety layer's watchdog

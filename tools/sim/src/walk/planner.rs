@@ -8,11 +8,10 @@ use local_mpc::footsteps::{FootstepError, FootstepInput, FootstepPlanner};
 use local_mpc::layout::{P, QJ, TH, V};
 use local_mpc::mpc::state_from_pinocchio;
 use local_mpc::rotation::rotation_zyx;
-use local_mpc::{
-    LocalMpc, LocalMpcError, LocalMpcSettings, LocalPlan, RobotTarget, UpdateInfo, UpdateStatus,
-};
+use local_mpc::{LocalMpc, LocalMpcError, LocalMpcSettings, RobotTarget, UpdateInfo, UpdateStatus};
 use nalgebra::Vector3;
 use quad_model::{ConfigVector, Leg, Model, N_LEGS, TangentVector};
+use robot_plan::PlanMessage;
 use terrain::{FootholdSettings, GaitSchedule, SafeRegions, SwingSettings, TerrainError};
 
 use super::route::Route;
@@ -40,8 +39,9 @@ impl std::error::Error for PlannerError {}
 /// What one update produced.
 #[derive(Debug)]
 pub struct PlanOutcome {
-    /// The new plan, `None` when the update failed (the controller keeps the previous one).
-    pub plan: Option<LocalPlan>,
+    /// The new plan as the firmware's plan message, `None` when the update failed (the
+    /// controller keeps the previous one).
+    pub plan: Option<Box<PlanMessage>>,
     /// The MPC's report (`None` when the footstep planner failed before it).
     pub info: Option<UpdateInfo>,
     /// The footstep planner's error, if it failed.
@@ -77,6 +77,8 @@ pub struct RobotPlanner {
     hips: [Vector3<f64>; N_LEGS],
     base_height_m: f64,
     yaw: f64,
+    /// Sequence number of the last plan message sent.
+    sequence: u64,
 }
 
 impl RobotPlanner {
@@ -104,15 +106,22 @@ impl RobotPlanner {
             let hip = model.hip_position(Leg::ALL[i]);
             Vector3::new(kin.h[i].x, kin.h[i].y, hip.z)
         });
+        let mut footsteps =
+            FootstepPlanner::new(regions, footholds, swing).map_err(PlannerError::Terrain)?;
+        // Landings lock half way through a swing, not at lift-off (the planner's default): locked
+        // at lift-off, the trot in place failed 3,232 of 3,999 MPC updates and the Go1 fell,
+        // because the locked target could no longer follow the base's own drift; at one half a
+        // re-plan still cannot move a landing late in the swing, which is what the lock is for.
+        footsteps.set_landing_lock_fraction(0.5);
         Ok(Self {
             mpc,
-            footsteps: FootstepPlanner::new(regions, footholds, swing)
-                .map_err(PlannerError::Terrain)?,
+            footsteps,
             gait,
             yaw: route.start_yaw(),
             route,
             hips,
             base_height_m,
+            sequence: 0,
         })
     }
 
@@ -152,7 +161,12 @@ impl RobotPlanner {
         };
         let info = self.mpc.update(t_s, &x, &target, &contacts);
         let plan = match info.status {
-            UpdateStatus::Solved => self.mpc.plan().cloned(),
+            UpdateStatus::Solved => self.mpc.plan().and_then(|plan| {
+                self.sequence += 1;
+                let mut message = Box::new(PlanMessage::EMPTY);
+                plan.to_message(self.sequence, &mut message).ok()?;
+                Some(message)
+            }),
             _ => None,
         };
         PlanOutcome {
