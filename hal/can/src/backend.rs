@@ -2,7 +2,14 @@
 //!
 //! One tick: `write_command` sends one command frame per motor (each motor answers every frame
 //! addressed to it); `read_state` drains the buses, routes each reply by (bus, data byte 0) to its
-//! joint, and returns a sample once every joint has answered since the last sample. A sample
+//! joint, and returns a sample once every joint has answered since the last sample.
+//!
+//! What counts as a reply: a standard data frame on the arbitration ID the motors answer on
+//! ([`CanConfig::reply_id`], the firmware's "CAN master" ID) whose data byte 0 names a motor
+//! configured on that bus. Data byte 0 alone is not enough: any node (or a spoofer) can put a
+//! motor's ID there, and an adapter that echoes what the host sends would have its own command
+//! frames (arbitration ID = a motor's ID) taken for replies. Those echoes are recognised by
+//! their ID, counted ([`CanCounters::own_echoes`]) and ignored. A sample
 //! is never assembled from a mix of fresh and old replies: until all 12 are in, `read_state`
 //! reports [`hal::ErrorKind::Timeout`] and keeps what it has for the next call.
 //!
@@ -32,16 +39,24 @@ pub struct MotorMap {
     pub offset_rad: f32,
 }
 
+/// Arbitration ID the MIT firmware answers on unless configured otherwise: Ben Katz's firmware
+/// replies on its "CAN master" ID, 0 by default (the AK series in MIT mode does the same).
+pub const DEFAULT_REPLY_ID: u16 = 0;
+
 /// Configuration of all 12 joints.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CanConfig {
     /// Motor of each joint, Unitree order (index 3·leg + joint).
     pub motors: [MotorMap; NUM_MOTORS],
+    /// Standard arbitration ID the motors send their replies on (the firmware's "CAN master"
+    /// ID, default [`DEFAULT_REPLY_ID`]). Frames on any other ID are not replies. Must differ
+    /// from every motor ID, or the host's own commands could not be told from replies.
+    pub reply_id: u16,
 }
 
 impl CanConfig {
     /// The common layout: one bus per leg (needs `NB` ≥ 4), IDs 1, 2, 3 for hip, thigh, calf,
-    /// every motor with `ranges`, direction +1, no offset.
+    /// every motor with `ranges`, direction +1, no offset, replies on [`DEFAULT_REPLY_ID`].
     pub fn one_bus_per_leg(ranges: MotorRanges) -> Self {
         let mut motors = [MotorMap {
             bus: 0,
@@ -54,7 +69,10 @@ impl CanConfig {
             m.bus = i / 3;
             m.id = (i % 3 + 1) as u16;
         }
-        CanConfig { motors }
+        CanConfig {
+            motors,
+            reply_id: DEFAULT_REPLY_ID,
+        }
     }
 }
 
@@ -69,6 +87,9 @@ pub enum CanConfigError {
     DuplicateMotor(usize, usize),
     /// Ranges not finite/non-empty, direction not ±1, or offset not finite.
     BadRanges(usize),
+    /// The reply ID is not a standard ID, or it equals joint `.0`'s motor ID (replies and the
+    /// host's commands would be indistinguishable).
+    BadReplyId(usize),
 }
 
 impl core::fmt::Display for CanConfigError {
@@ -84,6 +105,10 @@ impl core::fmt::Display for CanConfigError {
             CanConfigError::BadRanges(j) => write!(
                 f,
                 "joint {j}: ranges not finite and non-empty, direction not ±1, or offset not finite"
+            ),
+            CanConfigError::BadReplyId(j) => write!(
+                f,
+                "reply ID is above 0x7FF or equals the motor ID of joint {j}"
             ),
         }
     }
@@ -182,8 +207,12 @@ impl<E: std::error::Error + 'static> std::error::Error for CanError<E> {
 pub struct CanCounters {
     /// Replies routed to a joint.
     pub replies: u64,
-    /// Frames dropped: malformed, extended/remote, or from an unknown motor.
+    /// Frames dropped: malformed, extended/remote, on another arbitration ID than the reply ID
+    /// (and not an echo), or naming an unknown motor.
     pub rejected: u64,
+    /// The host's own command frames seen on receive (an adapter or bus that echoes what is
+    /// sent): their arbitration ID is a configured motor's ID on that bus. Ignored.
+    pub own_echoes: u64,
     /// Replies carrying a non-zero AK error code.
     pub motor_errors: u64,
     /// Receive calls that reported frames lost to a full buffer ([`bus_error_kind`]).
@@ -219,6 +248,9 @@ impl<B: CanBus, const NB: usize> CanHal<B, NB> {
             if m.id > 0xFF || m.id == 0 {
                 return Err(CanConfigError::BadId(i));
             }
+            if m.id == config.reply_id {
+                return Err(CanConfigError::BadReplyId(i));
+            }
             if !m.ranges.is_valid()
                 || (m.direction != 1.0 && m.direction != -1.0)
                 || !m.offset_rad.is_finite()
@@ -230,6 +262,9 @@ impl<B: CanBus, const NB: usize> CanHal<B, NB> {
             {
                 return Err(CanConfigError::DuplicateMotor(j, i));
             }
+        }
+        if config.reply_id > embedded_can::StandardId::MAX.as_raw() {
+            return Err(CanConfigError::BadReplyId(0));
         }
         Ok(CanHal {
             buses,
@@ -304,6 +339,23 @@ impl<B: CanBus, const NB: usize> CanHal<B, NB> {
     }
 
     fn route(&mut self, bus: usize, frame: &B::Frame) {
+        match mit::standard_raw_id(frame) {
+            Some(arbitration) if arbitration == self.config.reply_id => {}
+            Some(arbitration)
+                if self
+                    .config
+                    .motors
+                    .iter()
+                    .any(|m| m.bus == bus && m.id == arbitration) =>
+            {
+                self.counters.own_echoes += 1;
+                return;
+            }
+            _ => {
+                self.counters.rejected += 1;
+                return;
+            }
+        }
         let Some(id) = mit::reply_id(frame) else {
             self.counters.rejected += 1;
             return;

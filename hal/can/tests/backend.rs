@@ -423,3 +423,57 @@ fn every_can_error_boxes_into_a_std_error_with_a_message() {
     let source = errors[3].source().expect("a bus error names the bus's");
     assert_eq!(source.to_string(), fault.to_string());
 }
+
+/// Issue 13: a frame on arbitration ID 0x55 whose data byte 0 names motor 1 was routed to joint
+/// 0 as its reply (spoofed q0 = −12.45). Only frames on the reply ID are replies.
+#[test]
+fn issue_13_a_frame_on_id_0x55_is_not_a_reply() {
+    let mut hal = robot(CanConfig::one_bus_per_leg(MotorRanges::AK80_9));
+    hal.write_command(&command(0.0)).unwrap();
+    motors_answer(&mut hal, false, Some((0, 1)));
+    let spoof: MemFrame =
+        mit::encode_reply(0x55, 1, &MotorRanges::AK80_9, -12.45, 0.0, 0.0, None).unwrap();
+    hal.buses_mut()[0].inject(spoof).unwrap();
+    let mut out = RobotState::default();
+    let e = hal.read_state(&mut out).unwrap_err();
+    assert_eq!(e, CanError::MissingReplies(1), "joint 0 still has no reply");
+    assert_eq!(hal.counters().rejected, 1);
+    assert_eq!(hal.counters().replies, 11);
+    // The genuine reply, on the reply ID, completes the sample with the genuine position.
+    let genuine: MemFrame =
+        mit::encode_reply(0, 1, &MotorRanges::AK80_9, 0.25, 0.0, 0.0, None).unwrap();
+    hal.buses_mut()[0].inject(genuine).unwrap();
+    hal.read_state(&mut out).unwrap();
+    assert!((out.motors[0].q - 0.25).abs() < 1e-3, "{}", out.motors[0].q);
+}
+
+/// Issue 13: the host's own 12 command frames echoed back (an adapter with loopback on) were
+/// counted as 12 replies. They are recognised by their arbitration ID (a motor's) and ignored.
+#[test]
+fn issue_13_twelve_own_echoes_count_as_zero_replies() {
+    let mut hal = robot(CanConfig::one_bus_per_leg(MotorRanges::AK80_9));
+    hal.write_command(&command(0.0)).unwrap();
+    for bus in hal.buses_mut().iter_mut() {
+        while let Some(f) = bus.take_sent() {
+            bus.inject(f).unwrap();
+        }
+    }
+    let mut out = RobotState::default();
+    let e = hal.read_state(&mut out).unwrap_err();
+    assert_eq!(e, CanError::MissingReplies(0x0FFF));
+    assert_eq!(hal.counters().replies, 0);
+    assert_eq!(hal.counters().own_echoes, 12);
+    assert_eq!(out, RobotState::default());
+}
+
+#[test]
+fn a_reply_id_equal_to_a_motor_id_is_refused() {
+    let new = |cfg| CanHal::<Bus, 4>::new(core::array::from_fn(|_| Bus::new()), cfg, clock).err();
+    let mut c = CanConfig::one_bus_per_leg(MotorRanges::AK80_9);
+    c.reply_id = 2;
+    assert_eq!(new(c), Some(CanConfigError::BadReplyId(1)));
+    c.reply_id = 0x800;
+    assert_eq!(new(c), Some(CanConfigError::BadReplyId(0)));
+    c.reply_id = 0x7FF;
+    assert_eq!(new(c), None);
+}
