@@ -8,6 +8,23 @@
 //! the backend and hands it to the kernel. Neither allocates. The worst-case blocking time is the
 //! duration of at most [`MAX_DRAIN`] + 1 non-blocking system calls (a few µs), reported as
 //! [`MAX_BLOCKING_NS`].
+//!
+//! Traffic from others. The socket is connected to the robot's address, so the kernel queues
+//! only datagrams from exactly that address and port: a flood from any other port or host never
+//! reaches the receive buffer, cannot crowd the robot's datagrams out of it and cannot use up
+//! the drain budget. (A source check on every datagram stays, for what was queued before the
+//! connect.) What the protocol cannot stop is a sender that uses the robot's own address (see
+//! the README on running the link on a dedicated interface).
+//!
+//! Ticks from the future. The robot's `tick` counts real time ([`Robot::tick_period_ns`]), so a
+//! genuine tick never runs ahead of the host's clock: with `off = t_host − tick · period`, every
+//! genuine datagram has `off ≥ c` for the clocks' fixed offset `c`. The backend keeps the
+//! smallest `off` it accepted and refuses a datagram whose `off` is more than
+//! [`UdpConfig::max_tick_lead_ns`] below it ([`UdpError::TickAhead`]). So one forged datagram
+//! can move the tick baseline at most that far ahead of the robot's, and the genuine robot is
+//! locked out (its ticks stale) for at most that long, instead of for as long as the forged
+//! tick says (one datagram with tick + 10⁶ ms was 17 minutes). A host that stalls, or a robot
+//! that was silent, is no problem: the host's clock ran on meanwhile.
 
 use crate::convert::{LowStateReceiver, ReceiveError, RxCounters};
 use crate::wire::{self, CodecError, LowCmd, MAX_LOW_CMD_LEN, MAX_LOW_STATE_LEN, Robot};
@@ -26,6 +43,11 @@ pub const DEFAULT_LOCAL_PORT: u16 = 8090;
 /// Datagrams examined per `read_state` call at most (bounds its running time; the rest wait for
 /// the next tick).
 pub const MAX_DRAIN: usize = 32;
+/// Default of [`UdpConfig::max_tick_lead_ns`]: 5 ms, several times the Go1 tick's 1 ms
+/// resolution plus loopback/Ethernet latency, and below the 10 ms the safety layer's watchdog
+/// tolerates by default, so one forged tick cannot trip it.
+pub const DEFAULT_MAX_TICK_LEAD_NS: u64 = 5_000_000;
+
 /// Worst-case blocking of `read_state` / `write_command`: a bound on [`MAX_DRAIN`] + 1
 /// non-blocking system calls. A claim for the trait's contract, not a measured figure (see the
 /// `bench_hal` benchmark of the `tools` crate for measurements).
@@ -40,6 +62,11 @@ pub struct UdpConfig {
     pub robot_addr: SocketAddr,
     /// Local address to bind (port 0 lets the OS choose).
     pub local_addr: SocketAddr,
+    /// How far, ns, a LowState's tick may run ahead of the host's clock relative to the
+    /// earliest-arriving datagram accepted so far (see the module docs). Default
+    /// [`DEFAULT_MAX_TICK_LEAD_NS`]; raise it only for a peer whose tick is not real time
+    /// (a benchmark answering faster than its tick advances).
+    pub max_tick_lead_ns: u64,
 }
 
 impl UdpConfig {
@@ -52,6 +79,7 @@ impl UdpConfig {
                 Ipv4Addr::UNSPECIFIED,
                 DEFAULT_LOCAL_PORT,
             )),
+            max_tick_lead_ns: DEFAULT_MAX_TICK_LEAD_NS,
         }
     }
 
@@ -64,6 +92,12 @@ impl UdpConfig {
     /// Same configuration with another local address.
     pub fn with_local_addr(mut self, addr: SocketAddr) -> Self {
         self.local_addr = addr;
+        self
+    }
+
+    /// Same configuration with another [`UdpConfig::max_tick_lead_ns`].
+    pub fn with_max_tick_lead_ns(mut self, lead_ns: u64) -> Self {
+        self.max_tick_lead_ns = lead_ns;
         self
     }
 }
@@ -79,6 +113,14 @@ pub enum UdpError {
     Encode(CodecError),
     /// No datagram from the robot was queued.
     NoSample,
+    /// A LowState's tick ran further ahead of the host's clock than
+    /// [`UdpConfig::max_tick_lead_ns`] allows (a forged or corrupted tick); it was dropped.
+    TickAhead {
+        /// Widened tick of the dropped datagram.
+        tick: u64,
+        /// How far it ran ahead, ns, beyond the earliest-arriving accepted datagram.
+        lead_ns: u64,
+    },
 }
 
 impl hal::Error for UdpError {
@@ -100,6 +142,7 @@ impl hal::Error for UdpError {
             UdpError::Receive(e) => hal::Error::kind(e),
             UdpError::Encode(e) => hal::Error::kind(e),
             UdpError::NoSample => ErrorKind::Timeout,
+            UdpError::TickAhead { .. } => ErrorKind::Format,
         }
     }
 }
@@ -111,6 +154,10 @@ impl std::fmt::Display for UdpError {
             UdpError::Receive(e) => write!(f, "LowState dropped: {e}"),
             UdpError::Encode(e) => write!(f, "LowCmd not sent: {e}"),
             UdpError::NoSample => f.write_str("no LowState queued"),
+            UdpError::TickAhead { tick, lead_ns } => write!(
+                f,
+                "LowState dropped: tick {tick} runs {lead_ns} ns ahead of the host's clock"
+            ),
         }
     }
 }
@@ -121,7 +168,7 @@ impl std::error::Error for UdpError {
             UdpError::Io(e) => Some(e),
             UdpError::Receive(e) => Some(e),
             UdpError::Encode(e) => Some(e),
-            UdpError::NoSample => None,
+            UdpError::NoSample | UdpError::TickAhead { .. } => None,
         }
     }
 }
@@ -136,14 +183,54 @@ pub struct UnitreeUdp {
     tx: [u8; MAX_LOW_CMD_LEN],
     rx: [u8; MAX_LOW_STATE_LEN + 1],
     epoch: Instant,
+    clock: TickClock,
     foreign_datagrams: u64,
+    ticks_ahead: u64,
     sent: u64,
 }
 
+/// The smallest `t_host − tick · period` accepted so far, and the test of a new tick against it
+/// (module docs, "Ticks from the future").
+#[derive(Clone, Copy, Debug)]
+struct TickClock {
+    period_ns: i128,
+    max_lead_ns: i128,
+    min_offset_ns: Option<i128>,
+}
+
+impl TickClock {
+    fn new(robot: Robot, max_lead_ns: u64) -> Self {
+        TickClock {
+            period_ns: robot.tick_period_ns() as i128,
+            max_lead_ns: max_lead_ns as i128,
+            min_offset_ns: None,
+        }
+    }
+
+    fn offset_ns(&self, tick: u64, now_ns: u64) -> i128 {
+        now_ns as i128 - tick as i128 * self.period_ns
+    }
+
+    /// How far `tick`, received at `now_ns`, runs ahead beyond the allowed lead (`None`: it
+    /// does not).
+    fn excess_lead_ns(&self, tick: u64, now_ns: u64) -> Option<u64> {
+        let min = self.min_offset_ns?;
+        let lead = min - self.offset_ns(tick, now_ns);
+        (lead > self.max_lead_ns).then(|| u64::try_from(lead).unwrap_or(u64::MAX))
+    }
+
+    fn accepted(&mut self, tick: u64, now_ns: u64) {
+        let off = self.offset_ns(tick, now_ns);
+        self.min_offset_ns = Some(self.min_offset_ns.map_or(off, |m| m.min(off)));
+    }
+}
+
 impl UnitreeUdp {
-    /// Binds the local address and makes the socket non-blocking. Sends nothing.
+    /// Binds the local address, connects the socket to the robot's address (so the kernel
+    /// delivers only the robot's datagrams) and makes it non-blocking. Sends nothing.
     pub fn open(config: UdpConfig) -> Result<Self, UdpError> {
         let socket = UdpSocket::bind(config.local_addr).map_err(UdpError::Io)?;
+        socket.connect(config.robot_addr).map_err(UdpError::Io)?;
         socket.set_nonblocking(true).map_err(UdpError::Io)?;
         Ok(UnitreeUdp {
             config,
@@ -153,7 +240,9 @@ impl UnitreeUdp {
             tx: [0; MAX_LOW_CMD_LEN],
             rx: [0; MAX_LOW_STATE_LEN + 1],
             epoch: Instant::now(),
+            clock: TickClock::new(config.robot, config.max_tick_lead_ns),
             foreign_datagrams: 0,
+            ticks_ahead: 0,
             sent: 0,
         })
     }
@@ -173,9 +262,16 @@ impl UnitreeUdp {
         &self.receiver.counters
     }
 
-    /// Datagrams ignored because they came from another address than the robot's.
+    /// Datagrams ignored because they came from another address than the robot's (only
+    /// those queued before the socket was connected: the kernel filters the rest).
     pub fn foreign_datagrams(&self) -> u64 {
         self.foreign_datagrams
+    }
+
+    /// LowStates dropped because their tick ran ahead of the host's clock
+    /// ([`UdpError::TickAhead`]).
+    pub fn ticks_ahead(&self) -> u64 {
+        self.ticks_ahead
     }
 
     /// LowCmd datagrams handed to the kernel.
@@ -231,16 +327,37 @@ impl hal::Hal for UnitreeUdp {
                 continue;
             }
             let now = self.now_ns();
-            match self.receiver.accept(&self.rx[..n], now, &mut newest) {
-                Ok(()) => got_one = true,
-                Err(e) => last_reject = Some(e),
+            // Accept on a copy, so a sample whose tick runs ahead leaves the baseline alone.
+            let mut trial = self.receiver.clone();
+            let mut sample = newest;
+            match trial.accept(&self.rx[..n], now, &mut sample) {
+                Ok(()) => match self.clock.excess_lead_ns(sample.tick, now) {
+                    None => {
+                        self.clock.accepted(sample.tick, now);
+                        self.receiver = trial;
+                        newest = sample;
+                        got_one = true;
+                    }
+                    Some(lead_ns) => {
+                        self.ticks_ahead += 1;
+                        last_reject = Some(UdpError::TickAhead {
+                            tick: sample.tick,
+                            lead_ns,
+                        });
+                    }
+                },
+                Err(e) => {
+                    // Keeps the receiver's count of the reason.
+                    self.receiver = trial;
+                    last_reject = Some(UdpError::Receive(e));
+                }
             }
         }
         if got_one {
             *out = newest;
             Ok(())
         } else if let Some(e) = last_reject {
-            Err(UdpError::Receive(e))
+            Err(e)
         } else {
             Err(UdpError::NoSample)
         }
@@ -255,7 +372,7 @@ impl hal::Hal for UnitreeUdp {
             .map_err(UdpError::Encode)?;
         let sent = self
             .socket
-            .send_to(&self.tx[..n], self.config.robot_addr)
+            .send(&self.tx[..n])
             .map_err(UdpError::Io)?;
         if sent != n {
             return Err(UdpError::Io(io::Error::from(io::ErrorKind::WriteZero)));

@@ -162,6 +162,15 @@ impl Robot {
         self.state_layout().len
     }
 
+    /// Duration of one unit of LowState's `tick`, ns: legged_sdk documents the Go1's `tick` as
+    /// "reference real-time from motion controller (unit: ms)" and the A1 3.3.x's in µs.
+    pub const fn tick_period_ns(self) -> u64 {
+        match self {
+            Robot::Go1 => 1_000_000,
+            Robot::A1 => 1_000,
+        }
+    }
+
     const fn cmd_layout(self) -> CmdLayout {
         match self {
             Robot::Go1 => GO1_CMD,

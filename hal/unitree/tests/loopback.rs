@@ -6,7 +6,7 @@
 use alloc_counter::{CountingAllocator, count_allocations};
 use hal::conformance::{self, Harness};
 use hal::{Error, ErrorKind, Hal, MotorCommand, RobotCommand, RobotState};
-use hal_unitree::udp::{UdpConfig, UnitreeUdp};
+use hal_unitree::udp::{UdpConfig, UdpError, UnitreeUdp};
 use hal_unitree::{LowCmd, LowCmdReceiver, LowState, Robot, encode_low_state};
 use std::net::{SocketAddr, UdpSocket};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -28,6 +28,8 @@ enum Answer {
     Truncated,
     /// The same tick as the previous answer.
     SameTick,
+    /// Only a forged LowState (valid CRC, from the robot's address) with this raw tick.
+    Forged(u32),
 }
 
 struct FakeRobot {
@@ -53,6 +55,12 @@ impl FakeRobot {
             let mut rx = LowCmdReceiver::new(robot);
             let mut buf = [0u8; 2048];
             let mut tx = [0u8; 1024];
+            // The tick counts real time in the robot's unit, as a real MCU's does (the host
+            // refuses ticks that run ahead of its clock); `cycle` paces the host so that it
+            // advances between answers.
+            let start = std::time::Instant::now();
+            let clock_tick =
+                || 1000 + (start.elapsed().as_nanos() as u64 / robot.tick_period_ns()) as u32;
             let mut tick = 1000u32;
             let mut packet = LowCmd::default();
             let mut cmd = RobotCommand::default();
@@ -66,10 +74,13 @@ impl FakeRobot {
                 *last2.lock().unwrap() = Some(cmd);
                 let mode = *answer2.lock().unwrap();
                 if mode != Answer::SameTick {
-                    tick += 2;
+                    tick = clock_tick().max(tick + 1);
                 }
                 let mut state = RobotState {
-                    tick: tick as u64,
+                    tick: match mode {
+                        Answer::Forged(t) => t as u64,
+                        _ => tick as u64,
+                    },
                     ..RobotState::default()
                 };
                 for (m, c) in state.motors.iter_mut().zip(cmd.motors.iter()) {
@@ -127,6 +138,10 @@ impl Drop for FakeRobot {
     }
 }
 
+/// Host loop period of these tests: above the Go1's 1 ms tick, so the fake robot's real-time
+/// tick advances between two answers.
+const TICK_PACE: Duration = Duration::from_micros(1250);
+
 fn open(robot: Robot, peer: &FakeRobot) -> UnitreeUdp {
     let config = UdpConfig::new(robot)
         .with_robot_addr(peer.addr)
@@ -142,12 +157,14 @@ fn command(k: usize) -> RobotCommand {
     c
 }
 
-/// Writes, waits for the answer, reads.
+/// Paces the host like a control loop (longer than one Go1 tick, 1 ms), writes, waits for the
+/// answer, reads.
 fn cycle(
     hal: &mut UnitreeUdp,
     cmd: &RobotCommand,
     out: &mut RobotState,
 ) -> Result<(), hal_unitree::udp::UdpError> {
+    std::thread::sleep(TICK_PACE);
     hal.write_command(cmd)?;
     assert!(
         hal.wait_readable(Duration::from_secs(2)).unwrap(),
@@ -229,6 +246,7 @@ fn bad_datagrams_are_rejected_counted_and_leave_the_sample_alone() {
     assert!(out.tick > good.tick);
 }
 
+/// Other sources never reach the connected socket: nothing is even queued.
 #[test]
 fn datagrams_from_other_addresses_are_ignored() {
     let peer = FakeRobot::start(Robot::Go1);
@@ -247,13 +265,122 @@ fn datagrams_from_other_addresses_are_ignored() {
     intruder
         .send_to(&tx[..n], hal.local_addr().unwrap())
         .unwrap();
-    assert!(hal.wait_readable(Duration::from_secs(2)).unwrap());
+    assert!(!hal.wait_readable(Duration::from_millis(100)).unwrap());
     let mut out = RobotState::default();
     assert_eq!(
         hal.read_state(&mut out).unwrap_err().kind(),
         ErrorKind::Timeout
     );
-    assert_eq!(hal.foreign_datagrams(), 1);
+    // The robot is still heard.
+    cycle(&mut hal, &command(0), &mut out).unwrap();
+}
+
+/// Issue 13: one forged LowState from the robot's address with tick + 10⁶ was accepted, and then
+/// every genuine packet was rejected as stale (17 minutes of lock-out). Also a raw tick of
+/// u32::MAX, the furthest future the wire carries. Both are dropped as `TickAhead`, the baseline
+/// stays, and the genuine robot's next answer is accepted.
+#[test]
+fn issue_13_a_forged_future_tick_does_not_lock_out_the_robot() {
+    let peer = FakeRobot::start(Robot::Go1);
+    let mut hal = open(Robot::Go1, &peer);
+    let mut out = RobotState::default();
+    for k in 0..5 {
+        cycle(&mut hal, &command(k), &mut out).unwrap();
+    }
+    for forged in [out.tick as u32 + 1_000_000, u32::MAX] {
+        let before = out;
+        peer.set_answer(Answer::Forged(forged));
+        let e = cycle(&mut hal, &command(9), &mut out).unwrap_err();
+        assert!(matches!(e, UdpError::TickAhead { .. }), "{e}");
+        assert_eq!(out, before, "a dropped datagram leaves the sample alone");
+        peer.set_answer(Answer::Echo);
+        cycle(&mut hal, &command(10), &mut out).unwrap();
+        assert!(out.tick > before.tick && out.tick < before.tick + 1000);
+    }
+    assert_eq!(hal.ticks_ahead(), 2);
+    assert_eq!(hal.counters().stale, 0, "no genuine packet was taken as stale");
+}
+
+/// A host that stalls for longer than the allowed lead still accepts the robot's next tick: the
+/// test is against the host's clock, not a fixed jump per sample.
+#[test]
+fn a_host_stall_is_not_taken_for_a_forged_tick() {
+    let peer = FakeRobot::start(Robot::Go1);
+    let mut hal = open(Robot::Go1, &peer);
+    let mut out = RobotState::default();
+    cycle(&mut hal, &command(0), &mut out).unwrap();
+    let before = out.tick;
+    std::thread::sleep(Duration::from_millis(60));
+    cycle(&mut hal, &command(1), &mut out).unwrap();
+    assert!(out.tick >= before + 60, "{} after {before}", out.tick);
+    assert_eq!(hal.ticks_ahead(), 0);
+}
+
+/// Issue 13: 50k datagrams/s from a second port used up the 32-datagram drain budget: 68 % / 20 %
+/// of reads succeeded and the longest `read_state` took 4.5 ms. The flood (valid Go1 LowStates,
+/// sent from another port of the robot's host; bounded to 1 s and 50,000 datagrams, it stops by
+/// itself) now never reaches the connected socket.
+///
+/// The duration assert is a functional bound, not a performance figure: the longest call must
+/// stay within the HAL contract's 0.5 ms ([`hal::MAX_BLOCKING_NS`], five times this backend's own
+/// claim), generous against a loaded machine, where the unfixed drain of 32 queued datagrams per
+/// call is what exceeded it.
+#[test]
+fn issue_13_read_state_stays_bounded_under_a_50k_per_s_flood_from_another_port() {
+    const FLOOD_PER_MS: usize = 50;
+    const FLOOD_MS: usize = 1000;
+    let peer = FakeRobot::start(Robot::Go1);
+    let mut hal = open(Robot::Go1, &peer);
+    let target = hal.local_addr().unwrap();
+    let flooder = std::thread::spawn(move || {
+        let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
+        let mut tx = [0u8; 807];
+        let n = encode_low_state(Robot::Go1, &LowState::default(), &mut tx).unwrap();
+        let start = std::time::Instant::now();
+        let mut sent = 0usize;
+        for ms in 0..FLOOD_MS {
+            for _ in 0..FLOOD_PER_MS {
+                let tick = (sent as u32).wrapping_mul(7919);
+                tx[755..759].copy_from_slice(&tick.to_le_bytes());
+                hal_unitree::crc::seal(&mut tx[..n]);
+                if socket.send_to(&tx[..n], target).is_ok() {
+                    sent += 1;
+                }
+            }
+            // Paced to 50 per ms; catches up without sleeping when behind.
+            let due = Duration::from_millis(ms as u64 + 1);
+            if let Some(wait) = due.checked_sub(start.elapsed()) {
+                std::thread::sleep(wait);
+            }
+        }
+        (sent, start.elapsed())
+    });
+    let mut out = RobotState::default();
+    let (mut reads, mut ok, mut longest) = (0u32, 0u32, Duration::ZERO);
+    while !flooder.is_finished() {
+        std::thread::sleep(TICK_PACE);
+        hal.write_command(&command(1)).unwrap();
+        // Give the robot's answer time to arrive (wait_readable would also see nothing else).
+        hal.wait_readable(Duration::from_millis(20)).unwrap();
+        let t = std::time::Instant::now();
+        let r = hal.read_state(&mut out);
+        longest = longest.max(t.elapsed());
+        reads += 1;
+        ok += u32::from(r.is_ok());
+    }
+    let (sent, took) = flooder.join().unwrap();
+    let rate = sent as f64 / took.as_secs_f64();
+    let fraction = ok as f64 / reads as f64;
+    eprintln!(
+        "flood: {sent} datagrams in {took:?} ({rate:.0}/s); reads {ok}/{reads} ok, longest {longest:?}"
+    );
+    assert!(sent >= 10_000, "the flood did not happen ({sent} sent)");
+    assert!(reads >= 100, "too few reads to judge ({reads})");
+    assert!(fraction >= 0.95, "only {ok} of {reads} reads succeeded");
+    assert!(
+        longest <= Duration::from_nanos(hal::MAX_BLOCKING_NS),
+        "longest read_state {longest:?}"
+    );
 }
 
 #[test]
@@ -297,6 +424,7 @@ struct UdpHarness<'a>(&'a FakeRobot);
 impl Harness<UnitreeUdp> for UdpHarness<'_> {
     fn provide_sample(&mut self, hal: &mut UnitreeUdp) {
         // The robot answers each command: send one, wait for its LowState.
+        std::thread::sleep(TICK_PACE);
         hal.write_command(&RobotCommand::damping(1.0)).unwrap();
         assert!(hal.wait_readable(Duration::from_secs(2)).unwrap());
     }

@@ -135,9 +135,12 @@ fn main() {
             }
         }
     });
+    // The peer answers faster than a real robot's millisecond tick advances (one tick per
+    // answer, round trips of tens of µs), so its tick runs ahead of the clock by design here.
     let config = UdpConfig::new(Robot::Go1)
         .with_robot_addr(peer_addr)
-        .with_local_addr("127.0.0.1:0".parse().expect("addr"));
+        .with_local_addr("127.0.0.1:0".parse().expect("addr"))
+        .with_max_tick_lead_ns(u64::MAX);
     let mut udp = UnitreeUdp::open(config).expect("open loopback socket");
     let mut rt_samples = Vec::with_capacity(ROUND_TRIPS);
     let mut read_samples = Vec::with_capacity(ROUND_TRIPS);
