@@ -11,7 +11,7 @@
 //! Layout: [`scenario`] (the description, validated once), [`robot`] (kinds and their numbers),
 //! [`convention`] (MuJoCo's (w, x, y, z) quaternions to the project's (x, y, z, w)),
 //! [`mjcf`] (MJCF text generation), [`world`] (stepping, motor model, sensors, ground truth),
-//! [`udp`] (loopback Unitree wire serving), [`stand`] (the MRA-WBC team-stand comparison run by
+//! [`udp`] (loopback Unitree wire serving) and [`serve_args`] (its binary's command line), [`stand`] (the MRA-WBC team-stand comparison run by
 //! `src/bin/stand.rs` and its test).
 //!
 //! Timing: control (HAL) ticks at 800 Hz like the WBC, two MuJoCo steps of 0.625 ms per tick
@@ -37,6 +37,7 @@ pub mod convention;
 pub mod mjcf;
 pub mod robot;
 pub mod scenario;
+pub mod serve_args;
 pub mod stand;
 pub mod udp;
 pub mod world;
