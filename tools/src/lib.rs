@@ -1,6 +1,9 @@
 //! Shared helpers of the benchmark and profiler binaries: latency statistics and the one line of
-//! JSON each of them ends its output with.
+//! JSON each of them ends its output with; the decoder fuzzer behind `fuzz_decoders` ([`fuzz`]).
 #![warn(missing_docs)]
+
+#[cfg(feature = "io")]
+pub mod fuzz;
 
 use std::fmt::Write as _;
 
