@@ -370,10 +370,7 @@ impl hal::Hal for UnitreeUdp {
         self.cmd.set_robot_command(command);
         let n = wire::encode_low_cmd(self.config.robot, &self.cmd, &mut self.tx)
             .map_err(UdpError::Encode)?;
-        let sent = self
-            .socket
-            .send(&self.tx[..n])
-            .map_err(UdpError::Io)?;
+        let sent = self.socket.send(&self.tx[..n]).map_err(UdpError::Io)?;
         if sent != n {
             return Err(UdpError::Io(io::Error::from(io::ErrorKind::WriteZero)));
         }

@@ -298,7 +298,11 @@ fn issue_13_a_forged_future_tick_does_not_lock_out_the_robot() {
         assert!(out.tick > before.tick && out.tick < before.tick + 1000);
     }
     assert_eq!(hal.ticks_ahead(), 2);
-    assert_eq!(hal.counters().stale, 0, "no genuine packet was taken as stale");
+    assert_eq!(
+        hal.counters().stale,
+        0,
+        "no genuine packet was taken as stale"
+    );
 }
 
 /// A host that stalls for longer than the allowed lead still accepts the robot's next tick: the
