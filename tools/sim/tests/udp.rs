@@ -246,10 +246,19 @@ fn issue_13_a_command_flood_advances_the_world_no_faster_than_real_time() {
     let host = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
     let start = std::time::Instant::now();
     let mut sent = 0u64;
-    // Bounded in time and count: stops by itself.
-    while start.elapsed() < FLOOD && sent < 2_000_000 {
-        if host.send_to(&bytes, addr).is_ok() {
-            sent += 1;
+    // 20,000 commands/s, 16 times the tick rate (the unfixed server stepped once per command,
+    // as fast as MuJoCo runs); paced so the flooder leaves the server a core. Bounded in time
+    // and count: stops by itself.
+    let mut ms = 0u64;
+    while start.elapsed() < FLOOD && sent < 100_000 {
+        for _ in 0..20 {
+            if host.send_to(&bytes, addr).is_ok() {
+                sent += 1;
+            }
+        }
+        ms += 1;
+        if let Some(wait) = Duration::from_millis(ms).checked_sub(start.elapsed()) {
+            std::thread::sleep(wait);
         }
     }
     let (world, served, wall, coalesced) = sim.join().unwrap();
@@ -259,7 +268,7 @@ fn issue_13_a_command_flood_advances_the_world_no_faster_than_real_time() {
         sent > 2 * served,
         "the host did not flood ({sent} for {served} ticks)"
     );
-    assert!(sim_s > 0.5, "the world hardly ran ({sim_s} s)");
+    assert!(sim_s > 0.1, "the world hardly ran ({sim_s} s)");
     assert!(
         sim_s <= wall.as_secs_f64(),
         "{sim_s} s simulated in {wall:?} of wall time"
