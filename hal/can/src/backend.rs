@@ -326,14 +326,13 @@ impl<B: CanBus, const NB: usize> CanHal<B, NB> {
         m.q = map.direction * reply.position + map.offset_rad;
         m.dq = map.direction * reply.velocity;
         m.tau_est = map.direction * reply.torque;
-        m.temperature_c = reply.temperature_c.map_or(0.0, f32::from);
-        m.fault = reply.error.unwrap_or(0);
-        m.mode = if m.fault != 0 {
-            MotorMode::Other(m.fault)
-        } else {
-            MotorMode::Servo
+        m.temperature_c = reply.temperature_c.map(f32::from);
+        m.fault = reply.error;
+        m.mode = match reply.error {
+            Some(code) if code != 0 => MotorMode::Other(code),
+            _ => MotorMode::Servo,
         };
-        if m.fault != 0 {
+        if m.reports_fault() {
             self.counters.motor_errors += 1;
         }
         self.counters.replies += 1;

@@ -93,8 +93,8 @@ fn twelve_motors_over_four_buses_round_trip() {
             assert!((m.q - c.q).abs() < 2e-3, "{} vs {}", m.q, c.q);
             assert!((m.dq - c.dq).abs() < 0.05);
             assert!((m.tau_est - c.tau).abs() < 0.02);
-            assert_eq!(m.temperature_c, 35.0);
-            assert_eq!(m.fault, 0);
+            assert_eq!(m.temperature_c, Some(35.0));
+            assert_eq!(m.fault, Some(0));
         }
     }
     assert_eq!(hal.counters().replies, 60);
@@ -166,7 +166,7 @@ fn ak_error_codes_are_reported_in_the_sample() {
     hal.read_state(&mut out).unwrap();
     assert_eq!(
         (out.motors[0].fault, out.motors[0].temperature_c),
-        (1, 90.0)
+        (Some(1), Some(90.0))
     );
     assert_eq!(hal.counters().motor_errors, 1);
 }

@@ -9,7 +9,9 @@
 //! Layout:
 //! - [`types`]: [`RobotState`], [`RobotCommand`] and their parts (Unitree motor order).
 //! - [`error`]: [`ErrorType`], [`Error`], [`ErrorKind`] (embedded-hal style).
-//! - [`safety`]: [`safety::SafetyLayer`], limits, power protection, watchdog, e-stop.
+//! - [`safety`]: [`safety::SafetyLayer`], limits, torque bound of the motors' PD law, power
+//!   protection, watchdog on time, motor and battery health, e-stop.
+//! - `deadman` (feature `std`): damping from another thread while the loop is stalled.
 //! - [`mock`]: [`mock::MockHal`], scripted samples with fault injection, recorded commands.
 //! - [`conformance`]: checks every implementation must pass, driven through a small harness.
 //!
@@ -46,11 +48,13 @@
 #![no_std]
 #![warn(missing_docs)]
 
-// `std` only adds `std::error::Error` impls; the crate itself never needs it.
+// `std` adds `std::error::Error` impls and the dead-man thread; the firmware core never needs it.
 #[cfg(feature = "std")]
 extern crate std;
 
 pub mod conformance;
+#[cfg(feature = "std")]
+pub mod deadman;
 pub mod error;
 pub mod mock;
 pub mod safety;
@@ -58,7 +62,8 @@ pub mod types;
 
 pub use error::{Error, ErrorKind, ErrorType};
 pub use types::{
-    Imu, MotorCommand, MotorMode, MotorState, NUM_LEGS, NUM_MOTORS, RobotCommand, RobotState,
+    Battery, Imu, MotorCommand, MotorMode, MotorState, NUM_LEGS, NUM_MOTORS, RobotCommand,
+    RobotState,
 };
 
 /// Upper bound, for every implementation, on how long one call of [`Hal::read_state`] or
@@ -114,6 +119,17 @@ pub trait Hal: ErrorType {
     fn max_blocking_ns(&self) -> u64 {
         MAX_BLOCKING_NS
     }
+
+    /// The backend's monotonic clock now, ns, on the same clock as
+    /// [`RobotState::timestamp_ns`], or `None` when the backend cannot tell (the default).
+    ///
+    /// It lets a consumer judge the age of the last sample when a read fails or when it writes
+    /// without reading: [`safety::SafetyLayer`] trips its watchdog on time, not on a count of
+    /// calls, when this is available. Implementations MUST return values that never decrease and
+    /// are never earlier than the timestamp of a sample already returned; the call must not block.
+    fn sample_clock_ns(&self) -> Option<u64> {
+        None
+    }
 }
 
 impl<T: Hal + ?Sized> Hal for &mut T {
@@ -127,5 +143,9 @@ impl<T: Hal + ?Sized> Hal for &mut T {
 
     fn max_blocking_ns(&self) -> u64 {
         T::max_blocking_ns(self)
+    }
+
+    fn sample_clock_ns(&self) -> Option<u64> {
+        T::sample_clock_ns(self)
     }
 }

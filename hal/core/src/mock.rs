@@ -3,7 +3,8 @@
 //!
 //! Capacities are const generics over inline `heapless` storage, so the mock also works in
 //! `no_std` tests and never allocates. Samples are stamped by the mock (tick + 1 per produced
-//! sample, timestamp = tick · period) so scripts only describe the physics.
+//! sample, its clock advanced by one period per produced sample and by [`MockHal::advance_ns`])
+//! so scripts only describe the physics.
 //!
 //! Two faults, [`Fault::Stale`] and [`Fault::NaN`], make the mock break the [`Hal`] contract on
 //! purpose (they model a broken backend): they exist to test that consumers such as
@@ -55,6 +56,7 @@ pub struct MockHal<const S: usize, const C: usize> {
     recorded: Deque<RobotCommand, C>,
     last_delivered: Option<RobotState>,
     period_ns: u64,
+    now_ns: u64,
     tick: u64,
     reads: u64,
     writes_ok: u64,
@@ -71,6 +73,7 @@ impl<const S: usize, const C: usize> MockHal<S, C> {
             recorded: Deque::new(),
             last_delivered: None,
             period_ns,
+            now_ns: 0,
             tick: 0,
             reads: 0,
             writes_ok: 0,
@@ -122,10 +125,17 @@ impl<const S: usize, const C: usize> MockHal<S, C> {
         self.reads
     }
 
+    /// Moves the mock's clock forward by `dt_ns` without producing a sample: the time a stalled
+    /// controller spends away (the next sample is stamped that much later).
+    pub fn advance_ns(&mut self, dt_ns: u64) {
+        self.now_ns = self.now_ns.saturating_add(dt_ns);
+    }
+
     fn stamp(&mut self, mut state: RobotState) -> RobotState {
         self.tick += 1;
+        self.now_ns = self.now_ns.saturating_add(self.period_ns);
         state.tick = self.tick;
-        state.timestamp_ns = self.tick * self.period_ns;
+        state.timestamp_ns = self.now_ns;
         state
     }
 
@@ -152,7 +162,7 @@ impl<const S: usize, const C: usize> Hal for MockHal<S, C> {
             // last delivered sample's.
             let mut s = state;
             let last_ts = self.last_delivered.map_or(0, |l| l.timestamp_ns);
-            s.timestamp_ns = s.timestamp_ns.max(last_ts).max(self.tick * self.period_ns);
+            s.timestamp_ns = s.timestamp_ns.max(last_ts).max(self.now_ns);
             self.deliver(s, out);
             return Ok(());
         }
@@ -216,5 +226,9 @@ impl<const S: usize, const C: usize> Hal for MockHal<S, C> {
 
     fn max_blocking_ns(&self) -> u64 {
         0
+    }
+
+    fn sample_clock_ns(&self) -> Option<u64> {
+        Some(self.now_ns)
     }
 }

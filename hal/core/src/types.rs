@@ -73,13 +73,57 @@ pub struct MotorState {
     pub dq: f32,
     /// Estimated joint torque (from motor current), N·m.
     pub tau_est: f32,
-    /// Motor (winding or driver) temperature, °C. 0 when the backend cannot measure it.
-    pub temperature_c: f32,
-    /// Mode the motor reports it is in.
+    /// Motor (winding or driver) temperature, °C; `None` when the backend cannot measure it
+    /// (MIT replies of DLC 6), so "unknown" is never mistaken for a cool motor.
+    pub temperature_c: Option<f32>,
+    /// Mode the motor reports it is in ([`MotorMode::Overheat`] is the Unitree driver's own
+    /// over-temperature protection).
     pub mode: MotorMode,
-    /// Backend-specific fault code, 0 = none (MIT-mode AK motors: 1 over-temperature,
-    /// 2 over-current, 3 over-voltage, 4 under-voltage, 5 encoder, 6 phase-current unbalance).
-    pub fault: u8,
+    /// Backend-specific fault code, `Some(0)` = the motor reports no fault, `None` = the backend
+    /// has no fault code to report (Unitree's wire carries none besides the mode byte; MIT
+    /// replies of DLC 6). MIT-mode AK motors: 1 over-temperature, 2 over-current,
+    /// 3 over-voltage, 4 under-voltage, 5 encoder, 6 phase-current unbalance.
+    pub fault: Option<u8>,
+}
+
+impl MotorState {
+    /// True when the motor itself reports a fault: a nonzero fault code or the overheat mode.
+    pub fn reports_fault(&self) -> bool {
+        self.fault.is_some_and(|code| code != 0) || self.mode == MotorMode::Overheat
+    }
+}
+
+/// The robot's battery as its management system (BMS) reports it; every field `None` when the
+/// backend has no battery reading (the A1's LowState has no BMS block, CAN motors none at all).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Battery {
+    /// State of charge, %, 0..=100.
+    pub soc_percent: Option<f32>,
+    /// Pack voltage, V (sum of the reported cell voltages).
+    pub voltage_v: Option<f32>,
+    /// Lowest reported cell voltage, V.
+    pub min_cell_voltage_v: Option<f32>,
+    /// Pack current, A, with the BMS's sign.
+    pub current_a: Option<f32>,
+    /// Highest reported battery temperature, °C.
+    pub temperature_c: Option<f32>,
+    /// The BMS's own status byte (vendor-specific; reported, not interpreted).
+    pub status: Option<u8>,
+}
+
+impl Battery {
+    /// True when every reported value is finite.
+    pub fn is_finite(&self) -> bool {
+        [
+            self.soc_percent,
+            self.voltage_v,
+            self.min_cell_voltage_v,
+            self.current_a,
+            self.temperature_c,
+        ]
+        .iter()
+        .all(|v| v.is_none_or(f32::is_finite))
+    }
 }
 
 /// Inertial measurement of the trunk IMU.
@@ -123,6 +167,8 @@ pub struct RobotState {
     /// Foot contact force sensor readings FR, FL, RR, RL, in the sensor's raw units as reported
     /// (Unitree's are uncalibrated counts, roughly proportional to N). 0 when absent.
     pub foot_force: [f32; NUM_LEGS],
+    /// The battery, as far as the backend reports it.
+    pub battery: Battery,
 }
 
 impl RobotState {
@@ -132,8 +178,9 @@ impl RobotState {
             m.q.is_finite()
                 && m.dq.is_finite()
                 && m.tau_est.is_finite()
-                && m.temperature_c.is_finite()
-        }) && self.imu.quaternion_xyzw.iter().all(|x| x.is_finite())
+                && m.temperature_c.is_none_or(f32::is_finite)
+        }) && self.battery.is_finite()
+            && self.imu.quaternion_xyzw.iter().all(|x| x.is_finite())
             && self.imu.gyroscope.iter().all(|x| x.is_finite())
             && self.imu.accelerometer.iter().all(|x| x.is_finite())
             && self.foot_force.iter().all(|x| x.is_finite())

@@ -147,7 +147,7 @@ impl Harness<SafetyLayer<Mock>> for SafetyHarness {
 #[test]
 fn safety_layer_passes_the_conformance_suite() {
     // Limits wide enough that the suite's test command passes unshaped.
-    let cfg = SafetyConfig::new([-3.0; 12], [3.0; 12], [30.0; 12]);
+    let cfg = SafetyConfig::new([-3.0; 12], [3.0; 12], [30.0; 12], [20.0; 12]);
     let mut layer = SafetyLayer::new(Mock::new(1000), cfg).unwrap();
     let report = conformance::run(&mut layer, &mut SafetyHarness, 30).unwrap();
     assert!(report.delivery_checked);

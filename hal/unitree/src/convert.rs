@@ -8,8 +8,8 @@
 //! project's (x, y, z, w); [`hal_quaternion_from_wire`] and [`wire_quaternion_from_hal`] are the
 //! only conversion, used in both directions.
 
-use crate::wire::{self, CodecError, LowCmd, LowState, Robot, WireMotorCmd};
-use hal::{MotorCommand, MotorMode, NUM_MOTORS, RobotCommand, RobotState};
+use crate::wire::{self, CodecError, LowCmd, LowState, Robot, WireBms, WireMotorCmd};
+use hal::{Battery, MotorCommand, MotorMode, NUM_MOTORS, RobotCommand, RobotState};
 
 impl LowCmd {
     /// The packet the host sends for `command`: SDK defaults for the header (head 0xFE 0xEF,
@@ -59,8 +59,9 @@ impl LowCmd {
 
 impl LowState {
     /// Robot side: the packet a simulated robot sends for `state`. `tick` is truncated to the
-    /// wire's 32 bits; foot forces are rounded and saturated to i16; temperatures saturate to i8.
-    /// The roll/pitch/yaw block is left zero (not carried by [`RobotState`]).
+    /// wire's 32 bits; foot forces are rounded and saturated to i16; temperatures saturate to i8
+    /// (an unknown one is sent as 0 °C, the wire has no "unknown"). The roll/pitch/yaw block and
+    /// the battery block are left zero (not carried back from [`RobotState`]).
     pub fn from_robot_state(state: &RobotState) -> LowState {
         let mut s = LowState::default();
         s.set_robot_state(state);
@@ -80,7 +81,7 @@ impl LowState {
             w.tau_est = m.tau_est;
             w.q_raw = m.q;
             w.dq_raw = m.dq;
-            w.temperature = round_half_away(m.temperature_c) as i8;
+            w.temperature = round_half_away(m.temperature_c.unwrap_or(0.0)) as i8;
         }
         for (w, f) in self.foot_force.iter_mut().zip(state.foot_force.iter()) {
             *w = round_half_away(*f) as i16;
@@ -108,10 +109,13 @@ impl LowState {
             m.q = w.q;
             m.dq = w.dq;
             m.tau_est = w.tau_est;
-            m.temperature_c = w.temperature as f32;
+            m.temperature_c = Some(w.temperature as f32);
+            // The mode byte is the only fault indication the wire carries (0x08: the driver's
+            // overheat protection); there is no fault code.
             m.mode = MotorMode::from_byte(w.mode);
-            m.fault = 0;
+            m.fault = None;
         }
+        s.battery = battery_from_wire(&self.bms);
         s.imu.quaternion_xyzw = hal_quaternion_from_wire(self.imu.quaternion);
         s.imu.gyroscope = self.imu.gyroscope;
         s.imu.accelerometer = self.imu.accelerometer;
@@ -123,6 +127,28 @@ impl LowState {
         }
         *out = s;
         Ok(())
+    }
+}
+
+/// The HAL's battery from the Go1 BMS block. A block of zeros (no version, no charge, no cell
+/// voltage: the A1, which has no such block, and simulators that leave it empty) is "no reading",
+/// every field `None`, so an absent battery is not taken for a flat one. Cells reading 0 mV are
+/// absent cells (the block has room for 10).
+pub fn battery_from_wire(bms: &WireBms) -> Battery {
+    let cells = || bms.cell_voltage_mv.iter().filter(|&&mv| mv > 0);
+    if bms.version_h == 0 && bms.version_l == 0 && bms.soc == 0 && cells().next().is_none() {
+        return Battery::default();
+    }
+    let mv_to_v = |mv: u32| mv as f32 / 1000.0;
+    Battery {
+        soc_percent: Some(bms.soc as f32),
+        voltage_v: cells()
+            .next()
+            .map(|_| mv_to_v(cells().map(|&mv| mv as u32).sum())),
+        min_cell_voltage_v: cells().min().map(|&mv| mv_to_v(mv as u32)),
+        current_a: Some(bms.current_ma as f32 / 1000.0),
+        temperature_c: Some(bms.bq_ntc[0].max(bms.bq_ntc[1]) as f32),
+        status: Some(bms.status),
     }
 }
 

@@ -77,7 +77,7 @@ impl FakeRobot {
                     m.dq = c.dq;
                     m.tau_est = c.tau;
                     m.mode = c.mode;
-                    m.temperature_c = 31.0;
+                    m.temperature_c = Some(31.0);
                 }
                 state.foot_force = [1.0, 2.0, 3.0, 4.0];
                 let len =
@@ -171,7 +171,7 @@ fn loopback_echo(robot: Robot) {
             assert_eq!(m.dq, c.dq);
             // τ went through two 1/256 quantisations (LowCmd, LowState).
             assert!((m.tau_est - c.tau).abs() <= 1.0 / 256.0 + 1e-6);
-            assert_eq!(m.temperature_c, 31.0);
+            assert_eq!(m.temperature_c, Some(31.0));
         }
         assert_eq!(out.foot_force, [1.0, 2.0, 3.0, 4.0]);
         assert_eq!(peer.last_command().unwrap().motors[3].kp, 30.0);

@@ -442,7 +442,7 @@ impl World {
             m.q = (qpos[s.qpos_j[j]] + noise(sn.q_std)) as f32;
             m.dq = (qvel[s.qvel_j[j]] + noise(sn.dq_std)) as f32;
             m.tau_est = self.applied_tau[i][j] as f32;
-            m.temperature_c = 30.0;
+            m.temperature_c = Some(30.0);
             m.mode = self.commands[i].motors[j].mode;
         }
         let qr = s.qpos_root;
