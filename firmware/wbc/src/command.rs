@@ -4,18 +4,24 @@
 use hal::{MotorCommand, RobotCommand};
 use quad_model::{ConfigVector, NJ};
 
+use crate::law::ControlLaw;
 use crate::messages::{WbcReference, bounded};
 use crate::settings::WbcSettings;
 
-/// The safe command: motor PD towards the planned joint angles with no torque.
-pub(crate) fn safe_command(settings: &WbcSettings, q_opt: &ConfigVector) -> RobotCommand {
+/// The safe command: motor PD towards the planned joint angles, clamped into the model's joint
+/// limits, with no torque. The clamp matters because this is the command for input that could
+/// not be used: a plan angle of 1e5 rad is finite and "bounded", and Kp·(1e5 − q) would ask the
+/// motor for its full torque toward an end stop.
+pub(crate) fn safe_command(law: &ControlLaw, q_opt: &ConfigVector) -> RobotCommand {
+    let settings = &law.settings;
+    let limits = law.model.limits();
     let mut command = RobotCommand::damping(settings.safe_kd as f32);
     for (j, m) in command.motors.iter_mut().enumerate() {
         let qj = q_opt[7 + j];
         // Only a sane target: a huge finite f64 would become ±∞ as f32.
         if bounded(qj) {
             *m = MotorCommand::servo(
-                qj as f32,
+                qj.clamp(limits.q_min[j], limits.q_max[j]) as f32,
                 0.0,
                 0.0,
                 settings.safe_kp as f32,
@@ -48,5 +54,34 @@ pub(crate) fn hybrid_command(
             kp as f32,
             kd as f32,
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quad_model::Model;
+
+    #[test]
+    fn issue13_safe_command_targets_are_clamped_to_joint_limits() {
+        let model = Model::go1();
+        let law = ControlLaw::new(&model, WbcSettings::default()).unwrap();
+        let limits = *model.limits();
+        let mut q_opt = model.standing_configuration(0.3);
+        q_opt[7] = 1e5; // FR hip: the finding's 1e5 rad plan angle
+        q_opt[8] = -1e5; // FR thigh
+        q_opt[9] = 0.5 * (limits.q_min[2] + limits.q_max[2]); // FR calf, in range: unchanged
+        let command = safe_command(&law, &q_opt);
+        assert_eq!(command.motors[0].q, limits.q_max[0] as f32);
+        assert_eq!(command.motors[1].q, limits.q_min[1] as f32);
+        assert_eq!(command.motors[2].q, q_opt[9] as f32);
+        for (j, m) in command.motors.iter().enumerate() {
+            let q = f64::from(m.q);
+            assert!(
+                q >= limits.q_min[j] - 1e-6 && q <= limits.q_max[j] + 1e-6,
+                "joint {j}: {q}"
+            );
+            assert_eq!(f64::from(m.kp), law.settings.safe_kp);
+        }
     }
 }

@@ -70,7 +70,7 @@ impl MraWbc {
         let adaptation_on = s.adaptation;
         let output = WbcOutput {
             tau: [0.0; NJ],
-            command: safe_command(s, &q0),
+            command: safe_command(&law, &q0),
             diagnostics: WbcDiagnostics::initial(law.lambda),
         };
         Ok(Self {
@@ -329,7 +329,7 @@ impl MraWbc {
 
     fn fail(&mut self, status: WbcStatus, q_opt: &ConfigVector) -> &WbcOutput {
         self.output.tau = [0.0; NJ];
-        self.output.command = safe_command(&self.law.settings, q_opt);
+        self.output.command = safe_command(&self.law, q_opt);
         self.output.diagnostics.clear_solution(status);
         &self.output
     }
