@@ -66,7 +66,9 @@ pub enum MpcStatus {
     /// A QP failed (infeasible linearization, iteration limit, numerics); the plan is the previous
     /// one, shifted, or the last successful SQP iterate of this update.
     QpFailed(QpStatus),
-    /// The time, the measured state or the target is not finite; nothing changed.
+    /// The time, the measured state or the target is not finite, or the time is earlier than
+    /// the current plan's start (time went backwards; [`GlobalMpc::reset`] to restart time);
+    /// nothing changed.
     InvalidInput,
 }
 

@@ -30,7 +30,10 @@ impl GlobalMpc {
         let target_finite = self
             .target
             .is_none_or(|t| t.position_xy.iter().all(|v| v.is_finite()) && t.yaw_rad.is_finite());
-        if !t_s.is_finite() || !x0.is_finite() || !target_finite {
+        // Time going back behind the plan's start is a broken clock or a replay, not a reason to
+        // drop the plan and start from rest as if nothing had happened.
+        let time_went_back = self.has_plan && t_s < self.plan.t0_s;
+        if !t_s.is_finite() || !x0.is_finite() || !target_finite || time_went_back {
             report.status = MpcStatus::InvalidInput;
             return report;
         }

@@ -51,6 +51,10 @@ impl LocalMpc {
         for k in 0..=n {
             self.times[k] = t_now_s + self.offsets[k];
         }
+        // Offsets below the resolution of t_now would collapse intervals to zero length.
+        if self.times.windows(2).any(|w| w[1] <= w[0]) {
+            return Err("node times not increasing at this t_now_s (f64 resolution)");
+        }
         for k in 0..n {
             let mid = 0.5 * (self.times[k] + self.times[k + 1]);
             self.modes[k] = core::array::from_fn(|leg| contacts.in_contact(leg, mid));

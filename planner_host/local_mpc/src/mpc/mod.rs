@@ -104,6 +104,8 @@ pub struct LocalMpc {
     kin: Vec<LegKinematics>,
     targets: Vec<RobotTarget>,
     plan: Option<LocalPlan>,
+    /// `t_now_s` of the last update that got past input validation: time must not go back.
+    last_t_now_s: Option<f64>,
 }
 
 /// The 24-state from a Pinocchio-convention configuration and velocity (base velocities in the
@@ -191,6 +193,7 @@ impl LocalMpc {
             kin: vec![neutral_kin; n + 1],
             targets: Vec::with_capacity(n + 1),
             plan: None,
+            last_t_now_s: None,
             offsets,
             params,
             kinematics,
@@ -251,9 +254,11 @@ impl LocalMpc {
         self.plan = Some(plan);
     }
 
-    /// Forgets the previous plan: the next update starts from the target.
+    /// Forgets the previous plan and the last update time: the next update starts from the
+    /// target, at any time.
     pub fn reset(&mut self) {
         self.plan = None;
+        self.last_t_now_s = None;
     }
 
     /// Evaluates the dynamics of the prediction model for one interval (e.g. to simulate it).

@@ -8,6 +8,12 @@ use crate::contact::ContactPlan;
 use crate::dynamics::StateVector;
 use crate::target::RobotTarget;
 
+/// Largest |t_now| an update accepts, s (about 31 years of run time). The node times are
+/// `t_now + τ_k` in f64; at 1e9 s their spacing still resolves 1e-7 s, while a clock in
+/// nanoseconds passed as seconds (~1.7e18) rounds every offset of the horizon away and lays all
+/// nodes at one time.
+pub const MAX_T_NOW_S: f64 = 1e9;
+
 /// Outcome of one update.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum UpdateStatus {
@@ -19,7 +25,8 @@ pub enum UpdateStatus {
     NonFinite,
     /// The step exceeded [`LocalMpcSettings::max_step`]; the previous plan is kept.
     Diverged,
-    /// The measured state, the target or the contact plan was not usable; nothing changed.
+    /// The measured state, the time (non-finite, beyond [`MAX_T_NOW_S`], or earlier than the
+    /// previous update's), the target or the contact plan was not usable; nothing changed.
     InvalidInput(&'static str),
 }
 
@@ -67,6 +74,12 @@ impl LocalMpc {
         if !t_now_s.is_finite() || !x_measured.iter().all(|v| v.is_finite()) {
             return invalid("measured state or time not finite");
         }
+        if t_now_s.abs() > MAX_T_NOW_S {
+            return invalid("t_now_s beyond MAX_T_NOW_S (a clock in ns passed as s?)");
+        }
+        if self.last_t_now_s.is_some_and(|last| t_now_s < last) {
+            return invalid("t_now_s earlier than the previous update's (reset() to restart time)");
+        }
         if contacts.validate().is_err() {
             return invalid("contact plan malformed");
         }
@@ -78,6 +91,7 @@ impl LocalMpc {
         if let Err(why) = self.lay_grid(t_now_s, x_measured, target, contacts) {
             return invalid(why);
         }
+        self.last_t_now_s = Some(t_now_s);
         let n = self.settings.intervals;
         let t_build = std::time::Instant::now();
         // 2. Guess: the shifted previous plan, or the target with the measured joints.
