@@ -179,6 +179,24 @@ pub struct SensorSpec {
     pub latency_ticks: usize,
 }
 
+impl SensorSpec {
+    /// Imperfections of the order of a Unitree robot's, the figures every estimator-fed run
+    /// uses: encoder angle 1e-3 rad and rate 0.03 rad/s, gyroscope 0.005 rad/s, accelerometer
+    /// 0.05 m/s², attitude 0.002 rad per axis (the IMU's own filter), foot force 1 N, and two
+    /// control ticks (2.5 ms at 800 Hz) between a sample and its use.
+    pub const fn unitree_like() -> Self {
+        SensorSpec {
+            q_std: 1e-3,
+            dq_std: 0.03,
+            gyro_std: 0.005,
+            accel_std: 0.05,
+            quat_std_rad: 0.002,
+            foot_force_std: 1.0,
+            latency_ticks: 2,
+        }
+    }
+}
+
 /// Time stepping and contact.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PhysicsSpec {

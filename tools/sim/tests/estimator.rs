@@ -13,18 +13,9 @@ use sim::{RobotKind, Scenario, SensorSpec, World};
 use state_estimator::{EstimatorSettings, EstimatorStatus, StateEstimator};
 use std::f64::consts::TAU;
 
-/// Sensor imperfections of the run, of the order of a Unitree robot's: encoder angle and rate
-/// noise, gyroscope and accelerometer noise, attitude noise of the IMU's own filter, and 2.5 ms
-/// (two ticks) between a sample and its use.
-const SENSORS: SensorSpec = SensorSpec {
-    q_std: 1e-3,
-    dq_std: 0.03,
-    gyro_std: 0.005,
-    accel_std: 0.05,
-    quat_std_rad: 0.002,
-    foot_force_std: 1.0,
-    latency_ticks: 2,
-};
+/// Sensor imperfections of the run: the Unitree-like figures the walking loop uses too
+/// (encoder, IMU and attitude noise, two ticks of latency).
+const SENSORS: SensorSpec = SensorSpec::unitree_like();
 
 /// Commanded base sway: amplitude (m) and frequency (Hz) per world axis.
 const SWAY: [(f64, f64); 3] = [(0.03, 0.6), (0.03, 0.5), (0.025, 0.8)];
