@@ -11,14 +11,17 @@
 //! controller always waits for exactly the plan that is due (a fixed seed gives identical
 //! metrics twice, tested).
 //!
-//! The controller reads its base state through [`StateSource`], the estimator's seam: the
-//! simulator's ground truth ([`GroundTruth`]) today. Commands reach the world through the
-//! `SafetyLayer` and the world's HAL ([`SharedRobot`]).
+//! The controller reads its base state through [`StateSource`]: by default the firmware's state
+//! estimator on the HAL sample ([`EstimatedState`], contact trust from the gait schedule), the
+//! simulator's ground truth ([`GroundTruth`]) only behind [`WalkConfig::state_source`]. The
+//! report compares the estimate with MuJoCo's ground truth at every tick. Commands reach the
+//! world through the `SafetyLayer` and the world's HAL ([`SharedRobot`]).
 //!
 //! No panics: a failed update (footholds or MPC) keeps the previous plan and is counted, as is
 //! every WBC tick that was not solved normally ([`WalkReport`]).
 
 pub mod controller;
+pub mod estimated;
 pub mod planner;
 pub mod route;
 
@@ -32,11 +35,13 @@ use local_mpc::LocalMpcSettings;
 use mra_wbc::WbcSettings;
 use nalgebra::Vector3;
 use quad_model::{ConfigVector, N_LEGS, TangentVector};
+use state_estimator::EstimatorSettings;
 use terrain::{FootholdSettings, GaitParams, GaitSchedule, SafeRegions, SwingSettings};
 
 pub use controller::{
     ControllerCounters, ControllerError, RobotController, StateSource, TickError, reference_at,
 };
+pub use estimated::EstimatedState;
 pub use planner::{PlanOutcome, PlannerError, PlannerSettings, RobotPlanner};
 pub use route::{Route, RouteError, RouteSegment};
 
@@ -78,7 +83,8 @@ impl Hal for SharedRobot {
     }
 }
 
-/// The simulator's ground truth as the controller's state source (until the estimator is in).
+/// The simulator's ground truth as the controller's state source (behind
+/// [`StateSourceKind::GroundTruth`]: to tell a controller problem from an estimator one).
 pub struct GroundTruth {
     world: SharedWorld,
     robot: usize,
@@ -99,6 +105,42 @@ impl StateSource for GroundTruth {
         _dt_s: f64,
     ) -> Option<(ConfigVector, TangentVector)> {
         Some(self.world.borrow().robot_q_v(self.robot))
+    }
+}
+
+/// Where the WBC's base state comes from in a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StateSourceKind {
+    /// The firmware's state estimator on the HAL sample, with these noise settings (the
+    /// default: the loop as it runs on the robot).
+    Estimator(EstimatorSettings),
+    /// MuJoCo's ground truth, exact and without latency.
+    GroundTruth,
+}
+
+impl Default for StateSourceKind {
+    fn default() -> Self {
+        StateSourceKind::Estimator(EstimatorSettings::default())
+    }
+}
+
+/// The state source of a run, either kind behind one type for the controller.
+enum RunStateSource {
+    Estimated(Box<EstimatedState>),
+    Truth(GroundTruth),
+}
+
+impl StateSource for RunStateSource {
+    fn estimate(
+        &mut self,
+        sample: &RobotState,
+        contact: &[bool; N_LEGS],
+        dt_s: f64,
+    ) -> Option<(ConfigVector, TangentVector)> {
+        match self {
+            RunStateSource::Estimated(e) => e.estimate(sample, contact, dt_s),
+            RunStateSource::Truth(g) => g.estimate(sample, contact, dt_s),
+        }
     }
 }
 
@@ -127,6 +169,8 @@ pub struct WalkConfig {
     pub swing: SwingSettings,
     /// Sensor noise and latency of the simulated robot.
     pub sensors: SensorSpec,
+    /// The WBC's base state: the estimator (default) or ground truth.
+    pub state_source: StateSourceKind,
     /// The base below this height (m) counts as a fall.
     pub fall_height_m: f64,
     /// Seed of the world's random streams.
@@ -134,7 +178,8 @@ pub struct WalkConfig {
 }
 
 impl WalkConfig {
-    /// A Go1 trotting (0.5 s period, 0.6 duty) along `route` for `duration_s`.
+    /// A Go1 trotting (0.5 s period, 0.6 duty) along `route` for `duration_s`, on its state
+    /// estimator with Unitree-like sensor noise and latency.
     pub fn go1_trot(route: Vec<RouteSegment>, duration_s: f64) -> Self {
         WalkConfig {
             kind: RobotKind::Go1,
@@ -161,7 +206,8 @@ impl WalkConfig {
             },
             footholds: local_mpc::fixtures::foothold_settings(),
             swing: SwingSettings::default(),
-            sensors: SensorSpec::default(),
+            sensors: SensorSpec::unitree_like(),
+            state_source: StateSourceKind::default(),
             fall_height_m: 0.15,
             seed: 1,
         }
@@ -169,6 +215,10 @@ impl WalkConfig {
 }
 
 /// Metrics of one run (robot 0), all from MuJoCo's ground truth.
+///
+/// The estimator figures compare the state the WBC used at a tick with MuJoCo's state at that
+/// instant (latency included: that is the error the controller lives with); with
+/// [`StateSourceKind::GroundTruth`] they are zero.
 #[derive(Clone, Debug, PartialEq)]
 pub struct WalkReport {
     /// Simulated time, s.
@@ -176,6 +226,8 @@ pub struct WalkReport {
     /// The base went below [`WalkConfig::fall_height_m`] or something other than a foot touched
     /// the ground.
     pub fell: bool,
+    /// Simulated time of the first tick that counted as a fall, s.
+    pub fall_time_s: Option<f64>,
     /// Lowest base height, m.
     pub min_base_height_m: f64,
     /// Ticks with a non-foot contact.
@@ -209,16 +261,37 @@ pub struct WalkReport {
     pub safety_faults: u8,
     /// Touchdowns MuJoCo reported.
     pub touchdowns: usize,
+    /// RMSE of the estimated base velocity (world, 3-D) against MuJoCo's, over the ticks with
+    /// an estimate, m/s.
+    pub estimator_velocity_rmse_m_s: f64,
+    /// Largest |estimated − true| base height, m.
+    pub estimator_height_error_max_m: f64,
+    /// Largest horizontal distance between the estimated and the true base position, m.
+    pub estimator_drift_max_m: f64,
+    /// The distance walked: the true base's horizontal path sampled once per gait period (so
+    /// the trot's sway within a step does not count as walking), m.
+    pub distance_walked_m: f64,
     /// Hash of the world's state at the end (equal ⇔ bit-identical run).
     pub state_hash: u64,
 }
 
+/// Below this distance walked (m) the drift fraction is reported against it instead: trotting
+/// in place would otherwise divide by almost nothing.
+pub const MIN_DISTANCE_FOR_DRIFT_M: f64 = 0.1;
+
 impl WalkReport {
+    /// [`WalkReport::estimator_drift_max_m`] as a fraction of the distance walked (at least
+    /// [`MIN_DISTANCE_FOR_DRIFT_M`]).
+    pub fn estimator_drift_fraction(&self) -> f64 {
+        self.estimator_drift_max_m / self.distance_walked_m.max(MIN_DISTANCE_FOR_DRIFT_M)
+    }
+
     /// The report as a JSON value.
     pub fn to_json(&self) -> serde_json::Value {
         serde_json::json!({
             "duration_s": self.duration_s,
             "fell": self.fell,
+            "fall_time_s": self.fall_time_s,
             "min_base_height_m": self.min_base_height_m,
             "non_foot_contact_ticks": self.non_foot_contact_ticks,
             "max_position_error_m": self.max_position_error_m,
@@ -237,6 +310,12 @@ impl WalkReport {
             "shaped_commands": self.shaped_commands,
             "safety_faults": self.safety_faults,
             "touchdowns": self.touchdowns,
+            "missed_estimates": self.controller.missed_estimates,
+            "estimator_velocity_rmse_m_s": self.estimator_velocity_rmse_m_s,
+            "estimator_height_error_max_m": self.estimator_height_error_max_m,
+            "estimator_drift_max_m": self.estimator_drift_max_m,
+            "distance_walked_m": self.distance_walked_m,
+            "estimator_drift_fraction": self.estimator_drift_fraction(),
             "state_hash": format!("{:016x}", self.state_hash),
         })
     }
@@ -255,6 +334,8 @@ pub enum WalkError {
     Planner(PlannerError),
     /// The controller could not be built.
     Controller(ControllerError),
+    /// The state estimator refused its settings.
+    Estimator(state_estimator::EstimatorError),
     /// The planner thread stopped answering.
     PlannerStopped,
 }
@@ -267,6 +348,7 @@ impl core::fmt::Display for WalkError {
             WalkError::Gait(e) => write!(f, "gait: {e}"),
             WalkError::Planner(e) => write!(f, "planner: {e}"),
             WalkError::Controller(e) => write!(f, "controller: {e}"),
+            WalkError::Estimator(e) => write!(f, "estimator: {e}"),
             WalkError::PlannerStopped => write!(f, "the planner thread stopped"),
         }
     }
@@ -317,6 +399,19 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
         swing: config.swing,
         base_height_m: config.base_height_m,
     };
+    let state_source = match config.state_source {
+        StateSourceKind::Estimator(settings) => RunStateSource::Estimated(Box::new(
+            EstimatedState::new(
+                &model,
+                settings,
+                gait.clone(),
+                floor.top(),
+                Vector3::new(q0[0], q0[1], q0[2]),
+            )
+            .map_err(WalkError::Estimator)?,
+        )),
+        StateSourceKind::GroundTruth => RunStateSource::Truth(GroundTruth::new(world.clone(), 0)),
+    };
     let mut planner =
         RobotPlanner::new(&model, settings, regions, gait, route).map_err(WalkError::Planner)?;
     let mut controller = RobotController::new(
@@ -324,7 +419,7 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
         config.wbc.clone(),
         SharedRobot::new(world.clone(), 0),
         safety_config(config.kind),
-        GroundTruth::new(world.clone(), 0),
+        state_source,
         armature,
         dt,
     )
@@ -358,7 +453,11 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
             }
             // A tick without a sample or estimate sends nothing; the safety layer's watchdog
             // handles a run of them, and the counters report them.
-            let _ = controller.tick();
+            let fresh = controller.tick().is_ok();
+            // The estimate is of this instant (the WBC used it as such): compare before the step.
+            if fresh && let Some((_, q, v)) = controller.last_estimate() {
+                metrics.record_estimate(&world.borrow().robot_q_v(0), q, v);
+            }
             if k % period == 0
                 && let Some((t, q, v)) = controller.last_estimate()
             {
@@ -382,7 +481,8 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
     let safety = controller.safety();
     Ok(WalkReport {
         duration_s: w.time_s(),
-        fell: metrics.fell,
+        fell: metrics.fall_time_s.is_some(),
+        fall_time_s: metrics.fall_time_s,
         min_base_height_m: metrics.min_height,
         non_foot_contact_ticks: metrics.non_foot_ticks,
         max_position_error_m: metrics.max_pos_err,
@@ -399,13 +499,17 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
         shaped_commands: safety.counters().shaped_commands,
         safety_faults: safety.faults().0,
         touchdowns: w.touchdowns().len(),
+        estimator_velocity_rmse_m_s: (metrics.est_v_sq / metrics.est_n.max(1) as f64).sqrt(),
+        estimator_height_error_max_m: metrics.est_h_max,
+        estimator_drift_max_m: metrics.est_drift_max,
+        distance_walked_m: metrics.distance,
         state_hash: w.state_hash(),
     })
 }
 
 /// Running metrics of a run.
 struct Metrics {
-    fell: bool,
+    fall_time_s: Option<f64>,
     min_height: f64,
     non_foot_ticks: u64,
     max_pos_err: f64,
@@ -423,12 +527,19 @@ struct Metrics {
     gap_sum: f64,
     gap_n: u64,
     gap_max: f64,
+    est_v_sq: f64,
+    est_n: u64,
+    est_h_max: f64,
+    est_drift_max: f64,
+    distance: f64,
+    ticks: usize,
+    last_period_xy: Option<[f64; 2]>,
 }
 
 impl Metrics {
     fn new(window: usize) -> Self {
         Self {
-            fell: false,
+            fall_time_s: None,
             min_height: f64::INFINITY,
             non_foot_ticks: 0,
             max_pos_err: 0.0,
@@ -446,7 +557,30 @@ impl Metrics {
             gap_sum: 0.0,
             gap_n: 0,
             gap_max: 0.0,
+            est_v_sq: 0.0,
+            est_n: 0,
+            est_h_max: 0.0,
+            est_drift_max: 0.0,
+            distance: 0.0,
+            ticks: 0,
+            last_period_xy: None,
         }
+    }
+
+    /// The estimate `(q, v)` against the truth `(q, v)` of the same instant.
+    fn record_estimate(
+        &mut self,
+        truth: &(ConfigVector, TangentVector),
+        q: &ConfigVector,
+        v: &TangentVector,
+    ) {
+        let (qt, vt) = truth;
+        let e_p = Vector3::new(q[0] - qt[0], q[1] - qt[1], q[2] - qt[2]);
+        let e_v = base_velocity_world(q, v) - base_velocity_world(qt, vt);
+        self.est_v_sq += e_v.norm_squared();
+        self.est_n += 1;
+        self.est_h_max = self.est_h_max.max(e_p.z.abs());
+        self.est_drift_max = self.est_drift_max.max(e_p.xy().norm());
     }
 
     fn record_update(&mut self, outcome: &PlanOutcome) {
@@ -470,15 +604,20 @@ impl Metrics {
         if contacts > 0 {
             self.non_foot_ticks += 1;
         }
-        if q[2] < fall_height_m || contacts > 0 {
-            self.fell = true;
+        if (q[2] < fall_height_m || contacts > 0) && self.fall_time_s.is_none() {
+            self.fall_time_s = Some(world.time_s());
         }
         let pos_err = ((q[0] - target.p[0]).powi(2) + (q[1] - target.p[1]).powi(2)).sqrt();
         self.max_pos_err = self.max_pos_err.max(pos_err);
         self.last_pos_err = pos_err;
-        let quat = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-            q[6], q[3], q[4], q[5],
-        ));
+        if self.ticks.is_multiple_of(self.window) {
+            if let Some([x, y]) = self.last_period_xy {
+                self.distance += ((q[0] - x).powi(2) + (q[1] - y).powi(2)).sqrt();
+            }
+            self.last_period_xy = Some([q[0], q[1]]);
+        }
+        self.ticks += 1;
+        let quat = base_orientation(&q);
         let v_world = quat * Vector3::new(v[0], v[1], v[2]);
         let e = [v_world[0] - target.v[0], v_world[1] - target.v[1]];
         self.v_sq += e[0] * e[0] + e[1] * e[1];
@@ -500,4 +639,15 @@ impl Metrics {
         let d = local_mpc::rotation::unwrap_angle(yaw, target.theta[2]) - target.theta[2];
         self.max_yaw_err = self.max_yaw_err.max(d.abs());
     }
+}
+
+/// The base orientation of a Pinocchio-convention `q` (quaternion x, y, z, w at `q[3..7]`).
+fn base_orientation(q: &ConfigVector) -> nalgebra::UnitQuaternion<f64> {
+    nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]))
+}
+
+/// The base velocity in the world frame from a Pinocchio-convention `(q, v)` (`v[0..3]` is in
+/// the base frame).
+fn base_velocity_world(q: &ConfigVector, v: &TangentVector) -> Vector3<f64> {
+    base_orientation(q) * Vector3::new(v[0], v[1], v[2])
 }
