@@ -71,3 +71,71 @@ fn walk_loop_with_a_fixed_seed_gives_identical_metrics_twice() {
     assert!(a.touchdowns > 0 && a.mpc_updates > 0);
     assert_eq!(a, b);
 }
+
+/// The WBC runs on the estimator by default (its estimate differs from MuJoCo's state by
+/// sensor noise and latency) and on ground truth only behind the switch (then exactly).
+#[test]
+fn walk_runs_on_the_estimator_by_default_and_on_ground_truth_behind_the_switch() {
+    let mut config = WalkConfig::go1_trot(vec![RouteSegment::hold(1.0)], 1.0);
+    assert!(matches!(config.state_source, StateSourceKind::Estimator(_)));
+    let estimated = run_walk(&config).unwrap();
+    config.state_source = StateSourceKind::GroundTruth;
+    let truth = run_walk(&config).unwrap();
+    println!("estimator: {}", estimated.to_json());
+    println!("ground truth: {}", truth.to_json());
+    assert!(!estimated.fell && !truth.fell);
+    assert!(
+        estimated.estimator_velocity_rmse_m_s > 1e-3,
+        "{estimated:?}"
+    );
+    assert!(
+        estimated.estimator_height_error_max_m > 1e-5,
+        "{estimated:?}"
+    );
+    assert!(estimated.estimator_drift_max_m > 0.0, "{estimated:?}");
+    assert_eq!(truth.estimator_velocity_rmse_m_s, 0.0, "{truth:?}");
+    assert_eq!(truth.estimator_height_error_max_m, 0.0, "{truth:?}");
+    assert_eq!(truth.estimator_drift_max_m, 0.0, "{truth:?}");
+    assert_estimator_targets(&estimated);
+}
+
+/// Test 4b: one Go1 walks 4 m forward at 0.3 m/s, turns 90° on the spot, walks 2 m sideways,
+/// on its state estimator: velocity and yaw tracked, no fall, no failed MPC update, no
+/// degraded WBC tick, and the estimator within its targets.
+///
+/// Not passing yet, so not run by default: walking forward at 0.3 m/s the Go1 falls 0.7–1.3 s
+/// into the first leg, on ground truth as on the estimator (the base runs ahead of the plan to
+/// 0.6–0.9 m/s while pitching nose-down to 25°). Run it with `--run-ignored all`.
+#[test]
+#[ignore = "issue 15 test 4b is open: the Go1 falls walking forward at 0.3 m/s (see the doc)"]
+fn walk_go1_forward_turn_and_sideways_on_the_estimator() {
+    let route = vec![
+        RouteSegment::hold(1.0),
+        RouteSegment::straight([1.0, 0.0], 4.0, 0.3),
+        RouteSegment::turn(core::f64::consts::FRAC_PI_2, 0.5),
+        RouteSegment::straight([0.0, 1.0], 2.0, 0.3),
+        RouteSegment::hold(1.0),
+    ];
+    let duration = route.iter().map(|s| s.duration_s).sum();
+    let config = WalkConfig::go1_trot(route, duration);
+    let start = std::time::Instant::now();
+    let report = run_walk(&config).unwrap();
+    println!(
+        "walk_go1_forward_turn_and_sideways_on_the_estimator ({:.1} s wall): {}",
+        start.elapsed().as_secs_f64(),
+        report.to_json()
+    );
+    // Whole ticks: the run ends within one tick (1.25 ms) of the route's end.
+    assert!(report.duration_s >= duration - 1.25e-3);
+    assert!(!report.fell, "{report:?}");
+    assert_eq!(report.non_foot_contact_ticks, 0, "{report:?}");
+    // It really walked the route: 4 m + 2 m.
+    assert!(report.distance_walked_m > 5.5, "{report:?}");
+    assert!(report.final_position_error_m <= 0.1, "{report:?}");
+    assert!(report.velocity_rmse_period_mean_m_s <= 0.05, "{report:?}");
+    assert!(report.max_yaw_error_rad.to_degrees() <= 5.0, "{report:?}");
+    assert_eq!(report.mpc_failures, 0, "{report:?}");
+    assert_eq!(report.controller.degraded_wbc_ticks, 0, "{report:?}");
+    assert_eq!(report.safety_faults, 0, "{report:?}");
+    assert_estimator_targets(&report);
+}
