@@ -258,7 +258,7 @@ pub struct WalkReport {
     /// Commands the safety layer clamped.
     pub shaped_commands: u64,
     /// Faults latched by the safety layer at the end (bit set, 0 = none).
-    pub safety_faults: u8,
+    pub safety_faults: u16,
     /// Touchdowns MuJoCo reported.
     pub touchdowns: usize,
     /// RMSE of the estimated base velocity (world, 3-D) against MuJoCo's, over the ticks with
@@ -369,6 +369,7 @@ pub fn safety_config(kind: RobotKind) -> SafetyConfig {
                 lim.q_min.map(|x| x as f32),
                 lim.q_max.map(|x| x as f32),
                 lim.tau_max.map(|x| x as f32),
+                lim.dq_max.map(|x| x as f32),
             )
         }
     }
