@@ -751,14 +751,17 @@ impl<H: Hal> SafetyLayer<H> {
 
     /// Like [`Hal::write_command`], for a controller that says which sample (`state_tick`) the
     /// command was computed from: a command older than `max_command_age` samples latches
-    /// [`Faults::STALE_COMMAND`] (a stalled planner/controller thread).
+    /// [`Faults::STALE_COMMAND`] (a stalled planner/controller thread), and so does one that
+    /// claims a sample the layer has not read yet (`state_tick` ahead of the last sample: no
+    /// command can be computed from the future, so its age is unknown, not zero).
     pub fn write_command_computed_at(
         &mut self,
         command: &RobotCommand,
         state_tick: u64,
     ) -> Result<(), SafetyError<H::Error>> {
         if let Some(s) = &self.last_state
-            && s.tick.saturating_sub(state_tick) > self.config.max_command_age
+            && (state_tick > s.tick
+                || s.tick.saturating_sub(state_tick) > self.config.max_command_age)
         {
             self.faults.insert(Faults::STALE_COMMAND);
         }

@@ -277,6 +277,28 @@ fn stale_corrupted_and_nan_samples_are_rejected_and_count_as_missed() {
     assert_eq!(l.counters().failed_reads, 1);
 }
 
+/// Issue 13: a state tick from the future (u64::MAX) was taken as age 0.
+#[test]
+fn issue13_a_command_computed_at_a_future_tick_is_not_age_zero() {
+    let mut l = layer();
+    let s = standing();
+    let mut out = RobotState::default();
+    l.inner_mut().push_state(s).unwrap();
+    l.read_state(&mut out).unwrap();
+    l.write_command_computed_at(&servo_hold(&s), out.tick)
+        .unwrap();
+    assert!(
+        l.faults().is_empty(),
+        "a command from the sample just read is fine"
+    );
+    l.inner_mut().push_state(s).unwrap();
+    l.read_state(&mut out).unwrap();
+    l.write_command_computed_at(&servo_hold(&s), u64::MAX)
+        .unwrap();
+    assert!(l.faults().contains(Faults::STALE_COMMAND));
+    assert!(is_damping(l.inner().last_command().unwrap(), 2.0));
+}
+
 #[test]
 fn stale_controller_output_trips_damping() {
     let mut l = layer();

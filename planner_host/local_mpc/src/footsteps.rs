@@ -43,6 +43,10 @@ pub enum FootstepError {
     },
     /// A measured foot position or the base velocity is not finite.
     NonFinite,
+    /// The update time is not finite or beyond [`crate::mpc::MAX_T_NOW_S`] (a clock in
+    /// nanoseconds passed as seconds), or the horizon is not a positive finite length: at such
+    /// times one gait period is below the resolution of an f64 and the plan could never advance.
+    InvalidTime,
 }
 
 impl core::fmt::Display for FootstepError {
@@ -56,6 +60,10 @@ impl core::fmt::Display for FootstepError {
             }
             FootstepError::Swing { leg, error } => write!(f, "swing of leg {leg}: {error}"),
             FootstepError::NonFinite => write!(f, "non-finite foot position or velocity"),
+            FootstepError::InvalidTime => write!(
+                f,
+                "update time or horizon out of range (a clock in ns passed as s?)"
+            ),
         }
     }
 }
@@ -182,6 +190,13 @@ impl FootstepPlanner {
                 .all(|v| v.is_finite());
         if !finite {
             return Err(FootstepError::NonFinite);
+        }
+        let time_ok = input.t_now_s.is_finite()
+            && input.t_now_s.abs() <= crate::mpc::MAX_T_NOW_S
+            && input.horizon_s.is_finite()
+            && input.horizon_s > 0.0;
+        if !time_ok {
+            return Err(FootstepError::InvalidTime);
         }
         let t0 = input.t_now_s;
         let t1 = t0 + input.horizon_s;

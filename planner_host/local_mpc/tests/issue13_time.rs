@@ -41,3 +41,51 @@ fn issue13_time_going_backwards_is_invalid_input_until_reset() {
     h.t = 0.0;
     assert_eq!(h.update().status, UpdateStatus::Solved);
 }
+
+/// Issue 13 (found while fixing the update time): the footstep planner, asked for a plan at
+/// t = 1.7e18 s (nanoseconds passed as seconds), looped for good, since a gait period is below
+/// the resolution of an f64 there. It must refuse the time instead.
+#[test]
+fn issue13_footstep_planning_at_a_nanosecond_clock_is_refused_not_a_hang() {
+    use local_mpc::footsteps::{FootstepError, FootstepInput, FootstepPlanner};
+    use terrain::{
+        FootholdSettings, GaitParams, GaitSchedule, SafeRegions, SwingSettings, TerrainBox,
+    };
+
+    let model = quad_model::Model::go1();
+    let floor = TerrainBox::from_bounds(-5.0, 5.0, -5.0, 5.0, -0.5, 0.0);
+    let regions = SafeRegions::from_boxes(&[floor], 0.02).unwrap();
+    let mut footsteps = FootstepPlanner::new(
+        regions,
+        FootholdSettings::default(),
+        SwingSettings::default(),
+    )
+    .unwrap();
+    let gait = GaitSchedule::new(0.0, GaitParams::trot(0.5, 0.6)).unwrap();
+    let feet: [Vector3<f64>; 4] = core::array::from_fn(|i| {
+        model.hip_position(quad_model::Leg::ALL[i]) - Vector3::new(0.0, 0.0, 0.28)
+    });
+    for (t_now_s, horizon_s) in [
+        (1.7e18, 3.0),
+        (f64::NAN, 3.0),
+        (0.0, f64::INFINITY),
+        (0.0, -1.0),
+    ] {
+        let input = FootstepInput {
+            t_now_s,
+            horizon_s,
+            feet: &feet,
+            v: Vector3::zeros(),
+            v_des: Vector3::zeros(),
+            z_des_m: 0.28,
+        };
+        let hip = |leg: usize, _t: f64| model.hip_position(quad_model::Leg::ALL[leg]);
+        assert!(
+            matches!(
+                footsteps.plan(&gait, &input, hip),
+                Err(FootstepError::InvalidTime)
+            ),
+            "t = {t_now_s}, horizon = {horizon_s}"
+        );
+    }
+}

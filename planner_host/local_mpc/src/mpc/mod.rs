@@ -64,7 +64,7 @@ mod update;
 
 pub use grid::time_grid;
 pub use settings::{LocalMpcError, LocalMpcSettings};
-pub use update::{UpdateInfo, UpdateStatus};
+pub use update::{MAX_T_NOW_S, UpdateInfo, UpdateStatus};
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use ocp_qp::{OcpQp, OcpSolution, OcpSolver, StageDims};
