@@ -17,6 +17,8 @@ from robots import ROBOTS
 
 TOLERANCE = 2e-10
 INPUTS = {"q", "v", "a", "case"}
+# Lists of per-case outputs; every other key is metadata (compared exactly, as inputs are).
+SECTIONS = ("cases", "full", "armature_cases")
 
 
 def scaled_error(ours, reference):
@@ -46,12 +48,12 @@ def main():
         with open(os.path.join(fresh_dir, f"{robot}.json")) as f:
             new = json.load(f)
         for key in new:
-            if key in ("cases", "full"):
+            if key in SECTIONS:
                 continue
             if old.get(key) != new[key]:
                 problems.append(f"{robot}: metadata {key!r}: committed {old.get(key)!r}, fresh {new[key]!r}")
         worst = 0.0
-        for section in ("cases", "full"):
+        for section in SECTIONS:
             if len(old.get(section, [])) != len(new[section]):
                 problems.append(f"{robot}: {section}: {len(old.get(section, []))} committed vs {len(new[section])} fresh")
                 continue

@@ -24,6 +24,12 @@ unchanged, so the result does not depend on this machine's numpy or vector unit;
 significant digits (rounding at most 5e-11 relative, 20
 times below the tests' 1e-9). integrate/difference are recorded for the first LIE_CASES cases.
 
+Armature: the main data are for the URDF's model, whose armature is zero (URDF has no such field).
+`armature_cases` records RNEA and the full M of the first FULL_CASES cases once more with
+`model.armature` set to ARMATURE (Unitree order, a different value on every joint so that a joint
+mixed up shows), which Pinocchio adds to M's joint diagonal and, as armature·a, to the RNEA
+torques.
+
 Usage: generate_reference.py OUT_DIR   (writes OUT_DIR/ROBOT.json for every robot of robots.py)
 """
 import hashlib
@@ -38,6 +44,8 @@ from robots import LEGS, PARTS, ROBOTS, load
 
 FULL_CASES = 3
 LIE_CASES = 20
+# kg·m² per joint, Unitree order: around Unitree's reflected rotor inertias (4e-3 to 1.2e-2).
+ARMATURE = [round(4e-3 + 7e-4 * j, 6) for j in range(12)]
 INPUTS_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "firmware", "model", "tests", "data", "inputs")
 
 
@@ -165,6 +173,18 @@ def main():
                     "com_jacobian": vec(jcom),
                     "centroidal_momentum_matrix": vec(ag),
                 })
+        # The same dynamics with armature on the joints (the model is restored afterwards).
+        armature_cases = []
+        model.armature = to_pin_v(np.concatenate([np.zeros(6), ARMATURE]))
+        arm_data = model.createData()
+        for i in range(FULL_CASES):
+            q, v, a = draws[i]
+            qp, vp, ap = to_pin_q(q), to_pin_v(v), to_pin_v(a)
+            tau = from_pin_v(pin.rnea(model, arm_data, qp, vp, ap))
+            m = pin.crba(model, arm_data, qp)
+            m = np.triu(m) + np.triu(m, 1).T
+            armature_cases.append({"case": i, "tau": vec(tau), "m": vec(m[np.ix_(perm_v, perm_v)])})
+        model.armature = np.zeros(18)
         doc = {
             "generator": "tools/pinocchio/generate_reference.py",
             "pinocchio_version": pin.__version__,
@@ -178,6 +198,8 @@ def main():
             "total_mass": num(sum(inertia.mass for inertia in model.inertias)),
             "cases": cases,
             "full": full,
+            "armature": ARMATURE,
+            "armature_cases": armature_cases,
         }
         with open(os.path.join(out_dir, f"{robot}.json"), "w") as f:
             json.dump(doc, f, separators=(",", ":"))

@@ -97,7 +97,9 @@ fn rnea_impl(
         for k in (k0..k0 + 3).rev() {
             let joint = model.joint(k);
             let (f, n) = (data.f_lin[k + 1], data.f_ang[k + 1]);
-            data.tau[6 + k] = joint.axis.dot(&n);
+            // The rotor's reflected inertia is driven by the joint alone (Pinocchio's armature).
+            let rotor = a.map_or(0.0, |a| model.armature()[k] * a[6 + k]);
+            data.tau[6 + k] = joint.axis.dot(&n) + rotor;
             let rf = rot(model, data, k, &f);
             let rn = rot(model, data, k, &n) + joint.translation.cross(&rf);
             if k == k0 {
@@ -114,7 +116,8 @@ fn rnea_impl(
 }
 
 /// Inverse dynamics by the recursive Newton–Euler algorithm:
-/// `τ = M(q)·a + C(q, v)·v + g(q)`. Fills and returns `data.tau`.
+/// `τ = M(q)·a + C(q, v)·v + g(q)`, M including the joints' armature
+/// ([`Model::armature`]). Fills and returns `data.tau`.
 pub fn rnea<'a>(
     model: &Model,
     data: &'a mut Data,
@@ -200,7 +203,8 @@ pub(crate) fn composite_momentum(
     (s * mass + sigma.cross(h), inertia * sigma + h.cross(s))
 }
 
-/// Joint-space mass matrix M(q) by the composite rigid-body algorithm. Fills and returns `data.m`
+/// Joint-space mass matrix M(q) by the composite rigid-body algorithm, the joints' armature
+/// ([`Model::armature`]) added to its joint diagonal as Pinocchio does. Fills and returns `data.m`
 /// (both triangles).
 pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &ConfigVector) -> &'a SMatrix<f64, NV, NV> {
     composite_inertias(model, data, q);
@@ -240,6 +244,8 @@ pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &ConfigVector) -> &'a SMat
                 m[(6 + i, col)] = value;
                 m[(col, 6 + i)] = value;
             }
+            // The rotor's reflected inertia couples to nothing but its own joint.
+            m[(col, col)] += model.armature()[k];
         }
     }
     data.m = m;

@@ -193,6 +193,11 @@ pub enum ModelError {
     },
     /// More collision shapes than [`MAX_COLLISIONS`].
     TooManyCollisionShapes,
+    /// A joint's armature (reflected rotor inertia) was negative.
+    NegativeArmature {
+        /// Joint index (Unitree order).
+        joint: usize,
+    },
     /// The URDF text could not be parsed.
     #[cfg(feature = "urdf")]
     Urdf(std::string::String),
@@ -213,6 +218,9 @@ impl core::fmt::Display for ModelError {
             ModelError::BadBodyIndex { body } => write!(f, "body index {body} out of range"),
             ModelError::TooManyCollisionShapes => {
                 write!(f, "more than {MAX_COLLISIONS} collision shapes")
+            }
+            ModelError::NegativeArmature { joint } => {
+                write!(f, "joint {joint} has a negative armature")
             }
             #[cfg(feature = "urdf")]
             ModelError::Urdf(e) => write!(f, "URDF parse error: {e}"),
@@ -259,7 +267,7 @@ impl core::fmt::Debug for Name {
 }
 
 /// A Unitree quadruped's rigid-body model. Immutable once built, except for the explicit builder
-/// operations ([`Model::add_base_point_mass`], [`Model::set_limits`]).
+/// operations ([`Model::add_base_point_mass`], [`Model::set_limits`], [`Model::set_armature`]).
 #[derive(Clone, Debug)]
 pub struct Model {
     name: Name,
@@ -268,6 +276,7 @@ pub struct Model {
     foot_in_calf: [Vector3<f64>; N_LEGS],
     foot_radius: f64,
     limits: JointLimits,
+    armature: [f64; NJ],
     gravity: Vector3<f64>,
     collisions: [Option<BodyCollision>; MAX_COLLISIONS],
     // Derived quantities the algorithms read every call, refreshed by `refresh`.
@@ -303,7 +312,8 @@ pub(crate) struct Builder {
     n_collisions: usize,
 }
 
-fn compose(chain: &[Origin]) -> (Matrix3<f64>, Vector3<f64>) {
+/// Composes a chain of URDF origins into one placement (rotation, translation).
+pub(crate) fn compose(chain: &[Origin]) -> (Matrix3<f64>, Vector3<f64>) {
     let mut r = Matrix3::identity();
     let mut p = Vector3::zeros();
     for o in chain {
@@ -458,6 +468,8 @@ impl Builder {
             foot_in_calf: self.foot_in_calf,
             foot_radius: self.foot_radius,
             limits: self.limits,
+            // URDF has no rotor inertia; built-ins set theirs (see `builtin`).
+            armature: [0.0; NJ],
             gravity: Vector3::new(0.0, 0.0, -9.81),
             collisions: self.collisions,
             first_moment: [Vector3::zeros(); N_BODIES],
@@ -540,6 +552,32 @@ impl Model {
     /// Replaces the joint limits (builder operation).
     pub fn set_limits(&mut self, limits: JointLimits) {
         self.limits = limits;
+    }
+
+    /// Armature of each joint (Unitree order), kg·m²: the reflected inertia of the motor's rotor,
+    /// `I_rotor · N²` (rotor inertia about its axis times the gear ratio squared), which the joint
+    /// accelerates on top of the links. It enters the dynamics as Pinocchio's (and MuJoCo's)
+    /// `armature` does: [`crba`](crate::crba) adds it to M's joint diagonal and
+    /// [`rnea`](crate::rnea) adds `armature·q̈` to the joint torques; nonlinear effects, gravity
+    /// and the centroidal momentum matrix do not depend on it.
+    ///
+    /// Built-in models carry their robot's values (see [`Model::go1`]); a model loaded from URDF
+    /// has zero (URDF has no such field) until [`Model::set_armature`].
+    pub fn armature(&self) -> &[f64; NJ] {
+        &self.armature
+    }
+
+    /// Replaces the armature, kg·m² per joint in Unitree order (builder operation). A NaN,
+    /// infinite or negative entry leaves the model unchanged and is reported.
+    pub fn set_armature(&mut self, armature_kg_m2: [f64; NJ]) -> Result<(), ModelError> {
+        if !finite(&armature_kg_m2) {
+            return Err(ModelError::NonFinite);
+        }
+        if let Some(joint) = armature_kg_m2.iter().position(|a| *a < 0.0) {
+            return Err(ModelError::NegativeArmature { joint });
+        }
+        self.armature = armature_kg_m2;
+        Ok(())
     }
 
     /// Gravity in the world frame, m/s² (Pinocchio's default (0, 0, −9.81)).

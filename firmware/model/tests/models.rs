@@ -372,3 +372,65 @@ fn rotated_joint_placement_equals_an_angle_offset() {
         );
     }
 }
+
+#[test]
+fn built_in_armature_is_rotor_inertia_times_gear_ratio_squared() {
+    // Rotor inertia about its axis, read off the URDFs' `*_rotor` links by hand (Go1: Ixx of the
+    // hip rotor, Iyy of thigh and calf rotors; Aliengo: likewise, its calf rotor's Iyy), times
+    // the gear ratio squared (6.33 hip and thigh, 9.33 calf). The A1's URDF has no rotor links;
+    // it takes Go1's rotors.
+    let go1 = [
+        1.11842e-4 * 6.33 * 6.33,
+        1.11842e-4 * 6.33 * 6.33,
+        1.11842e-4 * 9.33 * 9.33,
+    ];
+    let aliengo = [
+        1.38702e-4 * 6.33 * 6.33,
+        1.38702e-4 * 6.33 * 6.33,
+        1.33031e-4 * 9.33 * 9.33,
+    ];
+    for (model, per_leg) in [
+        (Model::go1(), go1),
+        (Model::a1(), go1),
+        (Model::aliengo(), aliengo),
+    ] {
+        for j in 0..NJ {
+            let (ours, expected) = (model.armature()[j], per_leg[j % 3]);
+            assert!(
+                (ours - expected).abs() < 1e-15,
+                "{} joint {j}: armature {ours} vs {expected}",
+                model.name()
+            );
+        }
+    }
+    // The figures the documentation states.
+    assert!((go1[0] - 4.4814e-3).abs() < 1e-7 && (go1[2] - 9.7357e-3).abs() < 1e-7);
+    assert!((aliengo[0] - 5.5576e-3).abs() < 1e-7 && (aliengo[2] - 1.15802e-2).abs() < 1e-7);
+}
+
+#[test]
+fn urdf_models_have_zero_armature_until_set() {
+    for text in [GO1_URDF, A1_URDF, ALIENGO_URDF] {
+        let mut model = Model::from_urdf_str(text).unwrap();
+        assert_eq!(model.armature(), &[0.0; NJ]);
+        let go1 = *Model::go1().armature();
+        model.set_armature(go1).unwrap();
+        assert_eq!(model.armature(), &go1);
+    }
+}
+
+#[test]
+fn bad_armature_is_a_clear_error_and_changes_nothing() {
+    let mut model = Model::go1();
+    let before = *model.armature();
+    let mut negative = before;
+    negative[4] = -1e-3;
+    assert_eq!(
+        model.set_armature(negative),
+        Err(ModelError::NegativeArmature { joint: 4 })
+    );
+    let mut nan = before;
+    nan[7] = f64::NAN;
+    assert_eq!(model.set_armature(nan), Err(ModelError::NonFinite));
+    assert_eq!(model.armature(), &before);
+}

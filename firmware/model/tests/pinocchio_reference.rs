@@ -8,13 +8,19 @@
 //! permuted from Pinocchio's joint order (FL, FR, RL, RR) into Unitree's (FR, FL, RR, RL);
 //! tools/pinocchio/check_reference.sh regenerates it and fails if it no longer matches.
 //!
+//! Armature: the reference data's main cases are Pinocchio's model of the URDF, whose armature is
+//! zero, so the built-in models (which carry their rotors' armature) are compared with their
+//! armature set to zero; `armature_cases` hold RNEA and M with Pinocchio's `model.armature` set
+//! (a different value per joint), compared with the URDF-loaded and built-in models given that
+//! same armature.
+//!
 //! Tolerance: for each quantity, `max |ours − pinocchio| ≤ 1e-9 · max |pinocchio|` (relative
 //! to the quantity's largest entry, with no floor, so small quantities such as foot positions or
 //! CoM Jacobian products are held to the same relative standard as torques).
 
 use nalgebra::{SMatrix, Vector3};
 use quad_model::{
-    ConfigVector, Data, Model, NV, TangentVector, center_of_mass,
+    ConfigVector, Data, Model, NJ, NV, TangentVector, center_of_mass,
     compute_centroidal_momentum_matrix, compute_foot_bias_accelerations, compute_foot_jacobians,
     compute_generalized_gravity, crba, difference, forward_kinematics, integrate,
     jacobian_center_of_mass, nonlinear_effects, rnea,
@@ -90,7 +96,21 @@ fn stacked(v: &[Vector3<f64>; 4]) -> Vec<f64> {
     v.iter().flat_map(|p| p.iter().copied()).collect()
 }
 
+/// `model` with zero armature: the main reference cases are for Pinocchio's URDF model, which
+/// has none.
+fn without_armature(mut model: Model) -> Model {
+    model
+        .set_armature([0.0; NJ])
+        .expect("zero armature is valid");
+    model
+}
+
 fn compare(model: &Model, robot: &str, label: &str) {
+    assert_eq!(
+        model.armature(),
+        &[0.0; NJ],
+        "{label}: reference is armature-free"
+    );
     let doc = reference(robot);
     let total_mass = doc["total_mass"].as_f64().unwrap();
     assert!(
@@ -241,6 +261,69 @@ fn compare(model: &Model, robot: &str, label: &str) {
     );
 }
 
+/// RNEA and M of `model` given the reference's armature, against Pinocchio with the same
+/// `model.armature`; returns the worst scaled error.
+fn compare_with_armature(mut model: Model, robot: &str, label: &str) -> f64 {
+    let doc = reference(robot);
+    let armature: [f64; NJ] = numbers(&doc, "armature")
+        .try_into()
+        .expect("12 armature values");
+    model
+        .set_armature(armature)
+        .expect("reference armature is valid");
+    let cases = doc["cases"].as_array().unwrap();
+    let entries = doc["armature_cases"].as_array().unwrap();
+    assert!(!entries.is_empty(), "{label}: armature cases present");
+    let mut data = Data::new(&model);
+    let mut worst = 0.0_f64;
+    for entry in entries {
+        let i = entry["case"].as_u64().unwrap() as usize;
+        let q = ConfigVector::from_column_slice(&numbers(&cases[i], "q"));
+        let v = TangentVector::from_column_slice(&numbers(&cases[i], "v"));
+        let a = TangentVector::from_column_slice(&numbers(&cases[i], "a"));
+        let tau = rnea(&model, &mut data, &q, &v, &a);
+        let what = format!("{label} rnea with armature");
+        worst = worst.max(check(&what, i, tau.as_slice(), &numbers(entry, "tau")));
+        let m = *crba(&model, &mut data, &q);
+        let what = format!("{label} M with armature");
+        worst = worst.max(check(&what, i, &row_major(&m), &numbers(entry, "m")));
+    }
+    worst
+}
+
+#[test]
+fn armature_enters_rnea_and_crba_as_in_pinocchio() {
+    for robot in ["a1", "go1", "aliengo"] {
+        let built_in = Model::built_in_description(robot).unwrap().build().unwrap();
+        for (model, label) in [(urdf_model(robot), "URDF"), (built_in, "built-in")] {
+            let worst = compare_with_armature(model, robot, &format!("{robot} ({label})"));
+            println!("{robot} ({label}) with armature: worst scaled error {worst:.3e}");
+        }
+    }
+    // The check can fail: the armature's torque belongs to each joint's own acceleration.
+    let doc = reference("go1");
+    let entry = &doc["armature_cases"][0];
+    let rnea_without_armature = {
+        let model = urdf_model("go1");
+        let mut data = Data::new(&model);
+        let case = &doc["cases"][0];
+        let (q, v, a) = (
+            ConfigVector::from_column_slice(&numbers(case, "q")),
+            TangentVector::from_column_slice(&numbers(case, "v")),
+            TangentVector::from_column_slice(&numbers(case, "a")),
+        );
+        *rnea(&model, &mut data, &q, &v, &a)
+    };
+    let gap = rnea_without_armature
+        .iter()
+        .zip(numbers(entry, "tau"))
+        .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(
+        gap > 1e-4,
+        "armature cases differ from armature-free RNEA ({gap:e})"
+    );
+}
+
 #[test]
 fn go1_from_urdf_matches_pinocchio() {
     compare(&urdf_model("go1"), "go1", "go1 (URDF)");
@@ -248,7 +331,7 @@ fn go1_from_urdf_matches_pinocchio() {
 
 #[test]
 fn go1_built_in_matches_pinocchio() {
-    compare(&Model::go1(), "go1", "go1 (built-in)");
+    compare(&without_armature(Model::go1()), "go1", "go1 (built-in)");
 }
 
 #[test]
@@ -258,7 +341,7 @@ fn a1_from_urdf_matches_pinocchio() {
 
 #[test]
 fn a1_built_in_matches_pinocchio() {
-    compare(&Model::a1(), "a1", "a1 (built-in)");
+    compare(&without_armature(Model::a1()), "a1", "a1 (built-in)");
 }
 
 #[test]
@@ -268,5 +351,9 @@ fn aliengo_from_urdf_matches_pinocchio() {
 
 #[test]
 fn aliengo_built_in_matches_pinocchio() {
-    compare(&Model::aliengo(), "aliengo", "aliengo (built-in)");
+    compare(
+        &without_armature(Model::aliengo()),
+        "aliengo",
+        "aliengo (built-in)",
+    );
 }
