@@ -18,12 +18,14 @@
 //!   that end link to robot 1's trunk. That gives exactly the paper's two rotational DOF at each
 //!   connection and closes the loop with six independent constraint rows (robot 1's trunk is a free
 //!   body, so none of the rows is redundant).
+//! - Each hinge's `armature` is the robot model's ([`quad_model::Model::armature`], the motors'
+//!   reflected rotor inertia), so the simulated rotors are the ones the controllers model.
 //! - Motors are `motor` actuators with gear 1 whose controls the simulator computes (hybrid PD +
 //!   feed-forward, torque and speed clamps) at every physics step.
 
 use crate::scenario::{Obstacle, Scenario};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
-use quad_model::JointLimits;
+use quad_model::Model;
 use quad_model::description::{Geometry, Origin, RobotDescription};
 use std::fmt::Write;
 
@@ -31,11 +33,6 @@ use std::fmt::Write;
 pub const LEG_NAMES: [&str; 4] = ["FR", "FL", "RR", "RL"];
 /// Joint names within a leg.
 pub const JOINT_NAMES: [&str; 3] = ["hip", "thigh", "calf"];
-
-/// Reflected rotor inertia per joint (hip, thigh, calf), kg·m²: Unitree's rotor inertia about its
-/// axis (1.118e-4 kg·m², Go1/A1 URDF rotor links) times gear ratio² (6.33 for hip/thigh, 9.33 for
-/// the calf). An approximation applied to every kind; the controller's model has no armature.
-pub const DEFAULT_ARMATURE: [f64; 3] = [0.0045, 0.0045, 0.0097];
 
 /// Mass of each of the four small gimbal bodies of the rod joints (kg): MuJoCo needs moving bodies
 /// with mass; this is 0.2 kg in total, counted in the team's true mass.
@@ -190,13 +187,8 @@ pub fn foot_name(i: usize, leg: usize) -> String {
 }
 
 /// Writes one robot (trunk with its free joint, legs, motors are written separately).
-fn robot_xml(
-    out: &mut String,
-    i: usize,
-    desc: &RobotDescription,
-    limits: &JointLimits,
-    scn: &Scenario,
-) {
+fn robot_xml(out: &mut String, i: usize, desc: &RobotDescription, model: &Model, scn: &Scenario) {
+    let limits = model.limits();
     let spec = &scn.robots[i];
     let pre = robot_prefix(i);
     let _ = writeln!(
@@ -233,7 +225,6 @@ fn robot_xml(
                 q4(&r)
             );
             indent.push_str("  ");
-            let arm = scn.physics.armature[j];
             let _ = writeln!(
                 out,
                 "{indent}<joint name=\"{}\" type=\"hinge\" axis=\"{}\" range=\"{} {}\" armature=\"{}\" damping=\"{}\" frictionloss=\"{}\"/>",
@@ -241,7 +232,7 @@ fn robot_xml(
                 v3(&[axis.x, axis.y, axis.z]),
                 f(limits.q_min[idx]),
                 f(limits.q_max[idx]),
-                f(arm),
+                f(model.armature()[idx]),
                 f(scn.physics.joint_damping),
                 f(scn.physics.joint_frictionloss)
             );
@@ -360,8 +351,9 @@ fn rod_xml(out: &mut String, scn: &Scenario, team: &crate::scenario::TeamSpec) {
 /// The complete MJCF text for a validated scenario, with the descriptions of its robots.
 ///
 /// Geometry and mass come from the URDF-shaped descriptions; joint ranges, peak torques and speeds
-/// from the models' limits (the SDK position limits the firmware enforces).
-pub fn generate(scn: &Scenario, descs: &[&RobotDescription], limits: &[JointLimits]) -> String {
+/// from the models' limits (the SDK position limits the firmware enforces), joint armature from
+/// the models.
+pub fn generate(scn: &Scenario, descs: &[&RobotDescription], models: &[Model]) -> String {
     let mut out = String::new();
     let mu = scn.physics.friction;
     let _ = writeln!(out, "<mujoco model=\"team\">");
@@ -433,7 +425,7 @@ pub fn generate(scn: &Scenario, descs: &[&RobotDescription], limits: &[JointLimi
         let _ = writeln!(out, "    <geom name=\"{name}\" {geom} class=\"static\"/>");
     }
     for (i, d) in descs.iter().enumerate() {
-        robot_xml(&mut out, i, d, &limits[i], scn);
+        robot_xml(&mut out, i, d, &models[i], scn);
     }
     let _ = writeln!(out, "  </worldbody>");
     if scn.team.is_some() {
@@ -448,9 +440,9 @@ pub fn generate(scn: &Scenario, descs: &[&RobotDescription], limits: &[JointLimi
         let _ = writeln!(out, "  </equality>");
     }
     let _ = writeln!(out, "  <actuator>");
-    for (i, l) in limits.iter().enumerate() {
+    for (i, m) in models.iter().enumerate() {
         for j in 0..12 {
-            let t = l.tau_max[j];
+            let t = m.limits().tau_max[j];
             let _ = writeln!(
                 out,
                 "    <motor name=\"{}\" joint=\"{}\" gear=\"1\" ctrlrange=\"{} {}\"/>",

@@ -179,7 +179,8 @@ pub struct SensorSpec {
     pub latency_ticks: usize,
 }
 
-/// Time stepping and contact.
+/// Time stepping and contact. The joints' armature (rotor inertia) is not a setting here: it is
+/// the robot model's ([`quad_model::Model::armature`]), so simulator and controllers share it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PhysicsSpec {
     /// Control (HAL) rate (Hz): one `World::step` advances 1/control_rate_hz seconds.
@@ -191,8 +192,6 @@ pub struct PhysicsSpec {
     pub friction: f64,
     /// Gravity (m/s², positive number; acts along −z).
     pub gravity: f64,
-    /// Reflected rotor inertia of hip, thigh and calf joints (kg·m², MuJoCo `armature`).
-    pub armature: [f64; 3],
     /// Viscous joint damping (N·m·s/rad).
     pub joint_damping: f64,
     /// Dry joint friction (N·m, MuJoCo `frictionloss`).
@@ -208,7 +207,6 @@ impl Default for PhysicsSpec {
             substeps: 2,
             friction: 0.8,
             gravity: 9.81,
-            armature: crate::mjcf::DEFAULT_ARMATURE,
             joint_damping: 0.01,
             joint_frictionloss: 0.05,
         }
@@ -352,10 +350,8 @@ impl Scenario {
         if !(p.gravity.is_finite() && p.gravity >= 0.0) {
             return Err(ScenarioError::BadValue("physics.gravity"));
         }
-        if !p
-            .armature
+        if ![p.joint_damping, p.joint_frictionloss]
             .iter()
-            .chain([p.joint_damping, p.joint_frictionloss].iter())
             .all(|x| x.is_finite() && *x >= 0.0)
         {
             return Err(ScenarioError::BadValue("physics joint parameters"));

@@ -148,9 +148,9 @@ impl World {
         scenario.validate()?;
         let kinds: Vec<RobotKind> = scenario.robots.iter().map(|r| r.kind).collect();
         let descs: Vec<_> = kinds.iter().map(|k| robot::description(*k)).collect();
-        let limits: Vec<quad_model::JointLimits> =
-            kinds.iter().map(|k| *k.model().limits()).collect();
-        let xml = mjcf::generate(&scenario, &descs, &limits);
+        let models: Vec<quad_model::Model> = kinds.iter().map(|k| k.model()).collect();
+        let limits: Vec<quad_model::JointLimits> = models.iter().map(|m| *m.limits()).collect();
+        let xml = mjcf::generate(&scenario, &descs, &models);
         let model =
             MjModel::from_xml_string(&xml).map_err(|e| ScenarioError::Mujoco(format!("{e:?}")))?;
         let model = Box::new(model);

@@ -23,6 +23,27 @@ fn tilt_rad(quat_xyzw: [f64; 4]) -> f64 {
 }
 
 #[test]
+fn simulated_joint_armature_is_the_firmware_models() {
+    // One definition of the rotors' reflected inertia: MuJoCo's joint armature is quad_model's.
+    for kind in [RobotKind::A1, RobotKind::Go1, RobotKind::Aliengo] {
+        let world = World::new(Scenario::single(kind, 0.3)).unwrap();
+        let model = kind.model();
+        let m = world.mj_data().model();
+        for j in 0..12 {
+            let name = sim::mjcf::joint_name(0, j);
+            let joint = m.name_to_id(MjtObjBase::mjOBJ_JOINT, &name).unwrap();
+            let mj = m.dof_armature()[m.jnt_dofadr()[joint] as usize];
+            let ours = model.armature()[j];
+            assert!(
+                ours > 1e-3,
+                "{kind:?} {name}: the model has its rotors' armature"
+            );
+            assert_eq!(mj, ours, "{kind:?} {name}: MuJoCo armature");
+        }
+    }
+}
+
+#[test]
 fn simulated_mass_properties_equal_the_firmware_model() {
     for kind in [RobotKind::A1, RobotKind::Go1, RobotKind::Aliengo] {
         let world = World::new(Scenario::single(kind, 0.3)).unwrap();

@@ -10,11 +10,11 @@
 //! plan sample into the WBC's reference, foot point included.
 
 use hal::safety::{SafetyConfig, SafetyConfigError, SafetyLayer};
-use hal::{Hal, RobotCommand, RobotState};
+use hal::{Hal, RobotState};
 use local_mpc::LocalPlan;
 use mra_wbc::{MraWbc, WbcError, WbcOutput, WbcReference, WbcSettings, WbcStatus};
 use nalgebra::Vector3;
-use quad_model::{ConfigVector, Model, N_LEGS, NJ, TangentVector};
+use quad_model::{ConfigVector, Model, N_LEGS, TangentVector};
 
 /// Where the WBC's base state comes from: the seam for the state estimator. The simulator's
 /// ground truth implements it today ([`super::GroundTruth`]); the firmware's estimator will.
@@ -46,26 +46,6 @@ pub fn reference_at(plan: &LocalPlan, t_s: f64, foot_radius_m: f64) -> WbcRefere
         v_foot_d: s.v_foot_d,
         a_foot_d: s.a_foot_d,
         p_proj: s.p_proj.map(|p| p + lift),
-    }
-}
-
-/// Adds the torque the motors' rotors need for the joint accelerations the WBC chose,
-/// `I_rotor,j · q̈_j` with `q̈ = ν̈_d + μ` (joint rows): the WBC's rigid-body model has no rotor
-/// inertia, and a Unitree rotor reflected through its gearbox outweighs a calf link several
-/// times (without it a swing foot reaches a third of its commanded acceleration and lands late).
-/// Only for a solved tick with adaptation off (μ then holds the whole correction).
-fn add_rotor_torque(
-    command: &mut RobotCommand,
-    rotor_inertia: &[f64; NJ],
-    reference: &WbcReference,
-    out: &WbcOutput,
-) {
-    for (j, m) in command.motors.iter_mut().enumerate() {
-        let qdd = reference.vdot_d[6 + j] + out.diagnostics.mu[6 + j];
-        let tau = m.tau as f64 + rotor_inertia[j] * qdd;
-        if tau.is_finite() {
-            m.tau = tau as f32;
-        }
     }
 }
 
@@ -125,7 +105,6 @@ pub struct RobotController<H: Hal, S: StateSource> {
     hold: Option<WbcReference>,
     weight_n: f64,
     foot_radius_m: f64,
-    rotor_inertia: [f64; NJ],
     dt_s: f64,
     sample: RobotState,
     estimate: Option<(f64, ConfigVector, TangentVector)>,
@@ -141,7 +120,6 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
         hal: H,
         safety: SafetyConfig,
         state_source: S,
-        rotor_inertia_kg_m2: [f64; 3],
         dt_s: f64,
     ) -> Result<Self, ControllerError> {
         let wbc = MraWbc::new(model, wbc_settings).map_err(ControllerError::Wbc)?;
@@ -154,7 +132,6 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
             hold: None,
             weight_n: model.total_mass() * local_mpc::dynamics::GRAVITY[2].abs(),
             foot_radius_m: model.foot_radius(),
-            rotor_inertia: core::array::from_fn(|j| rotor_inertia_kg_m2[j % 3]),
             dt_s,
             sample: RobotState::default(),
             estimate: None,
@@ -206,10 +183,8 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
             out.diagnostics.status,
             WbcStatus::Ok | WbcStatus::ClfRelaxed
         );
-        let mut command = out.command;
-        if solved {
-            add_rotor_torque(&mut command, &self.rotor_inertia, &reference, out);
-        } else {
+        let command = out.command;
+        if !solved {
             self.counters.degraded_wbc_ticks += 1;
         }
         if self

@@ -302,8 +302,6 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
     // The ground plane at z = 0, and the planners' safe region its top.
     let floor = TerrainBox::from_bounds(-20.0, 20.0, -20.0, 20.0, -0.5, 0.0);
     let dt = scn.control_dt_s();
-    // The rotors the controller compensates are the simulated ones.
-    let armature = scn.physics.armature;
     let world: SharedWorld = Rc::new(RefCell::new(World::new(scn).map_err(WalkError::Scenario)?));
     let (q0, _) = world.borrow().robot_q_v(0);
     let route = Route::new(Vector3::new(q0[0], q0[1], q0[2]), 0.0, &config.route)
@@ -325,7 +323,6 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
         SharedRobot::new(world.clone(), 0),
         safety_config(config.kind),
         GroundTruth::new(world.clone(), 0),
-        armature,
         dt,
     )
     .map_err(WalkError::Controller)?;
