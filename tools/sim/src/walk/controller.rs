@@ -29,7 +29,6 @@ pub trait StateSource {
     ) -> Option<(ConfigVector, TangentVector)>;
 }
 
-
 /// Why a tick sent no command (the motors keep the previous one; the safety layer's watchdog
 /// takes over if this persists).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
