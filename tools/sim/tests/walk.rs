@@ -13,8 +13,8 @@ fn assert_estimator_targets(report: &WalkReport) {
     assert!(report.estimator_drift_fraction() <= 0.05, "{report:?}");
 }
 
-/// Test 4a: one Go1 trots in place for 20 s without falling, its base within 5 cm of the start.
-/// On ground truth, behind the switch: on the estimator it does not stand yet (see
+/// Test 4a on ground truth, behind the switch: one Go1 trots in place for 20 s without falling,
+/// its base within 5 cm of the start (the estimator-fed run is
 /// [`walk_go1_trots_in_place_on_the_estimator`]).
 #[test]
 fn walk_go1_trots_in_place() {
@@ -27,12 +27,10 @@ fn walk_go1_trots_in_place() {
     );
 }
 
-/// Test 4a as the issue asks it, on the estimator (the default source).
-///
-/// Not passing yet, so not run by default: with Unitree-like sensor noise and 2.5 ms latency
-/// the Go1 falls after 3.3 s (ground truth: no fall). Run it with `--run-ignored all`.
+/// Test 4a as the issue asks it, on the estimator (the default source) fed by Unitree-like
+/// sensor noise and 2.5 ms latency, with the estimator's own targets. (Before the controllers'
+/// model had the rotors' armature, the Go1 fell here after 3.3 s.)
 #[test]
-#[ignore = "issue 15: on the estimator the Go1 falls after 3.3 s trotting in place (see the doc)"]
 fn walk_go1_trots_in_place_on_the_estimator() {
     let config = WalkConfig::go1_trot(vec![RouteSegment::hold(20.0)], 20.0);
     let report = trot_in_place(&config, "walk_go1_trots_in_place_on_the_estimator");
