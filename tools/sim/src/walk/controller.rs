@@ -111,7 +111,7 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
             wbc,
             plan: None,
             hold: None,
-            weight_n: model.total_mass() * local_mpc::dynamics::GRAVITY[2].abs(),
+            weight_n: model.total_mass() * model.gravity().norm(),
             dt_s,
             sample: RobotState::default(),
             estimate: None,
