@@ -200,3 +200,57 @@ pub fn compute_foot_bias_accelerations(
         data.foot_position[leg.index()] = r_wb * foot_in_base(model, data, leg) + p;
     }
 }
+
+/// Leg inverse kinematics: moves the joint angles of `q` (base pose kept) so that every foot point
+/// reaches `feet` (world), by Newton steps on each leg's 3×3 block of the foot Jacobian, at most
+/// `max_iterations` of them, stopping once the largest foot error measured before a step is below
+/// `tolerance_m`. Returns that last measured error (m), or `None` (with `q` partly moved) when a
+/// leg's Jacobian is singular (a straight knee). Leaves `data` at the final `q`'s foot Jacobians.
+pub fn solve_feet_positions(
+    model: &Model,
+    data: &mut Data,
+    q: &mut ConfigVector,
+    feet: &[Vector3<f64>; crate::N_LEGS],
+    max_iterations: usize,
+    tolerance_m: f64,
+) -> Option<f64> {
+    let mut worst = f64::INFINITY;
+    for _ in 0..max_iterations {
+        compute_foot_jacobians(model, data, q);
+        worst = 0.0;
+        for leg in 0..crate::N_LEGS {
+            let err = feet[leg] - data.foot_position[leg];
+            worst = worst.max(err.norm());
+            let j_leg = data.foot_jacobian[leg].fixed_view::<3, 3>(0, 6 + 3 * leg);
+            let step = j_leg.try_inverse()? * err;
+            for k in 0..3 {
+                q[7 + 3 * leg + k] += step[k];
+            }
+        }
+        if worst < tolerance_m {
+            break;
+        }
+    }
+    compute_foot_jacobians(model, data, q);
+    Some(worst)
+}
+
+/// The joint rates of `v` (its base twist kept) that give every foot point its world velocity
+/// `foot_velocities` at `q`: q̇_leg = J_leg⁻¹ (ṗ_foot − J_base·v_base). Needs `data` to hold
+/// `q`'s foot Jacobians (as [`solve_feet_positions`] leaves it); `None` when a leg is singular.
+pub fn solve_feet_velocities(
+    data: &Data,
+    v: &mut TangentVector,
+    foot_velocities: &[Vector3<f64>; crate::N_LEGS],
+) -> Option<()> {
+    for leg in 0..crate::N_LEGS {
+        let jac = &data.foot_jacobian[leg];
+        let from_base = jac.fixed_view::<3, 6>(0, 0) * v.fixed_rows::<6>(0);
+        let rates = jac.fixed_view::<3, 3>(0, 6 + 3 * leg).try_inverse()?
+            * (foot_velocities[leg] - from_base);
+        for k in 0..3 {
+            v[6 + 3 * leg + k] = rates[k];
+        }
+    }
+    Some(())
+}

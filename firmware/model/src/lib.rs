@@ -72,7 +72,10 @@ mod urdf;
 pub use centroidal::{center_of_mass, compute_centroidal_momentum_matrix, jacobian_center_of_mass};
 pub use data::Data;
 pub use dynamics::{compute_generalized_gravity, crba, nonlinear_effects, rnea};
-pub use kinematics::{compute_foot_bias_accelerations, compute_foot_jacobians, forward_kinematics};
+pub use kinematics::{
+    compute_foot_bias_accelerations, compute_foot_jacobians, forward_kinematics,
+    solve_feet_positions, solve_feet_velocities,
+};
 pub use lie::{difference, integrate};
 pub use model::{
     BodyCollision, BodyInertia, JointLimits, JointPlacement, Leg, MAX_COLLISIONS, Model,

@@ -458,3 +458,41 @@ fn bad_armature_is_a_clear_error_and_changes_nothing() {
     assert_eq!(model.set_armature(nan), Err(ModelError::NonFinite));
     assert_eq!(model.armature(), &before);
 }
+
+#[test]
+fn leg_inverse_kinematics_puts_the_feet_where_asked_and_gives_their_velocities() {
+    for model in [Model::a1(), Model::go1(), Model::aliengo()] {
+        let mut data = Data::new(&model);
+        let q0 = model.standing_configuration(0.3);
+        forward_kinematics(&model, &mut data, &q0);
+        let targets: [Vector3<f64>; 4] = core::array::from_fn(|leg| {
+            data.foot_position[leg] + Vector3::new(0.03, -0.02, 0.04) * (leg as f64 + 1.0) * 0.5
+        });
+        let mut q = q0;
+        let residual =
+            quad_model::solve_feet_positions(&model, &mut data, &mut q, &targets, 20, 1e-12)
+                .unwrap();
+        assert!(residual < 1e-12, "{}: {residual}", model.name());
+        assert_eq!(
+            q.fixed_rows::<7>(0),
+            q0.fixed_rows::<7>(0),
+            "base pose kept"
+        );
+        forward_kinematics(&model, &mut data, &q);
+        for leg in 0..4 {
+            assert!((data.foot_position[leg] - targets[leg]).norm() < 1e-12);
+        }
+        let mut v = TangentVector::zeros();
+        v[0] = 0.2;
+        v[5] = -0.3;
+        let wanted: [Vector3<f64>; 4] =
+            core::array::from_fn(|leg| Vector3::new(0.0, 0.1 * leg as f64, -0.05));
+        quad_model::compute_foot_jacobians(&model, &mut data, &q);
+        quad_model::solve_feet_velocities(&data, &mut v, &wanted).unwrap();
+        assert_eq!((v[0], v[5]), (0.2, -0.3), "base twist kept");
+        for leg in 0..4 {
+            let foot_v = data.foot_jacobian[leg] * v;
+            assert!((foot_v - wanted[leg]).norm() < 1e-12, "{}", model.name());
+        }
+    }
+}

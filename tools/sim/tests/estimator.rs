@@ -54,30 +54,10 @@ fn keep_feet_at(
     v_opt: &mut quad_model::TangentVector,
     feet: &[Vector3<f64>; 4],
 ) {
-    for _ in 0..3 {
-        quad_model::compute_foot_jacobians(model, data, q_opt);
-        for leg in 0..4 {
-            let j_leg = data.foot_jacobian[leg].fixed_view::<3, 3>(0, 6 + 3 * leg);
-            let step = j_leg.try_inverse().expect("reference leg singular")
-                * (feet[leg] - data.foot_position[leg]);
-            for k in 0..3 {
-                q_opt[7 + 3 * leg + k] += step[k];
-            }
-        }
-    }
-    quad_model::compute_foot_jacobians(model, data, q_opt);
-    for leg in 0..4 {
-        let jac = &data.foot_jacobian[leg];
-        let base_part = jac.fixed_view::<3, 6>(0, 0) * v_opt.fixed_rows::<6>(0);
-        let rates = jac
-            .fixed_view::<3, 3>(0, 6 + 3 * leg)
-            .try_inverse()
-            .expect("reference leg singular")
-            * (-base_part);
-        for k in 0..3 {
-            v_opt[6 + 3 * leg + k] = rates[k];
-        }
-    }
+    quad_model::solve_feet_positions(model, data, q_opt, feet, 3, 0.0)
+        .expect("reference leg singular");
+    quad_model::solve_feet_velocities(data, v_opt, &[Vector3::zeros(); 4])
+        .expect("reference leg singular");
 }
 
 /// Figures of one run.

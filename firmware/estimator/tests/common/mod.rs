@@ -97,39 +97,29 @@ impl Synthetic {
     /// Joint angles putting every foot at its world point (Newton on each leg's 3 joints), and
     /// joint rates giving each foot its world velocity under the base twist.
     pub fn solve_legs(&mut self) {
-        for _ in 0..20 {
-            let q = self.q();
-            compute_foot_jacobians(&self.model, &mut self.data, &q);
-            let mut worst: f64 = 0.0;
-            for leg in 0..4 {
-                let err = self.feet[leg] - self.data.foot_position[leg];
-                worst = worst.max(err.norm());
-                let j = self.data.foot_jacobian[leg].fixed_view::<3, 3>(0, 6 + 3 * leg);
-                let dq = j.try_inverse().expect("leg singular in a test pose") * err;
-                for k in 0..3 {
-                    self.joints[3 * leg + k] += dq[k];
-                }
-            }
-            if worst < 1e-13 {
-                break;
-            }
+        let mut q = self.q();
+        quad_model::solve_feet_positions(
+            &self.model,
+            &mut self.data,
+            &mut q,
+            &self.feet,
+            20,
+            1e-13,
+        )
+        .expect("leg singular in a test pose");
+        for j in 0..12 {
+            self.joints[j] = q[7 + j];
         }
-        let q = self.q();
-        compute_foot_jacobians(&self.model, &mut self.data, &q);
         let mut v = TangentVector::zeros();
         let v_base = self.rotation.inverse() * self.velocity;
         for a in 0..3 {
             v[a] = v_base[a];
             v[3 + a] = self.omega[a];
         }
-        for leg in 0..4 {
-            let jac = &self.data.foot_jacobian[leg];
-            let from_base = jac.fixed_view::<3, 6>(0, 0) * v.fixed_rows::<6>(0);
-            let j = jac.fixed_view::<3, 3>(0, 6 + 3 * leg);
-            let dq = j.try_inverse().unwrap() * (self.foot_velocity[leg] - from_base);
-            for k in 0..3 {
-                self.joint_rates[3 * leg + k] = dq[k];
-            }
+        quad_model::solve_feet_velocities(&self.data, &mut v, &self.foot_velocity)
+            .expect("leg singular in a test pose");
+        for j in 0..12 {
+            self.joint_rates[j] = v[6 + j];
         }
     }
 
