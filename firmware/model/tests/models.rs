@@ -479,8 +479,8 @@ fn leg_inverse_kinematics_puts_the_feet_where_asked_and_gives_their_velocities()
             "base pose kept"
         );
         forward_kinematics(&model, &mut data, &q);
-        for leg in 0..4 {
-            assert!((data.foot_position[leg] - targets[leg]).norm() < 1e-12);
+        for (foot, target) in data.foot_position.iter().zip(&targets) {
+            assert!((foot - target).norm() < 1e-12);
         }
         let mut v = TangentVector::zeros();
         v[0] = 0.2;
@@ -490,9 +490,8 @@ fn leg_inverse_kinematics_puts_the_feet_where_asked_and_gives_their_velocities()
         quad_model::compute_foot_jacobians(&model, &mut data, &q);
         quad_model::solve_feet_velocities(&data, &mut v, &wanted).unwrap();
         assert_eq!((v[0], v[5]), (0.2, -0.3), "base twist kept");
-        for leg in 0..4 {
-            let foot_v = data.foot_jacobian[leg] * v;
-            assert!((foot_v - wanted[leg]).norm() < 1e-12, "{}", model.name());
+        for (jac, want) in data.foot_jacobian.iter().zip(&wanted) {
+            assert!((jac * v - want).norm() < 1e-12, "{}", model.name());
         }
     }
 }
