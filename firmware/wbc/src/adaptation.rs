@@ -23,6 +23,8 @@
 use nalgebra::{SMatrix, SVector};
 use quad_model::{Data, N_LEGS, TangentVector};
 
+use crate::stance::stance_leg_joint_rates;
+
 /// 6-vector of the floating-base coordinates.
 pub type Vector6 = SVector<f64, 6>;
 /// 6 x 6 matrix.
@@ -186,17 +188,9 @@ pub fn adaptive_acceleration(
         if !stance {
             continue;
         }
-        let j = &data.foot_jacobian[i];
-        let j_leg: nalgebra::Matrix3<f64> = j.fixed_view::<3, 3>(0, 6 + 3 * i).into_owned();
-        let j_base: nalgebra::SMatrix<f64, 3, 6> = j.fixed_view::<3, 6>(0, 0).into_owned();
-        let rhs = -(j_base * mu_base);
-        let det = j_leg.determinant();
-        let scale = j_leg.amax().max(f64::MIN_POSITIVE);
-        if det.abs() <= 1e-6 * scale * scale * scale {
-            continue;
-        }
-        if let Some(inv) = j_leg.try_inverse() {
-            let mj = inv * rhs;
+        let j_base: nalgebra::SMatrix<f64, 3, 6> =
+            data.foot_jacobian[i].fixed_view::<3, 6>(0, 0).into_owned();
+        if let Some(mj) = stance_leg_joint_rates(data, i, &-(j_base * mu_base)) {
             for a in 0..3 {
                 mu[6 + 3 * i + a] = mj[a];
             }

@@ -4,15 +4,19 @@
 //! One tick, one function each:
 //! 1. validate the inputs (finite, unit quaternion, sane dt); bad input → safe command
 //!    ([`crate::messages`]);
-//! 2. η = [q ⊖ q_opt; v − v_opt] ([`MraWbc::tracking_error`]) and its CLF terms;
+//! 2. the nominal model at the measured state; the stance legs' planned joint rates made
+//!    consistent with their contact ([`crate::stance`]); η = [q ⊖ q_opt; v − v_opt]
+//!    ([`MraWbc::tracking_error`]) and its CLF terms;
 //! 3. reference model (adaptation on): the nominal robot's state (q̂, v̂), its own kinematics and
 //!    dynamics and the *reference WBC* (same QP, no adaptive term) giving μ̂_nom and η̃ = η̂ − η
 //!    (`reference_model`);
 //! 4. θ̂ = α̂‖η‖ + β̂ and μ_adapt = −θ̂ on the floating-base rows, completed on the stance joints
 //!    ([`adaptive_acceleration`]);
-//! 5. the WBC QP at the measured state around ν̈_d + μ_adapt → μ_nom, F, τ (`stage`);
+//! 5. the WBC QP at the measured state around ν̈_ff = ν̈_d + μ_adapt → μ_nom, F, τ (`stage`;
+//!    the stance legs' joint rows of ν̈_ff are made contact-consistent first,
+//!    [`crate::stance::stance_consistent_acceleration`]);
 //! 6. adaptation laws with η̃; then the reference model is integrated one step with
-//!    ν̈̂ = ν̈_d + μ̂_nom (semi-implicit Euler on the Lie group);
+//!    ν̈̂ = ν̈_ff + μ̂_nom (ν̈_ff of the reference WBC; semi-implicit Euler on the Lie group);
 //! 7. the per-motor hybrid command (q_opt, q̇_opt, τ, Kp, Kd) in f32 (`command`).
 //!
 //! The types the tick takes and returns live in [`crate::messages`] and are re-exported here and
@@ -29,6 +33,7 @@ use crate::qp::{QpInfo, QpStatus};
 use crate::reference_model::{ReferenceModel, ReferenceTracking};
 use crate::settings::{NV, WbcSettings};
 use crate::stage::WbcStage;
+use crate::stance::stance_consistent_velocity;
 
 pub use crate::adaptation::adaptive_acceleration;
 use crate::messages::validate_inputs;
@@ -196,6 +201,16 @@ impl MraWbc {
         let Some((q_unit, reference_unit)) = validate_inputs(q, v, reference, dt_s) else {
             return self.reject_input(&reference.q_opt);
         };
+        // The nominal model at the measured state, once per tick: the adaptive WBC's QP below
+        // is built on it, and the stance legs' planned joint rates are made consistent with
+        // their contact on it (see [`crate::stance`]).
+        self.real.update_model(&self.law.model, &q_unit, v);
+        let mut reference_unit = reference_unit;
+        reference_unit.v_opt = stance_consistent_velocity(
+            &self.real.data,
+            &reference_unit.contact,
+            &reference_unit.v_opt,
+        );
         let (q, reference) = (&q_unit, &reference_unit);
         let eta = Self::tracking_error(q, v, reference);
         let eta_norm = eta.norm();
@@ -211,31 +226,28 @@ impl MraWbc {
         } else {
             Vector6::zeros()
         };
-        let info = self.solve_adaptive_wbc(q, v, reference, &clf, &theta_hat);
+        let info = self.solve_adaptive_wbc(reference, &clf, &theta_hat);
 
         // Adaptation laws (before deciding the command, so a failed QP still adapts the
         // estimates only from valid signals; the law does not depend on the QP).
         if self.adaptation_on {
             self.adapt(&tracking.eta_tilde, eta_norm, dt_s);
             self.reference_model
-                .advance(&reference.vdot_d, &tracking.mu_hat, dt_s);
+                .advance(&tracking.vdot_ff, &tracking.mu_hat, dt_s);
         }
 
         self.report_tick(info, &tracking, &clf, eta_norm, &theta_hat, reference);
         self.apply_solution(info, reference, &clf)
     }
 
-    /// The WBC QP at the measured state around ν̈_d + μ_adapt, μ_adapt = −θ̂ completed on the
-    /// stance joints.
+    /// The WBC QP at the measured state (the model already updated there by the tick) around
+    /// ν̈_d + μ_adapt, μ_adapt = −θ̂ completed on the stance joints.
     fn solve_adaptive_wbc(
         &mut self,
-        q: &ConfigVector,
-        v: &TangentVector,
         reference: &WbcReference,
         clf: &ClfTerms,
         theta_hat: &Vector6,
     ) -> QpInfo {
-        self.real.update_model(&self.law.model, q, v);
         let mu_adapt = adaptive_acceleration(&self.real.data, &reference.contact, &(-theta_hat));
         let vdot_ff = reference.vdot_d + mu_adapt;
         self.real.solve(&self.law, reference, &vdot_ff, clf)

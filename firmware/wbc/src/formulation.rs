@@ -340,7 +340,8 @@ pub fn formulate_contact(terms: &RigidBodyTerms, targets: &TaskTargets) -> Reduc
     red
 }
 
-/// Cost μᵀW_μμ (minimal correction of the planned acceleration), over all 18 rows of μ.
+/// Cost μᵀW_μμ (minimal correction of the planned acceleration), over all 18 rows of μ; a
+/// swing leg's joint rows weigh `w_mu_swing` instead of `w_mu` (see [`WbcSettings::w_mu_swing`]).
 pub fn formulate_mu_cost(qp: &mut WbcQp, settings: &WbcSettings, red: &Reduction) {
     // μ_k in x is a unit row (base rows, swing joints) or, for a stance joint, row a of K_i on
     // μ_b plus k_i[a]. Those rows are added directly instead of through `reduce` and
@@ -375,6 +376,8 @@ pub fn formulate_mu_cost(qp: &mut WbcQp, settings: &WbcSettings, red: &Reduction
             }
         };
         if let Some(s) = unit_slot {
+            // Base rows keep their weight; a unit slot past them is a swing leg's joint.
+            let w2 = if k < 6 { w2 } else { 2.0 * settings.w_mu_swing };
             h[s * N_X + s] += w2;
         }
     }

@@ -12,6 +12,7 @@
 //! | [`messages`] | what a tick takes and returns: [`WbcReference`], [`WbcOutput`], [`WbcDiagnostics`], [`WbcStatus`], [`WbcError`] |
 //! | [`controller`] | [`MraWbc`]: the tick wiring reference model + reference WBC, adaptation, adaptive WBC, hybrid motor command |
 //! | [`settings`] | [`WbcSettings`] with documented defaults and tuning hints |
+//! | [`stance`] | the plan's stance-leg joint rates and accelerations made consistent with contact |
 //! | `testbed` | a pinned-feet rigid-body plant and the payload stand scenario (tests, benchmarks; feature `testbed`, off by default) |
 //!
 //! # Decisions (where the paper leaves room)
@@ -65,6 +66,7 @@ pub mod qp;
 mod reference_model;
 pub mod settings;
 mod stage;
+pub mod stance;
 #[cfg(feature = "testbed")]
 pub mod testbed;
 

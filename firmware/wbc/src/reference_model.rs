@@ -37,6 +37,9 @@ pub(crate) struct ReferenceTracking {
     pub eta_tilde: EtaVector,
     /// μ̂_nom of the reference WBC (the PD law when its QP has no answer).
     pub mu_hat: TangentVector,
+    /// The feed-forward acceleration the reference WBC was built around (ν̈_d, stance joints
+    /// made contact-consistent at (q̂, v̂)): the reference model advances with ν̈_ff + μ̂_nom.
+    pub vdot_ff: TangentVector,
     /// The reference WBC QP's summary.
     pub info: QpInfo,
     /// Whether (q̂, v̂) was re-seeded on the measured state this tick.
@@ -49,6 +52,7 @@ impl ReferenceTracking {
         ReferenceTracking {
             eta_tilde: EtaVector::zeros(),
             mu_hat: TangentVector::zeros(),
+            vdot_ff: TangentVector::zeros(),
             info: QpInfo::UNSOLVED,
             reset: false,
         }
@@ -124,17 +128,18 @@ impl ReferenceModel {
         ReferenceTracking {
             eta_tilde,
             mu_hat,
+            vdot_ff: self.stage.vdot_ff,
             info,
             reset,
         }
     }
 
-    /// One step of the reference model with ν̈̂ = ν̈_d + μ̂_nom (semi-implicit Euler on the Lie
+    /// One step of the reference model with ν̈̂ = ν̈_ff + μ̂_nom (semi-implicit Euler on the Lie
     /// group); a non-finite result unsets the model instead.
-    pub fn advance(&mut self, vdot_d: &TangentVector, mu_hat: &TangentVector, dt_s: f64) {
+    pub fn advance(&mut self, vdot_ff: &TangentVector, mu_hat: &TangentVector, dt_s: f64) {
         let mut v_next = self.v_hat;
         for k in 0..NV {
-            v_next[k] += dt_s * (vdot_d[k] + mu_hat[k]);
+            v_next[k] += dt_s * (vdot_ff[k] + mu_hat[k]);
         }
         let q_next = integrate(&self.q_hat, &(v_next * dt_s));
         if q_next.iter().all(|x| x.is_finite()) && v_next.iter().all(|x| x.is_finite()) {

@@ -67,6 +67,14 @@ pub struct WbcSettings {
     /// solution settle into a tilted stance under a payload error (seen as a 5° roll in the
     /// closed-loop test), because the CLF is then met mostly through joint-space corrections.
     pub w_mu: [f64; NV],
+    /// W_μ of each joint row of a *swing* leg, per (rad/s²)², replacing that row's `w_mu`
+    /// while the leg swings. Default 1e-3: a swing leg's joints are the swing-foot task's to
+    /// move, and must be much cheaper than the base. With the stance value 1 the QP served the
+    /// swing-foot task by accelerating the base instead (a foot acceleration of a few m/s² costs
+    /// ~25x less through μ_b than through joint accelerations ≈5x larger): on a Go1 walking at
+    /// 0.3 m/s the stance feet pushed forward at their friction limit against a planned
+    /// deceleration of 2 m/s², and the robot ran ahead of its plan until it fell.
+    pub w_mu_swing: f64,
     /// W_F: weight of (F − F_opt)ᵀ(F − F_opt) per leg and axis, per N². Default 1e-3.
     pub w_force: f64,
     /// W_p: weight of the swing-foot acceleration task per (m/s²)². Default 1000: a foot
@@ -148,6 +156,7 @@ impl Default for WbcSettings {
                 quadratic: 1e3,
             },
             w_mu,
+            w_mu_swing: 1e-3,
             w_force: 1e-3,
             w_foot: 1000.0,
             foot_kp: 400.0,
@@ -186,6 +195,9 @@ impl WbcSettings {
         let s = self;
         if !s.w_mu.iter().all(|w| finite_positive(*w)) {
             return Err(WbcError::InvalidSetting("w_mu"));
+        }
+        if !finite_positive(s.w_mu_swing) {
+            return Err(WbcError::InvalidSetting("w_mu_swing"));
         }
         if !finite_positive(s.w_force) {
             return Err(WbcError::InvalidSetting("w_force"));

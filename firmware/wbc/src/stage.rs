@@ -19,6 +19,7 @@ use crate::law::ControlLaw;
 use crate::messages::WbcReference;
 use crate::qp::{QpInfo, QpSolver, QpStatus};
 use crate::settings::WbcSettings;
+use crate::stance::stance_consistent_acceleration;
 
 /// Everything one WBC solve needs besides the law: model data and its QP.
 #[derive(Clone, Debug)]
@@ -31,6 +32,9 @@ pub(crate) struct WbcStage {
     pub solver: QpSolver<N_X, N_EQ, N_IN>,
     /// The eliminations that map x back to (μ, F, τ).
     pub reduction: Reduction,
+    /// ν̈_ff of the last solve as formulated: the caller's, with the stance legs' joint rows
+    /// made contact-consistent ([`stance_consistent_acceleration`]).
+    pub vdot_ff: TangentVector,
 }
 
 /// Which constraints of a solution are active, as reported in the diagnostics.
@@ -50,6 +54,7 @@ impl WbcStage {
             qp: WbcQp::new(),
             solver: QpSolver::new(settings.qp),
             reduction: Reduction::default(),
+            vdot_ff: TangentVector::zeros(),
         }
     }
 
@@ -66,9 +71,10 @@ impl WbcStage {
         rigid_body_terms(&self.data)
     }
 
-    /// Formulates the QP around the feed-forward acceleration `vdot_ff` with the CLF `clf` and
-    /// solves it (after `update_model`). A singular stance leg is reported as invalid input
-    /// without a solve.
+    /// Formulates the QP around the feed-forward acceleration `vdot_ff`, its stance legs' joint
+    /// rows made contact-consistent at the state of `update_model` (kept in
+    /// [`WbcStage::vdot_ff`]), with the CLF `clf`, and solves it. A singular stance leg is
+    /// reported as invalid input without a solve.
     pub fn solve(
         &mut self,
         law: &ControlLaw,
@@ -76,8 +82,9 @@ impl WbcStage {
         vdot_ff: &TangentVector,
         clf: &ClfTerms,
     ) -> QpInfo {
+        self.vdot_ff = stance_consistent_acceleration(&self.data, &reference.contact, vdot_ff);
         let targets = TaskTargets {
-            vdot_feedforward: vdot_ff,
+            vdot_feedforward: &self.vdot_ff,
             f_opt: &reference.f_opt,
             contact: &reference.contact,
             p_foot_d: &reference.p_foot_d,

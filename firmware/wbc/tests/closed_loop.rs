@@ -481,15 +481,30 @@ fn hybrid_command_and_switching_adaptation_at_run_time() {
     let mut s = Scenario::new(true, settings, 17);
     s.plan_front_right_swing((0.5, 1.5));
     s.reference.v_opt[6 + 4] = 0.1;
+    let mut q_tick = s.plant.q;
     let mut out = s.step();
     while s.time() < 1.0 {
+        q_tick = s.plant.q;
         out = s.step();
     }
     let r = s.reference;
     assert!(!r.contact[0] && r.contact[1]);
+    // Stance joints get the rates that keep their feet still under the planned base twist
+    // (`mra_wbc::stance`), not the plan's own (the 0.1 rad/s set above): at the state the tick
+    // was computed at.
+    let (nominal, _) = mra_wbc::testbed::payload_models();
+    let mut data = quad_model::Data::new(&nominal);
+    quad_model::compute_foot_jacobians(&nominal, &mut data, &q_tick);
+    let v_set = mra_wbc::stance::stance_consistent_velocity(&data, &r.contact, &r.v_opt);
+    assert_ne!(v_set[6 + 4], 0.1);
     for (j, m) in out.command.motors.iter().enumerate() {
         assert_eq!(m.q, r.q_opt[7 + j] as f32);
-        assert_eq!(m.dq, r.v_opt[6 + j] as f32);
+        let expected = if r.contact[j / 3] {
+            v_set[6 + j]
+        } else {
+            r.v_opt[6 + j]
+        };
+        assert_eq!(m.dq, expected as f32, "motor {j}");
         assert_eq!(m.tau, out.tau[j] as f32);
         let (kp, kd) = if j < 3 { (3.0, 0.25) } else { (0.0, 0.5) };
         assert_eq!((m.kp, m.kd), (kp, kd), "motor {j}");

@@ -38,7 +38,13 @@ fn solutions_satisfy_full_body_dynamics_stance_and_zero_swing_force() {
         let theta = nalgebra::SVector::<f64, 6>::from_column_slice(&d.theta_hat);
         let mu_adapt = adaptive_acceleration(&data, &r.contact, &(-theta));
         let mu = TangentVector::from_column_slice(&d.mu);
-        let vdot = r.vdot_d + mu_adapt + mu;
+        // ν̈_ff as the WBC forms it: the stance legs' joint rows made contact-consistent.
+        let vdot_ff = mra_wbc::stance::stance_consistent_acceleration(
+            &data,
+            &r.contact,
+            &(r.vdot_d + mu_adapt),
+        );
+        let vdot = vdot_ff + mu;
         let mut residual = m * vdot + c;
         for i in 0..4 {
             residual -= data.foot_jacobian[i].transpose() * d.forces[i];
