@@ -253,9 +253,16 @@ fn formulate_joint_limits(
     }
 }
 
-/// The friction pyramid `|F_x|, |F_y| ≤ μ F_z` of stance leg `leg` at the force guess `f`, in
-/// the rows `r0..r0 + FRICTION_ROWS`.
+/// The friction pyramid `|F_x|, |F_y| ≤ (μ/√2) F_z` of stance leg `leg` at the force guess `f`,
+/// in the rows `r0..r0 + FRICTION_ROWS`: inscribed in the cone of coefficient `μ`, the same
+/// pyramid as the whole-body controller's (`mra_wbc::formulation`).
+///
+/// Why inscribed: with the circumscribed `|F_x| ≤ μ F_z` the plan asked for up to √2 times the
+/// horizontal force the WBC may apply. On a Go1 walking at 0.3 m/s the plan braked at up to
+/// 5 m/s² with the rear feet unloaded; the WBC could apply about a third of that, the base ran
+/// ahead of every plan, and each new plan braked harder.
 fn formulate_friction(stage: &mut Stage, r0: usize, leg: usize, f: &Vector3<f64>, mu: f64) {
+    let mu = mu / core::f64::consts::SQRT_2;
     let rows = [
         [1.0, 0.0, -mu],
         [-1.0, 0.0, -mu],

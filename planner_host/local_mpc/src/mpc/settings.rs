@@ -23,7 +23,8 @@ pub struct LocalMpcSettings {
     pub fine_intervals: usize,
     /// Length of each fine interval, s (the rest of the horizon is split evenly).
     pub fine_dt_s: f64,
-    /// Friction coefficient `μ` of the pyramid.
+    /// Coulomb friction coefficient `μ` of the ground. The plan's forces keep to the pyramid
+    /// inscribed in its cone, `|F_x|, |F_y| ≤ (μ/√2) F_z`, as the WBC's do. Default 0.6.
     pub mu: f64,
     /// Normal-force bounds of a stance leg, N.
     pub f_z_min_n: f64,
