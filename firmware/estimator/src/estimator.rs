@@ -10,7 +10,8 @@
 //!
 //! # Prediction (input: the IMU's specific force a_imu, body frame)
 //!
-//! a = R·a_imu + g;  p ← p + dt·v + ½dt²·a,  v ← v + dt·a,  p_i ← p_i.
+//! a = R·a_imu + g;  p ← p + dt·v + ½dt²·a,  v ← v + dt·a,  p_i ← p_i + dt·ω_calf,i × r ẑ (the
+//! foot-sphere centre of a foot rolling on level ground).
 //! Q = diag(σ_p²·dt, σ_a²·dt, s_i·σ_f²·dt) with s_i = 1 + (1 − trust_i)·high_suspect.
 //!
 //! # Measurements z (28), world-aligned
@@ -18,7 +19,7 @@
 //! | rows | measurement | model (H) | variance |
 //! |---|---|---|---|
 //! | 3i..3i + 3 | R·fk_i(q): the foot relative to the base | p_i − p | σ_fk² |
-//! | 12 + 3i..15 + 3i | −R·(J_i·q̇ + ω × fk_i): the base velocity if the foot is still | v | s_i·σ_v² |
+//! | 12 + 3i..15 + 3i | ω_calf × r ẑ − R·(J_i·q̇ + ω × fk_i): the base velocity if the foot rolls without slipping | v | s_i·σ_v² |
 //! | 24 + i | terrain height at foot i + foot radius | p_i,z | s_i·σ_h² |
 //!
 //! A leg whose terrain height is not given has its height row dropped (zero row in H, zero
@@ -212,6 +213,9 @@ pub struct StateEstimator {
     omega_base: Vector3<f64>,
     joint_q: [f64; NJ],
     joint_dq: [f64; NJ],
+    /// Velocity of each foot-sphere centre when the sphere rolls on the ground without slipping,
+    /// ω_calf × (r·ẑ) (world), m/s: what a stance foot point moves at (see [`Self::rolling`]).
+    rolling_velocity: [Vector3<f64>; N_LEGS],
     // Work buffers of the update (inline storage, kept here so a tick's stack stays small).
     h_rows: [HRow; NZ],
     z: SVector<f64, NZ>,
@@ -277,6 +281,7 @@ impl StateEstimator {
             omega_base: Vector3::zeros(),
             joint_q: [0.0; NJ],
             joint_dq: [0.0; NJ],
+            rolling_velocity: [Vector3::zeros(); N_LEGS],
             h_rows: [HRow::NONE; NZ],
             z: SVector::zeros(),
             r_diag: SVector::zeros(),
@@ -360,6 +365,7 @@ impl StateEstimator {
         // J_i·v is R·(J_i·q̇ + ω × fk_i), the two measurement inputs.
         let (q_rel, v_rel) = self.relative_q_v();
         compute_foot_jacobians(&self.model, &mut self.data, &q_rel);
+        self.rolling_velocity = self.rolling();
         if !self.initialized {
             self.initialize(&contact_trust, &terrain_height_at_feet);
             return EstimatorStatus::Initialized;
@@ -394,6 +400,29 @@ impl StateEstimator {
             v[6 + j] = self.joint_dq[j];
         }
         (q, v)
+    }
+
+    /// ω_calf × (r·ẑ) per leg (world), after the foot Jacobians of this sample: the velocity of
+    /// a foot-sphere centre rolling without slipping on level ground, with ω_calf the calf's
+    /// angular velocity (the gyroscope plus the leg's joint rates about their axes).
+    ///
+    /// Why: the point of a stance foot that stays put is the sphere's contact point, not its
+    /// centre (the model's foot point). As the calf turns through a stance the centre rolls
+    /// forward by r·Δθ; taken as still, it made the leg odometry read about 9 % short on a Go1
+    /// trotting at 0.3 m/s in MuJoCo (0.38 m of drift over 4.4 m; foot radius 2 cm, calf rate
+    /// ≈1 rad/s). Level ground is assumed for the rolling direction (the height rows assume
+    /// the terrain height under the foot in the same way).
+    fn rolling(&self) -> [Vector3<f64>; N_LEGS] {
+        let radius = self.model.foot_radius();
+        core::array::from_fn(|leg| {
+            let mut omega = self.omega_base;
+            for k in 0..3 {
+                let j = 3 * leg + k;
+                // Joint j moves body j + 1; its axis is given in that body's frame.
+                omega += self.data.b_r_body[j + 1] * self.model.joint(j).axis * self.joint_dq[j];
+            }
+            (self.r_wb * omega).cross(&Vector3::new(0.0, 0.0, radius))
+        })
     }
 
     /// Foot-sphere centre height above the ground surface in stance, m.
@@ -462,6 +491,11 @@ impl StateEstimator {
             self.p[(V_ROW + k, V_ROW + k)] += q_v;
         }
         for (i, t) in contact_trust.iter().enumerate() {
+            // A stance foot point rolls with its sphere; a swing foot's state is not held to
+            // anything and takes the same small motion harmlessly.
+            for k in 0..3 {
+                self.x[FOOT_ROW + 3 * i + k] += dt * self.rolling_velocity[i][k];
+            }
             let q_i = q_f * self.suspicion(*t);
             for k in 0..3 {
                 let r = FOOT_ROW + 3 * i + k;
@@ -492,7 +526,7 @@ impl StateEstimator {
                 // Stance foot at rest: z = v.
                 let row = Z_VEL + 3 * i + k;
                 self.h_rows[row] = HRow::single(V_ROW + k);
-                self.z[row] = -foot_velocity[k];
+                self.z[row] = self.rolling_velocity[i][k] - foot_velocity[k];
                 self.r_diag[row] = var_v * scale;
             }
             let row = Z_HEIGHT + i;

@@ -1,6 +1,8 @@
 //! Synthetic robot for the estimator's tests: a base following a prescribed motion over feet
 //! held at given world points, with the joint angles and rates that motion implies (leg inverse
 //! kinematics on `quad_model`), and the IMU and encoder readings a perfect robot would give.
+//! A stance foot (zero prescribed velocity) is a sphere rolling without slipping, as MuJoCo's
+//! feet are: its centre moves at ω_calf × r ẑ.
 #![allow(dead_code)]
 
 use hal::RobotState;
@@ -30,6 +32,8 @@ pub struct Synthetic {
     pub feet: [Vector3<f64>; 4],
     /// Foot velocities, world, m/s (zero in stance).
     pub foot_velocity: [Vector3<f64>; 4],
+    /// The rolling velocity of each stance foot's centre, ω_calf × r ẑ (world), m/s.
+    pub rolling_velocity: [Vector3<f64>; 4],
     pub joints: [f64; 12],
     pub joint_rates: [f64; 12],
     pub rng: ChaCha8Rng,
@@ -64,6 +68,7 @@ impl Synthetic {
             omega: Vector3::zeros(),
             feet,
             foot_velocity: [Vector3::zeros(); 4],
+            rolling_velocity: [Vector3::zeros(); 4],
             joints,
             joint_rates: [0.0; 12],
             rng: ChaCha8Rng::seed_from_u64(7),
@@ -116,10 +121,28 @@ impl Synthetic {
             v[a] = v_base[a];
             v[3 + a] = self.omega[a];
         }
-        quad_model::solve_feet_velocities(&self.data, &mut v, &self.foot_velocity)
-            .expect("leg singular in a test pose");
-        for j in 0..12 {
-            self.joint_rates[j] = v[6 + j];
+        // The rolling velocity depends on the joint rates it changes: a fixed point, contracting
+        // by about r / leg length ≈ 0.07 per pass.
+        for _ in 0..8 {
+            let target: [Vector3<f64>; 4] =
+                core::array::from_fn(|i| self.foot_velocity[i] + self.rolling_velocity[i]);
+            quad_model::solve_feet_velocities(&self.data, &mut v, &target)
+                .expect("leg singular in a test pose");
+            for j in 0..12 {
+                self.joint_rates[j] = v[6 + j];
+            }
+            self.rolling_velocity = core::array::from_fn(|leg| {
+                if self.foot_velocity[leg] != Vector3::zeros() {
+                    return Vector3::zeros();
+                }
+                let mut omega = self.omega;
+                for k in 0..3 {
+                    let j = 3 * leg + k;
+                    omega +=
+                        self.data.b_r_body[j + 1] * self.model.joint(j).axis * self.joint_rates[j];
+                }
+                (self.rotation * omega).cross(&Vector3::new(0.0, 0.0, self.model.foot_radius()))
+            });
         }
     }
 
@@ -129,7 +152,7 @@ impl Synthetic {
         self.velocity += self.acceleration * dt;
         self.rotation *= UnitQuaternion::from_scaled_axis(self.omega * dt);
         for leg in 0..4 {
-            self.feet[leg] += self.foot_velocity[leg] * dt;
+            self.feet[leg] += (self.foot_velocity[leg] + self.rolling_velocity[leg]) * dt;
         }
         self.solve_legs();
     }
