@@ -100,12 +100,7 @@ fn walk_runs_on_the_estimator_by_default_and_on_ground_truth_behind_the_switch()
 /// Test 4b: one Go1 walks 4 m forward at 0.3 m/s, turns 90° on the spot, walks 2 m sideways,
 /// on its state estimator: velocity and yaw tracked, no fall, no failed MPC update, no
 /// degraded WBC tick, and the estimator within its targets.
-///
-/// Not passing yet, so not run by default: walking forward at 0.3 m/s the Go1 falls 0.7–1.3 s
-/// into the first leg, on ground truth as on the estimator (the base runs ahead of the plan to
-/// 0.6–0.9 m/s while pitching nose-down to 25°). Run it with `--run-ignored all`.
 #[test]
-#[ignore = "issue 15 test 4b is open: the Go1 falls walking forward at 0.3 m/s (see the doc)"]
 fn walk_go1_forward_turn_and_sideways_on_the_estimator() {
     let route = vec![
         RouteSegment::hold(1.0),

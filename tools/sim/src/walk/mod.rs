@@ -42,7 +42,7 @@ pub use controller::{
     ControllerCounters, ControllerError, RobotController, StateSource, TickError,
 };
 pub use estimated::EstimatedState;
-pub use planner::{PlanOutcome, PlannerError, PlannerSettings, RobotPlanner};
+pub use planner::{ConvergingReference, PlanOutcome, PlannerError, PlannerSettings, RobotPlanner};
 pub use route::{Route, RouteError, RouteSegment};
 
 use crate::RobotKind;
@@ -167,6 +167,9 @@ pub struct WalkConfig {
     pub footholds: FootholdSettings,
     /// Swing path settings.
     pub swing: SwingSettings,
+    /// Rate (1/s) at which the planners' reference closes the gap to the route
+    /// ([`planner::ConvergingReference`]).
+    pub convergence_rate_per_s: f64,
     /// Sensor noise and latency of the simulated robot.
     pub sensors: SensorSpec,
     /// The WBC's base state: the estimator (default) or ground truth.
@@ -206,6 +209,7 @@ impl WalkConfig {
             },
             footholds: local_mpc::fixtures::foothold_settings(),
             swing: SwingSettings::default(),
+            convergence_rate_per_s: 3.0,
             sensors: SensorSpec::unitree_like(),
             state_source: StateSourceKind::default(),
             fall_height_m: 0.15,
@@ -398,6 +402,7 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
         footholds: config.footholds,
         swing: config.swing,
         base_height_m: config.base_height_m,
+        convergence_rate_per_s: config.convergence_rate_per_s,
     };
     let state_source = match config.state_source {
         StateSourceKind::Estimator(settings) => RunStateSource::Estimated(Box::new(
