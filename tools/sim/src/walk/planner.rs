@@ -146,8 +146,6 @@ impl RobotPlanner {
             t_s,
             &x.fixed_rows::<3>(P).into_owned(),
             x[TH + 2],
-            &x.fixed_rows::<3>(V).into_owned(),
-            x[local_mpc::layout::W + 2],
             self.convergence_rate_per_s,
         );
         let target = |t: f64| -> RobotTarget { reference.at(t) };
@@ -199,88 +197,60 @@ impl RobotPlanner {
 /// The reference one update follows: the route, approached from the measured base. Its planar
 /// position and yaw start at the measured ones and converge to the route's exponentially,
 /// `p(t) = p_route(t) + e·exp(−k (t − t_now))` with `e` the gap at `t_now` (velocities are the
-/// derivatives); height, roll and pitch are the route's. The MPC's cost and the Raibert
-/// feedback (against this reference's velocity) read it.
-///
-/// The hips under which the footholds go follow [`ConvergingReference::predicted_base`]
-/// instead: the same path plus the measured velocity's excess over the reference, decaying at
-/// the same rate. Near term that is the measured motion, as in the Raibert heuristic, which is
-/// what lets a robot that runs ahead put its feet ahead of it and brake.
+/// derivatives); height, roll and pitch are the route's. Footholds (the hips under this
+/// reference at mid-stance, the Raibert feedback against its velocity) and the MPC's cost read
+/// the same reference, so the feet support the motion the MPC plans.
 ///
 /// Why not the route itself: a robot a few centimetres ahead of its route then had every
 /// foothold placed behind its hips. On a Go1 walking at 0.3 m/s the front feet landed 10–15 cm
 /// behind their nominal place, the vertical forces pitched the base nose-down and the robot ran
 /// ahead ever faster (to 1 m/s) until it fell. Nor the route's motion from the measured base
 /// alone: the Raibert term then holds the robot at the route's velocity and a position gap
-/// never closes (0.42 m, constant, in the same run). The global MPC's plans start from the
-/// estimated payload state in the same way.
+/// never closes (0.42 m, constant, in the same run). The global MPC's plans start from the estimated
+/// payload state in the same way.
 #[derive(Clone, Copy, Debug)]
 pub struct ConvergingReference<'a> {
     route: &'a Route,
     t_now_s: f64,
     gap_xy: nalgebra::Vector2<f64>,
     gap_yaw: f64,
-    excess_v_xy: nalgebra::Vector2<f64>,
-    excess_yaw_rate: f64,
     rate: f64,
 }
 
 impl<'a> ConvergingReference<'a> {
     /// The reference at `t_now_s` for a base measured at `p` (world, m) with yaw `yaw` (rad),
-    /// velocity `v` (world, m/s) and yaw rate `yaw_rate` (rad/s), closing the gap at
-    /// `rate_per_s` (1/s; a non-finite or negative rate is taken as 0, no convergence).
+    /// closing the gap at `rate_per_s` (1/s; a non-finite or negative rate is taken as 0, no
+    /// convergence). A non-finite measurement gives the route itself.
     pub fn new(
         route: &'a Route,
         t_now_s: f64,
         p: &Vector3<f64>,
         yaw: f64,
-        v: &Vector3<f64>,
-        yaw_rate: f64,
         rate_per_s: f64,
     ) -> Self {
         let now = route.at(t_now_s);
         let gap_yaw = local_mpc::rotation::unwrap_angle(yaw, now.theta[2]) - now.theta[2];
-        let rate = if rate_per_s.is_finite() {
-            rate_per_s.max(0.0)
-        } else {
-            0.0
-        };
-        let finite = p.iter().chain(v.iter()).all(|c| c.is_finite())
-            && gap_yaw.is_finite()
-            && yaw_rate.is_finite();
-        let gap_xy = p.xy() - now.p.xy();
-        let mut reference = Self {
+        let finite = p.iter().all(|c| c.is_finite()) && gap_yaw.is_finite();
+        Self {
             route,
             t_now_s,
-            gap_xy: nalgebra::Vector2::zeros(),
-            gap_yaw: 0.0,
-            excess_v_xy: nalgebra::Vector2::zeros(),
-            excess_yaw_rate: 0.0,
-            rate,
-        };
-        if finite {
-            reference.gap_xy = gap_xy;
-            reference.gap_yaw = gap_yaw;
-            let at_now = reference.at(t_now_s);
-            reference.excess_v_xy = v.xy() - at_now.v.xy();
-            reference.excess_yaw_rate = yaw_rate - at_now.omega[2];
+            gap_xy: if finite {
+                p.xy() - now.p.xy()
+            } else {
+                nalgebra::Vector2::zeros()
+            },
+            gap_yaw: if finite { gap_yaw } else { 0.0 },
+            rate: if rate_per_s.is_finite() {
+                rate_per_s.max(0.0)
+            } else {
+                0.0
+            },
         }
-        reference
     }
 
     /// `exp(−k (t − t_now))` (1 before t_now).
     fn decay(&self, t_s: f64) -> f64 {
         (-self.rate * (t_s - self.t_now_s).max(0.0)).exp()
-    }
-
-    /// ∫ from t_now to `t_s` of `exp(−k τ)` dτ, s (the elapsed time when k = 0).
-    fn decayed_time(&self, t_s: f64) -> f64 {
-        let dt = (t_s - self.t_now_s).max(0.0);
-        if self.rate * dt > 1e-9 {
-            (1.0 - self.decay(t_s)) / self.rate
-        } else {
-            dt
-        }
     }
 
     /// The reference at `t_s` (≥ t_now; earlier times read the gap at t_now).
@@ -294,15 +264,5 @@ impl<'a> ConvergingReference<'a> {
         tg.v.y -= self.rate * self.gap_xy.y * decay;
         tg.omega[2] -= self.rate * self.gap_yaw * decay;
         tg
-    }
-
-    /// The base's predicted planar position (world x-y at the reference's height, m) and yaw
-    /// (rad) at `t_s`: the reference plus the integral of the measured velocity's excess over
-    /// the reference, which decays at the convergence rate.
-    pub fn predicted_base(&self, t_s: f64) -> (Vector3<f64>, f64) {
-        let tg = self.at(t_s);
-        let tau = self.decayed_time(t_s);
-        let p = tg.p + Vector3::new(self.excess_v_xy.x * tau, self.excess_v_xy.y * tau, 0.0);
-        (p, tg.theta[2] + self.excess_yaw_rate * tau)
     }
 }
