@@ -2,7 +2,7 @@
 //! local MPC on a thread of their own → MRA-WBC → safety layer → simulated motors, in lockstep,
 //! the WBC on the firmware's state estimator fed by noisy, late sensors.
 
-use sim::walk::{RouteSegment, StateSourceKind, WalkConfig, WalkReport, run_walk};
+use sim::walk::{RouteSegment, StateSourceKind, WalkConfig, WalkReport, WalkTerrain, run_walk};
 
 /// The issue's estimator targets (while trotting at 0.3 m/s): base velocity RMSE ≤ 0.05 m/s,
 /// height error ≤ 1 cm, horizontal drift ≤ 5 % of the distance walked.
@@ -131,4 +131,62 @@ fn walk_go1_forward_turn_and_sideways_on_the_estimator() {
     assert_eq!(report.controller.degraded_wbc_ticks, 0, "{report:?}");
     assert_eq!(report.safety_faults, 0, "{report:?}");
     assert_estimator_targets(&report);
+}
+
+/// Five stepping-stone bars as test 4c lays them (0.45 m wide, 0.15 m gaps, the first bar at
+/// x = 0.6 m, from a floor to a floor 3.6 m on), crossed at 0.2 m/s by `kind` on its state
+/// estimator; asserts every touchdown MuJoCo reports lies on a walkable top (none in a gap, on a
+/// bar's side or on the pit floor), no fall, no failed MPC update, no degraded WBC tick.
+fn cross_five_bars(kind: sim::RobotKind, name: &str) {
+    let bars = terrain::scenarios::SteppingBars::paper(0.6, 5, -1.0, 1.0);
+    let route = vec![
+        RouteSegment::hold(1.0),
+        RouteSegment::straight([1.0, 0.0], 4.2, 0.2),
+        RouteSegment::hold(1.0),
+    ];
+    let duration = route.iter().map(|s| s.duration_s).sum();
+    let mut config = WalkConfig::trot(kind, route, duration);
+    config.terrain = WalkTerrain::Bars(bars);
+    let start = std::time::Instant::now();
+    let report = run_walk(&config).unwrap();
+    println!(
+        "{name} ({:.1} s wall): {}",
+        start.elapsed().as_secs_f64(),
+        report.to_json()
+    );
+    assert!(report.duration_s >= duration - 1.25e-3);
+    assert!(!report.fell, "{report:?}");
+    assert_eq!(report.non_foot_contact_ticks, 0, "{report:?}");
+    // It crossed: from the start floor past the last bar (ends at x = 3.45 m) onto the far floor.
+    assert!(report.distance_walked_m > 4.0, "{report:?}");
+    assert!(report.touchdowns > 0);
+    assert_eq!(report.touchdowns_outside_safe_regions, 0, "{report:?}");
+    assert_eq!(report.mpc_failures, 0, "{report:?}");
+    assert_eq!(report.controller.degraded_wbc_ticks, 0, "{report:?}");
+    assert_eq!(report.safety_faults, 0, "{report:?}");
+}
+
+/// A Go1 crosses the bars of test 4c on its estimator (the terrain path of the walking loop:
+/// the world's bars, the planner's regions and the touchdown check from one description).
+#[test]
+fn walk_go1_crosses_five_stepping_stone_bars() {
+    cross_five_bars(
+        sim::RobotKind::Go1,
+        "walk_go1_crosses_five_stepping_stone_bars",
+    );
+}
+
+/// Test 4c: one A1 crosses the five bars at 0.2 m/s.
+///
+/// Not passing yet, so not run by default: on its estimator the A1 puts a foot on the near edge
+/// of the far floor (x = 3.60 m) 17–19 s in and falls; its estimator drifts 4.6 % of the distance
+/// on the bars (1.7 % on flat ground, the Go1 1.6 % on the same bars). On ground truth the same
+/// run crosses with every touchdown on a walkable top. Run it with `--run-ignored all`.
+#[test]
+#[ignore = "issue 15 test 4c is open: the A1 falls at the last gap on its estimator (see the doc)"]
+fn walk_a1_crosses_five_stepping_stone_bars() {
+    cross_five_bars(
+        sim::RobotKind::A1,
+        "walk_a1_crosses_five_stepping_stone_bars",
+    );
 }

@@ -144,11 +144,83 @@ impl StateSource for RunStateSource {
     }
 }
 
-/// What to run: one robot on flat ground following a route.
+/// The ground of a walking run, one description for the MuJoCo world, the planner's safe
+/// regions and the estimator's terrain height: every walkable top is at z = 0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum WalkTerrain {
+    /// Flat ground (MuJoCo's ground plane), one safe region.
+    Flat,
+    /// A floor up to the first bar, the bars, a floor after the last one; the gaps drop to a
+    /// pit floor that is no safe region (a foot there is a foot in a gap). The bars' tops must
+    /// be at z = 0.
+    Bars(terrain::scenarios::SteppingBars),
+}
+
+/// Half size of the floors around a walking run, m.
+const FLOOR_HALF_SIZE_M: f64 = 20.0;
+
+impl WalkTerrain {
+    /// The boxes whose tops are safe footholds.
+    pub fn walkable(&self) -> Vec<TerrainBox> {
+        let h = FLOOR_HALF_SIZE_M;
+        match self {
+            WalkTerrain::Flat => vec![TerrainBox::from_bounds(-h, h, -h, h, -0.5, 0.0)],
+            WalkTerrain::Bars(bars) => {
+                let bottom = bars.top_z_m - bars.drop_m;
+                let (first, ..) = bars.bar_rect(0);
+                let (_, last, ..) = bars.bar_rect(bars.count.saturating_sub(1));
+                let only_bars = terrain::scenarios::SteppingBars {
+                    with_floor: false,
+                    ..*bars
+                };
+                let mut out = vec![
+                    TerrainBox::from_bounds(-h, first - bars.gap_m, -h, h, bottom, bars.top_z_m),
+                    TerrainBox::from_bounds(last + bars.gap_m, h, -h, h, bottom, bars.top_z_m),
+                ];
+                out.extend(only_bars.boxes((0.0, 0.0, 0.0, 0.0)));
+                out
+            }
+        }
+    }
+
+    /// The world's terrain: the walkable boxes and, under bars, the pit floor.
+    fn world_boxes(&self) -> Vec<TerrainBox> {
+        let h = FLOOR_HALF_SIZE_M;
+        let mut out = match self {
+            WalkTerrain::Flat => return Vec::new(),
+            WalkTerrain::Bars(_) => self.walkable(),
+        };
+        if let WalkTerrain::Bars(bars) = self {
+            let bottom = bars.top_z_m - bars.drop_m;
+            out.push(TerrainBox::from_bounds(-h, h, -h, h, bottom - 0.1, bottom));
+        }
+        out
+    }
+
+    /// Whether `p` (a MuJoCo contact point, world) lies on a walkable top: inside its x-y
+    /// rectangle and within `tolerance_m` of its height.
+    pub fn on_walkable_top(&self, p: &[f64; 3], tolerance_m: f64) -> bool {
+        self.walkable().iter().any(|b| {
+            let (x0, x1, y0, y1) = b.xy_bounds();
+            (x0..=x1).contains(&p[0])
+                && (y0..=y1).contains(&p[1])
+                && (p[2] - b.top()).abs() <= tolerance_m
+        })
+    }
+}
+
+/// What to run: one robot following a route over a [`WalkTerrain`].
 #[derive(Clone, Debug)]
 pub struct WalkConfig {
     /// The robot.
     pub kind: RobotKind,
+    /// The ground.
+    pub terrain: WalkTerrain,
+    /// Margin (m) by which the safe regions are shrunk from the walkable tops' edges: the
+    /// footholds stay this far inside. Default 0.05: the foot-sphere radius (2 cm) plus the
+    /// landing error of a swing (1–3 cm). With 0.02 an A1 crossing bars put a foot on a bar's
+    /// edge, where the nominal foothold over a gap was projected, and it slid off the side.
+    pub region_margin_m: f64,
     /// Base height above the ground, standing and walking, m.
     pub base_height_m: f64,
     /// The gait, from t = 0.
@@ -181,11 +253,19 @@ pub struct WalkConfig {
 }
 
 impl WalkConfig {
-    /// A Go1 trotting (0.5 s period, 0.6 duty) along `route` for `duration_s`, on its state
-    /// estimator with Unitree-like sensor noise and latency.
+    /// A Go1 trotting (0.5 s period, 0.6 duty) along `route` for `duration_s` on flat ground,
+    /// on its state estimator with Unitree-like sensor noise and latency.
     pub fn go1_trot(route: Vec<RouteSegment>, duration_s: f64) -> Self {
+        Self::trot(RobotKind::Go1, route, duration_s)
+    }
+
+    /// Robot `kind` trotting as [`WalkConfig::go1_trot`] (same gait, base height and planner
+    /// settings: the A1 and the Go1 share their leg lengths).
+    pub fn trot(kind: RobotKind, route: Vec<RouteSegment>, duration_s: f64) -> Self {
         WalkConfig {
-            kind: RobotKind::Go1,
+            kind,
+            terrain: WalkTerrain::Flat,
+            region_margin_m: 0.05,
             base_height_m: local_mpc::fixtures::BASE_HEIGHT_M,
             gait: GaitParams::trot(0.5, 0.6),
             route,
@@ -265,6 +345,13 @@ pub struct WalkReport {
     pub safety_faults: u16,
     /// Touchdowns MuJoCo reported.
     pub touchdowns: usize,
+    /// Touchdowns MuJoCo reported whose contact point is not on a walkable top (in a gap, on a
+    /// bar's side, on the pit floor).
+    pub touchdowns_outside_safe_regions: usize,
+    /// The first of those, if any (when, which leg, where).
+    pub first_touchdown_outside: Option<crate::world::Touchdown>,
+    /// Simulated time of the first update that gave no plan, s.
+    pub first_mpc_failure_s: Option<f64>,
     /// RMSE of the estimated base velocity (world, 3-D) against MuJoCo's, over the ticks with
     /// an estimate, m/s.
     pub estimator_velocity_rmse_m_s: f64,
@@ -278,6 +365,10 @@ pub struct WalkReport {
     /// Hash of the world's state at the end (equal ⇔ bit-identical run).
     pub state_hash: u64,
 }
+
+/// How far (m) a touchdown's contact point may be from a walkable top's height and still count
+/// as on it (MuJoCo's contact point sits within its penetration, a millimetre or two).
+pub const TOUCHDOWN_HEIGHT_TOLERANCE_M: f64 = 0.01;
 
 /// Below this distance walked (m) the drift fraction is reported against it instead: trotting
 /// in place would otherwise divide by almost nothing.
@@ -315,6 +406,11 @@ impl WalkReport {
             "shaped_commands": self.shaped_commands,
             "safety_faults": self.safety_faults,
             "touchdowns": self.touchdowns,
+            "touchdowns_outside_safe_regions": self.touchdowns_outside_safe_regions,
+            "first_touchdown_outside": self.first_touchdown_outside.as_ref().map(|td| serde_json::json!({
+                "time_s": td.time_s, "leg": td.leg, "position_m": td.position,
+            })),
+            "first_mpc_failure_s": self.first_mpc_failure_s,
             "missed_estimates": self.controller.missed_estimates,
             "estimator_velocity_rmse_m_s": self.estimator_velocity_rmse_m_s,
             "estimator_height_error_max_m": self.estimator_height_error_max_m,
@@ -387,8 +483,11 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
     let mut scn = Scenario::single(config.kind, config.base_height_m);
     scn.sensors = config.sensors;
     scn.seed = config.seed;
-    // The ground plane at z = 0, and the planners' safe region its top.
-    let floor = TerrainBox::from_bounds(-20.0, 20.0, -20.0, 20.0, -0.5, 0.0);
+    scn.ground_plane = config.terrain == WalkTerrain::Flat;
+    scn.terrain = config.terrain.world_boxes();
+    // Every walkable top is at z = 0: the estimator's terrain height.
+    let walkable = config.terrain.walkable();
+    let ground_height_m = 0.0;
     let dt = scn.control_dt_s();
     let world: SharedWorld = Rc::new(RefCell::new(World::new(scn).map_err(WalkError::Scenario)?));
     let (q0, _) = world.borrow().robot_q_v(0);
@@ -396,7 +495,8 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
         .map_err(WalkError::Route)?;
     let gait = GaitSchedule::new(0.0, config.gait).map_err(WalkError::Gait)?;
     let model = config.kind.model();
-    let regions = SafeRegions::from_boxes(&[floor], 0.02).map_err(WalkError::Gait)?;
+    let regions =
+        SafeRegions::from_boxes(&walkable, config.region_margin_m).map_err(WalkError::Gait)?;
     let settings = PlannerSettings {
         mpc: config.mpc.clone(),
         footholds: config.footholds,
@@ -410,7 +510,7 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
                 &model,
                 settings,
                 gait.clone(),
-                floor.top(),
+                ground_height_m,
                 Vector3::new(q0[0], q0[1], q0[2]),
             )
             .map_err(WalkError::Estimator)?,
@@ -450,7 +550,7 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
                 // The plan from the state one MPC period ago is due now.
                 let outcome = outcome_rx.recv().map_err(|_| WalkError::PlannerStopped)?;
                 pending = false;
-                metrics.record_update(&outcome);
+                metrics.record_update(&outcome, world.borrow().time_s());
                 if let Some(plan) = outcome.plan {
                     // A refused plan is counted by the controller, which keeps the previous one.
                     let _ = controller.install_plan(plan);
@@ -504,6 +604,25 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
         shaped_commands: safety.counters().shaped_commands,
         safety_faults: safety.faults().0,
         touchdowns: w.touchdowns().len(),
+        touchdowns_outside_safe_regions: w
+            .touchdowns()
+            .iter()
+            .filter(|td| {
+                !config
+                    .terrain
+                    .on_walkable_top(&td.position, TOUCHDOWN_HEIGHT_TOLERANCE_M)
+            })
+            .count(),
+        first_touchdown_outside: w
+            .touchdowns()
+            .iter()
+            .find(|td| {
+                !config
+                    .terrain
+                    .on_walkable_top(&td.position, TOUCHDOWN_HEIGHT_TOLERANCE_M)
+            })
+            .copied(),
+        first_mpc_failure_s: metrics.first_failure_s,
         estimator_velocity_rmse_m_s: (metrics.est_v_sq / metrics.est_n.max(1) as f64).sqrt(),
         estimator_height_error_max_m: metrics.est_h_max,
         estimator_drift_max_m: metrics.est_drift_max,
@@ -529,6 +648,7 @@ struct Metrics {
     max_yaw_err: f64,
     updates: u64,
     failures: u64,
+    first_failure_s: Option<f64>,
     gap_sum: f64,
     gap_n: u64,
     gap_max: f64,
@@ -559,6 +679,7 @@ impl Metrics {
             max_yaw_err: 0.0,
             updates: 0,
             failures: 0,
+            first_failure_s: None,
             gap_sum: 0.0,
             gap_n: 0,
             gap_max: 0.0,
@@ -588,10 +709,11 @@ impl Metrics {
         self.est_drift_max = self.est_drift_max.max(e_p.xy().norm());
     }
 
-    fn record_update(&mut self, outcome: &PlanOutcome) {
+    fn record_update(&mut self, outcome: &PlanOutcome, t_s: f64) {
         self.updates += 1;
         if outcome.failed() {
             self.failures += 1;
+            self.first_failure_s.get_or_insert(t_s);
         }
         if let Some(info) = &outcome.info
             && info.defect_inf_norm.is_finite()
