@@ -7,11 +7,11 @@
 //! while the schedule switches exactly; around a touchdown or a lift-off they can belong to the
 //! swing (measured on a Go1 trotting: stance joint rates off by 1.5 rad/s and accelerations by
 //! 165 rad/s² in the double-support phase). The WBC's tracking error and its CLF then demanded
-//! base motion to match them: the cheapest way to shrink ‖μ‖² was to let the base drop (μ_z
-//! reached −12 m/s², every foot force fell to its 5 N minimum), and the CLF pushed the base
-//! forward at +3 m/s² against the plan's deceleration until the robot ran away. A stance leg's
-//! joint motion is not the plan's to choose: the base motion and the contact fix it. The base
-//! rows, the swing legs and (near-)singular stance legs keep the plan's values.
+//! base motion to match them. The cheapest way to shrink ‖μ‖² was to let the base drop: μ_z
+//! reached −12 m/s² and every foot force fell to its 5 N minimum. The CLF's slack rose to
+//! 7–15 m/s² in every double support. A stance leg's joint motion is not the plan's to
+//! choose: the base motion and the contact fix it. The base rows, the swing legs and
+//! (near-)singular stance legs keep the plan's values.
 
 use nalgebra::{Matrix3, SMatrix, Vector3};
 use quad_model::{Data, N_LEGS, TangentVector};
