@@ -124,8 +124,14 @@ impl Default for StateSourceKind {
     }
 }
 
-/// The state source of a run, either kind behind one type for the controller.
-enum RunStateSource {
+/// The state source of a run, either kind behind one type for the controller, with the wall
+/// time its estimates took (the estimator's stage of the loop's timing).
+struct RunStateSource {
+    kind: RunStateSourceKind,
+    elapsed: std::time::Duration,
+}
+
+enum RunStateSourceKind {
     Estimated(Box<EstimatedState>),
     Truth(GroundTruth),
 }
@@ -137,10 +143,13 @@ impl StateSource for RunStateSource {
         contact: &[bool; N_LEGS],
         dt_s: f64,
     ) -> Option<(ConfigVector, TangentVector)> {
-        match self {
-            RunStateSource::Estimated(e) => e.estimate(sample, contact, dt_s),
-            RunStateSource::Truth(g) => g.estimate(sample, contact, dt_s),
-        }
+        let start = std::time::Instant::now();
+        let out = match &mut self.kind {
+            RunStateSourceKind::Estimated(e) => e.estimate(sample, contact, dt_s),
+            RunStateSourceKind::Truth(g) => g.estimate(sample, contact, dt_s),
+        };
+        self.elapsed += start.elapsed();
+        out
     }
 }
 
@@ -366,6 +375,44 @@ pub struct WalkReport {
     pub state_hash: u64,
 }
 
+/// Wall time per stage of a walking run, s. The controller stage contains the estimator's.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StageTiming {
+    /// The whole run.
+    pub wall_s: f64,
+    /// MuJoCo steps.
+    pub physics_s: f64,
+    /// Controller ticks (safety layer, state source, plan sample, MRA-WBC).
+    pub controller_s: f64,
+    /// Of those, the state source (the estimator, or reading ground truth).
+    pub estimator_s: f64,
+    /// Planner updates (footholds, swing paths, local MPC) on the planner thread.
+    pub planner_s: f64,
+    /// The loop waiting for a plan that was due.
+    pub waiting_s: f64,
+    /// Control ticks run.
+    pub ticks: u64,
+    /// Planner updates run.
+    pub updates: u64,
+}
+
+impl StageTiming {
+    /// Simulated seconds per wall second.
+    pub fn sim_speed(&self, simulated_s: f64) -> f64 {
+        simulated_s / self.wall_s.max(f64::MIN_POSITIVE)
+    }
+}
+
+/// Accumulated stage times of a run.
+#[derive(Default)]
+struct Timing {
+    wall: std::time::Duration,
+    physics: std::time::Duration,
+    controller: std::time::Duration,
+    planner: std::time::Duration,
+    waiting: std::time::Duration,
+}
+
 /// How far (m) a touchdown's contact point may be from a walkable top's height and still count
 /// as on it (MuJoCo's contact point sits within its penetration, a millimetre or two).
 pub const TOUCHDOWN_HEIGHT_TOLERANCE_M: f64 = 0.01;
@@ -480,6 +527,12 @@ type PlanRequest = (f64, ConfigVector, TangentVector);
 
 /// Runs `config` (see the module docs).
 pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
+    run_walk_timed(config).map(|(report, _)| report)
+}
+
+/// [`run_walk`], also reporting where the wall time went (kept out of the report, which is
+/// bit-identical for a fixed seed while wall times are not).
+pub fn run_walk_timed(config: &WalkConfig) -> Result<(WalkReport, StageTiming), WalkError> {
     let mut scn = Scenario::single(config.kind, config.base_height_m);
     scn.sensors = config.sensors;
     scn.seed = config.seed;
@@ -505,7 +558,7 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
         convergence_rate_per_s: config.convergence_rate_per_s,
     };
     let state_source = match config.state_source {
-        StateSourceKind::Estimator(settings) => RunStateSource::Estimated(Box::new(
+        StateSourceKind::Estimator(settings) => RunStateSourceKind::Estimated(Box::new(
             EstimatedState::new(
                 &model,
                 settings,
@@ -515,7 +568,13 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
             )
             .map_err(WalkError::Estimator)?,
         )),
-        StateSourceKind::GroundTruth => RunStateSource::Truth(GroundTruth::new(world.clone(), 0)),
+        StateSourceKind::GroundTruth => {
+            RunStateSourceKind::Truth(GroundTruth::new(world.clone(), 0))
+        }
+    };
+    let state_source = RunStateSource {
+        kind: state_source,
+        elapsed: std::time::Duration::ZERO,
     };
     let mut planner =
         RobotPlanner::new(&model, settings, regions, gait, route).map_err(WalkError::Planner)?;
@@ -530,16 +589,20 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
     .map_err(WalkError::Controller)?;
 
     let ticks = (config.duration_s / dt).round() as u64;
+    let mut timing = Timing::default();
+    let run_start = std::time::Instant::now();
     let period = config.mpc_period_ticks.max(1);
     let gait_period_ticks = ((config.gait.period_s / dt).round() as usize).max(1);
     let mut metrics = Metrics::new(gait_period_ticks);
 
     std::thread::scope(|scope| -> Result<(), WalkError> {
         let (request_tx, request_rx) = mpsc::channel::<PlanRequest>();
-        let (outcome_tx, outcome_rx) = mpsc::channel::<PlanOutcome>();
+        let (outcome_tx, outcome_rx) = mpsc::channel::<(PlanOutcome, std::time::Duration)>();
         scope.spawn(move || {
             while let Ok((t, q, v)) = request_rx.recv() {
-                if outcome_tx.send(planner.plan(t, &q, &v)).is_err() {
+                let start = std::time::Instant::now();
+                let outcome = planner.plan(t, &q, &v);
+                if outcome_tx.send((outcome, start.elapsed())).is_err() {
                     break;
                 }
             }
@@ -548,7 +611,11 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
         for k in 0..ticks {
             if k % period == 0 && pending {
                 // The plan from the state one MPC period ago is due now.
-                let outcome = outcome_rx.recv().map_err(|_| WalkError::PlannerStopped)?;
+                let waited = std::time::Instant::now();
+                let (outcome, planning) =
+                    outcome_rx.recv().map_err(|_| WalkError::PlannerStopped)?;
+                timing.waiting += waited.elapsed();
+                timing.planner += planning;
                 pending = false;
                 metrics.record_update(&outcome, world.borrow().time_s());
                 if let Some(plan) = outcome.plan {
@@ -558,7 +625,9 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
             }
             // A tick without a sample or estimate sends nothing; the safety layer's watchdog
             // handles a run of them, and the counters report them.
+            let ticked = std::time::Instant::now();
             let fresh = controller.tick().is_ok();
+            timing.controller += ticked.elapsed();
             // The estimate is of this instant (the WBC used it as such): compare before the step.
             if fresh && let Some((_, q, v)) = controller.last_estimate() {
                 metrics.record_estimate(&world.borrow().robot_q_v(0), q, v);
@@ -571,7 +640,9 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
                     .map_err(|_| WalkError::PlannerStopped)?;
                 pending = true;
             }
+            let stepped = std::time::Instant::now();
             world.borrow_mut().step();
+            timing.physics += stepped.elapsed();
             let w = world.borrow();
             let t = w.time_s();
             metrics.record_tick(&w, &route.at(t), config.fall_height_m);
@@ -579,12 +650,13 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
         if pending {
             let _ = outcome_rx.recv();
         }
+        timing.wall = run_start.elapsed();
         Ok(())
     })?;
 
     let w = world.borrow();
     let safety = controller.safety();
-    Ok(WalkReport {
+    let report = WalkReport {
         duration_s: w.time_s(),
         fell: metrics.fall_time_s.is_some(),
         fall_time_s: metrics.fall_time_s,
@@ -628,7 +700,18 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
         estimator_drift_max_m: metrics.est_drift_max,
         distance_walked_m: metrics.distance,
         state_hash: w.state_hash(),
-    })
+    };
+    let timing = StageTiming {
+        wall_s: timing.wall.as_secs_f64(),
+        physics_s: timing.physics.as_secs_f64(),
+        controller_s: timing.controller.as_secs_f64(),
+        estimator_s: controller.state_source().elapsed.as_secs_f64(),
+        planner_s: timing.planner.as_secs_f64(),
+        waiting_s: timing.waiting.as_secs_f64(),
+        ticks,
+        updates: metrics.updates,
+    };
+    Ok((report, timing))
 }
 
 /// Running metrics of a run.
