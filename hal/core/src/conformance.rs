@@ -8,7 +8,9 @@
 //! [`Violation`] instead of panicking, so it can also run on a target.
 //!
 //! Timing (invariant 4) is not measured here: the project keeps timing out of tests. The suite
-//! only checks that the declared bound is within [`MAX_BLOCKING_NS`].
+//! only checks that the declared bound is within [`MAX_BLOCKING_NS`]. A backend that tells the
+//! time ([`Hal::sample_clock_ns`]) has its clock checked against its samples: never behind the
+//! newest one, never going back.
 
 use crate::{
     Error, ErrorKind, Hal, MAX_BLOCKING_NS, MotorCommand, MotorMode, RobotCommand, RobotState,
@@ -73,6 +75,21 @@ pub enum Violation {
     /// The motors received something else than the last accepted command (e.g. a NaN command
     /// leaked through, or a command written after a failed read was dropped).
     WrongCommandDelivered,
+    /// `sample_clock_ns()` read earlier than the timestamp of a sample already returned (the
+    /// safety layer would see that sample as younger than it is).
+    SampleClockBehindSample {
+        /// The newest sample's timestamp, ns.
+        sample_ns: u64,
+        /// The clock read after it, ns.
+        clock_ns: u64,
+    },
+    /// `sample_clock_ns()` went backwards between two calls.
+    SampleClockDecreased {
+        /// Previous reading, ns.
+        previous: u64,
+        /// This reading, ns.
+        got: u64,
+    },
 }
 
 impl core::fmt::Display for Violation {
@@ -110,6 +127,16 @@ impl core::fmt::Display for Violation {
             Violation::WrongCommandDelivered => {
                 f.write_str("the motors received another command than the last accepted one")
             }
+            Violation::SampleClockBehindSample {
+                sample_ns,
+                clock_ns,
+            } => write!(
+                f,
+                "sample clock reads {clock_ns} ns, behind the sample stamped {sample_ns} ns"
+            ),
+            Violation::SampleClockDecreased { previous, got } => {
+                write!(f, "sample clock went back from {previous} ns to {got} ns")
+            }
         }
     }
 }
@@ -127,6 +154,9 @@ pub struct Report {
     pub delivery_checked: bool,
     /// Whether "nothing new → `Err` with `out` untouched" (invariant 3) was checked.
     pub withholding_checked: bool,
+    /// Whether the backend's [`Hal::sample_clock_ns`] was checked against its samples (false
+    /// for a backend that cannot tell the time).
+    pub clock_checked: bool,
 }
 
 fn sentinel_state() -> RobotState {
@@ -169,8 +199,9 @@ pub fn run<H: Hal, X: Harness<H>>(
         report.withholding_checked = true;
     }
 
-    // Invariants 1 and 2.
+    // Invariants 1 and 2, and the sample clock's contract.
     let mut previous: Option<RobotState> = None;
+    let mut previous_clock: Option<u64> = None;
     for _ in 0..samples {
         harness.provide_sample(hal);
         let mut s = sentinel_state();
@@ -193,6 +224,24 @@ pub fn run<H: Hal, X: Harness<H>>(
                     got: s.timestamp_ns,
                 });
             }
+        }
+        if let Some(clock_ns) = hal.sample_clock_ns() {
+            if clock_ns < s.timestamp_ns {
+                return Err(Violation::SampleClockBehindSample {
+                    sample_ns: s.timestamp_ns,
+                    clock_ns,
+                });
+            }
+            if let Some(p) = previous_clock
+                && clock_ns < p
+            {
+                return Err(Violation::SampleClockDecreased {
+                    previous: p,
+                    got: clock_ns,
+                });
+            }
+            previous_clock = Some(clock_ns);
+            report.clock_checked = true;
         }
         previous = Some(s);
         report.samples_checked += 1;

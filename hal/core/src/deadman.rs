@@ -4,18 +4,19 @@
 //! cannot damp itself, and Unitree's motors hold the last command they received. So a second
 //! thread watches a [`Heartbeat`] the loop beats once per tick, and when no beat came for one
 //! period plus a configurable margin it writes [`RobotCommand::damping`] through its own handle
-//! to the motors (the `sink`), once per period, until the loop beats again.
+//! to the motors (the `sink`, a [`CommandSink`]), once per period, until the loop beats again.
 //!
 //! Why this shape: the beat is one relaxed atomic increment, so the 800 Hz loop neither
 //! allocates nor blocks nor reads a clock for it; all timing is on the dead-man's side, which
-//! notes when the count last changed. The sink is a second [`Hal`] owned by the dead-man (not a
-//! lock shared with the loop), so a loop stalled inside its own code never keeps it from
-//! sending. When the loop resumes, its [`crate::safety::SafetyLayer`] sees the time gap in its
+//! notes when the count last changed. The sink is a second handle owned by the dead-man (not a
+//! lock shared with the loop): on a real robot the backend's own send-only handle
+//! (`UnitreeUdp::command_sink`, `CanHal::command_sink`), so a loop stalled inside its own code
+//! never keeps it from sending; any [`crate::Hal`] also serves (the mock in tests). When the loop resumes, its [`crate::safety::SafetyLayer`] sees the time gap in its
 //! samples and latches its watchdog, so the loop too stays in damping until cleared.
 //!
 //! Only with the `std` feature (it needs a thread and a clock).
 
-use crate::{Hal, RobotCommand};
+use crate::{CommandSink, RobotCommand};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::thread::JoinHandle;
@@ -107,7 +108,7 @@ pub struct DeadMan<H> {
     thread: Option<JoinHandle<H>>,
 }
 
-impl<H: Hal + Send + 'static> DeadMan<H> {
+impl<H: CommandSink + Send + 'static> DeadMan<H> {
     /// Starts the thread, which arms at the first beat (a loop still starting up is not late)
     /// and from then on damps through `sink` whenever no beat came for
     /// `period_ns + margin_ns`.
@@ -154,7 +155,7 @@ impl<H> Drop for DeadMan<H> {
     }
 }
 
-fn watch<H: Hal>(mut sink: H, config: DeadManConfig, shared: &Shared) -> H {
+fn watch<H: CommandSink>(mut sink: H, config: DeadManConfig, shared: &Shared) -> H {
     let period = Duration::from_nanos(config.period_ns);
     let deadline = period + Duration::from_nanos(config.margin_ns);
     // Poll a few times per period so the detection latency stays near the deadline.
@@ -184,7 +185,7 @@ fn watch<H: Hal>(mut sink: H, config: DeadManConfig, shared: &Shared) -> H {
             last_sent = Some(now);
             // A failed send is retried one period later; there is nobody to report it to but
             // the count.
-            if sink.write_command(&damping).is_ok() {
+            if sink.send_command(&damping).is_ok() {
                 shared.damping_sent.fetch_add(1, Ordering::Relaxed);
             }
         }

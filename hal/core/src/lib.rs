@@ -132,6 +132,33 @@ pub trait Hal: ErrorType {
     }
 }
 
+/// A send-only handle to a robot's motors: what a second sender (the `deadman` thread, a
+/// firmware timer) needs to put a command on the wire without the control loop's [`Hal`].
+///
+/// Why a trait of its own rather than a second [`Hal`]: a handle that also read would take the
+/// robot's samples from under the loop (two handles on one socket share its receive queue), so a
+/// sink only sends. Every [`Hal`] is a sink (its [`Hal::write_command`]); a backend gives out a
+/// separate sink of its own (`hal_unitree::udp::UnitreeUdp::command_sink`,
+/// `hal_can::CanHal::command_sink`) so that a loop stalled while holding its [`Hal`] does not
+/// hold the sink too.
+///
+/// Implementations MUST keep [`Hal`]'s invariants 4, 6 and 7 for [`send_command`]: bounded
+/// blocking, no non-finite value forwarded, `Ok` meaning the whole command went to the
+/// transport. A sink is encoded exactly like its backend's `write_command`, so the motors
+/// cannot tell who sent a command.
+///
+/// [`send_command`]: CommandSink::send_command
+pub trait CommandSink: ErrorType {
+    /// Sends one batched command to all motors, as [`Hal::write_command`] does.
+    fn send_command(&mut self, command: &RobotCommand) -> Result<(), Self::Error>;
+}
+
+impl<H: Hal + ?Sized> CommandSink for H {
+    fn send_command(&mut self, command: &RobotCommand) -> Result<(), Self::Error> {
+        self.write_command(command)
+    }
+}
+
 impl<T: Hal + ?Sized> Hal for &mut T {
     fn read_state(&mut self, out: &mut RobotState) -> Result<(), Self::Error> {
         T::read_state(self, out)

@@ -101,7 +101,50 @@ fn mock_passes_the_conformance_suite() {
     let mut mock = Mock::new(1000);
     let report = conformance::run(&mut mock, &mut MockHarness, 50).unwrap();
     assert_eq!(report.samples_checked, 50);
-    assert!(report.delivery_checked && report.withholding_checked);
+    assert!(report.delivery_checked && report.withholding_checked && report.clock_checked);
+}
+
+/// The mock with a sample clock that runs `lag_ns` behind its samples' timestamps.
+struct LaggingClock {
+    mock: Mock,
+    lag_ns: u64,
+}
+
+impl hal::ErrorType for LaggingClock {
+    type Error = ErrorKind;
+}
+
+impl Hal for LaggingClock {
+    fn read_state(&mut self, out: &mut RobotState) -> Result<(), ErrorKind> {
+        self.mock.read_state(out)
+    }
+    fn write_command(&mut self, command: &RobotCommand) -> Result<(), ErrorKind> {
+        self.mock.write_command(command)
+    }
+    fn sample_clock_ns(&self) -> Option<u64> {
+        self.mock.sample_clock_ns().map(|t| t - self.lag_ns)
+    }
+}
+
+impl Harness<LaggingClock> for MockHarness {
+    fn provide_sample(&mut self, hal: &mut LaggingClock) {
+        hal.mock.push_state(state_with_q(0.2)).unwrap();
+    }
+}
+
+#[test]
+fn conformance_suite_detects_a_sample_clock_behind_the_samples() {
+    let mut hal = LaggingClock {
+        mock: Mock::new(1000),
+        lag_ns: 1,
+    };
+    assert_eq!(
+        conformance::run(&mut hal, &mut MockHarness, 10),
+        Err(Violation::SampleClockBehindSample {
+            sample_ns: 1000,
+            clock_ns: 999
+        })
+    );
 }
 
 /// Scripts a fault on every `provide_sample`, to show the suite catches broken backends.
