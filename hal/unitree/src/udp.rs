@@ -25,10 +25,20 @@
 //! locked out (its ticks stale) for at most that long, instead of for as long as the forged
 //! tick says (one datagram with tick + 10⁶ ms was 17 minutes). A host that stalls, or a robot
 //! that was silent, is no problem: the host's clock ran on meanwhile.
+//!
+//! Time. Every accepted sample is stamped with the backend's monotonic clock at the moment its
+//! datagram was taken from the socket, and [`hal::Hal::sample_clock_ns`] reads that same clock,
+//! so the safety layer can tell how old the last sample is when a read fails or the loop writes
+//! without reading (its watchdog runs on time, not on a count of calls).
+//!
+//! A second sender. A stalled loop cannot damp itself, and the robot holds the last LowCmd it
+//! received. [`UnitreeUdp::command_sink`] gives a send-only handle on the same connected socket
+//! ([`UdpCommandSink`], for `hal::deadman`), which encodes exactly as `write_command` does and
+//! never receives, so it takes no LowState away from the loop.
 
 use crate::convert::{LowStateReceiver, ReceiveError, RxCounters};
 use crate::wire::{self, CodecError, LowCmd, MAX_LOW_CMD_LEN, MAX_LOW_STATE_LEN, Robot};
-use hal::{ErrorKind, RobotCommand, RobotState};
+use hal::{CommandSink, ErrorKind, RobotCommand, RobotState};
 use std::io;
 use std::net::{Ipv4Addr, SocketAddr, SocketAddrV4, UdpSocket};
 use std::time::{Duration, Instant};
@@ -301,8 +311,84 @@ impl UnitreeUdp {
         }
     }
 
+    /// A send-only handle on this backend's socket, for a second sender such as the dead-man
+    /// (`hal::deadman::DeadMan::spawn(udp.command_sink()?, config)`): it sends LowCmds to the
+    /// robot encoded exactly as [`hal::Hal::write_command`] encodes them, through a duplicate of
+    /// the connected socket, and never reads from it.
+    pub fn command_sink(&self) -> Result<UdpCommandSink, UdpError> {
+        Ok(UdpCommandSink {
+            robot: self.config.robot,
+            socket: self.socket.try_clone().map_err(UdpError::Io)?,
+            cmd: LowCmd::default(),
+            tx: [0; MAX_LOW_CMD_LEN],
+            sent: 0,
+        })
+    }
+
     fn now_ns(&self) -> u64 {
         self.epoch.elapsed().as_nanos() as u64
+    }
+}
+
+/// Encodes `command` into `cmd`/`tx` and hands the datagram to the kernel: the one send path of
+/// the backend and of its [`UdpCommandSink`], so the robot gets the same bytes from either.
+/// Refuses a non-finite command before touching `cmd` (nothing is sent).
+fn send_low_cmd(
+    robot: Robot,
+    socket: &UdpSocket,
+    cmd: &mut LowCmd,
+    tx: &mut [u8; MAX_LOW_CMD_LEN],
+    command: &RobotCommand,
+) -> Result<(), UdpError> {
+    if let Some(i) = command.motors.iter().position(|m| !m.is_finite()) {
+        return Err(UdpError::Encode(CodecError::NonFinite { motor: Some(i) }));
+    }
+    cmd.set_robot_command(command);
+    let n = wire::encode_low_cmd(robot, cmd, tx).map_err(UdpError::Encode)?;
+    let sent = socket.send(&tx[..n]).map_err(UdpError::Io)?;
+    if sent != n {
+        return Err(UdpError::Io(io::Error::from(io::ErrorKind::WriteZero)));
+    }
+    Ok(())
+}
+
+/// A send-only handle on a [`UnitreeUdp`]'s socket ([`UnitreeUdp::command_sink`]).
+///
+/// It owns a duplicate of the connected, non-blocking socket and its own LowCmd and buffer, so
+/// sending shares nothing with the loop but the kernel's socket: a loop stalled while holding
+/// its `UnitreeUdp` does not keep the sink from sending. Sending encodes into the sink's own
+/// buffer and does not allocate.
+#[derive(Debug)]
+pub struct UdpCommandSink {
+    robot: Robot,
+    socket: UdpSocket,
+    cmd: LowCmd,
+    tx: [u8; MAX_LOW_CMD_LEN],
+    sent: u64,
+}
+
+impl UdpCommandSink {
+    /// LowCmd datagrams this sink handed to the kernel.
+    pub fn sent(&self) -> u64 {
+        self.sent
+    }
+}
+
+impl hal::ErrorType for UdpCommandSink {
+    type Error = UdpError;
+}
+
+impl CommandSink for UdpCommandSink {
+    fn send_command(&mut self, command: &RobotCommand) -> Result<(), UdpError> {
+        send_low_cmd(
+            self.robot,
+            &self.socket,
+            &mut self.cmd,
+            &mut self.tx,
+            command,
+        )?;
+        self.sent += 1;
+        Ok(())
     }
 }
 
@@ -364,21 +450,25 @@ impl hal::Hal for UnitreeUdp {
     }
 
     fn write_command(&mut self, command: &RobotCommand) -> Result<(), UdpError> {
-        if let Some(i) = command.motors.iter().position(|m| !m.is_finite()) {
-            return Err(UdpError::Encode(CodecError::NonFinite { motor: Some(i) }));
-        }
-        self.cmd.set_robot_command(command);
-        let n = wire::encode_low_cmd(self.config.robot, &self.cmd, &mut self.tx)
-            .map_err(UdpError::Encode)?;
-        let sent = self.socket.send(&self.tx[..n]).map_err(UdpError::Io)?;
-        if sent != n {
-            return Err(UdpError::Io(io::Error::from(io::ErrorKind::WriteZero)));
-        }
+        send_low_cmd(
+            self.config.robot,
+            &self.socket,
+            &mut self.cmd,
+            &mut self.tx,
+            command,
+        )?;
         self.sent += 1;
         Ok(())
     }
 
     fn max_blocking_ns(&self) -> u64 {
         MAX_BLOCKING_NS
+    }
+
+    /// The clock every sample is stamped with on receipt (module docs, "Time"): it never
+    /// decreases and is never earlier than a returned sample's timestamp, which is this clock
+    /// read when its datagram was taken (or the previous timestamp, whichever is later).
+    fn sample_clock_ns(&self) -> Option<u64> {
+        Some(self.now_ns())
     }
 }

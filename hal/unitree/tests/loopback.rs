@@ -5,6 +5,7 @@
 
 use alloc_counter::{CountingAllocator, count_allocations};
 use hal::conformance::{self, Harness};
+use hal::safety::{Faults, SafetyConfig, SafetyLayer};
 use hal::{Error, ErrorKind, Hal, MotorCommand, RobotCommand, RobotState};
 use hal_unitree::udp::{UdpConfig, UdpError, UnitreeUdp};
 use hal_unitree::{LowCmd, LowCmdReceiver, LowState, Robot, encode_low_state};
@@ -387,6 +388,60 @@ fn issue_13_read_state_stays_bounded_under_a_50k_per_s_flood_from_another_port()
     );
 }
 
+/// Issue 13, the watchdog on time: the safety layer judges the age of the last sample by the
+/// HAL's clock, which the UDP backend did not tell, so a loop that read once and then only
+/// wrote was judged on a count of calls. Its clock is the one its samples are stamped with on
+/// receipt; 60 ms after the last sample (three times the allowed gap, one write, no missed read
+/// to count) the watchdog trips.
+#[test]
+fn issue_13_udp_sample_clock_is_the_receive_clock_and_trips_the_watchdog_on_time() {
+    let peer = FakeRobot::start(Robot::Go1);
+    let mut hal = open(Robot::Go1, &peer);
+    let mut out = RobotState::default();
+    cycle(&mut hal, &command(0), &mut out).unwrap();
+    let before = hal
+        .sample_clock_ns()
+        .expect("the UDP backend tells the time");
+    assert!(before >= out.timestamp_ns);
+    cycle(&mut hal, &command(1), &mut out).unwrap();
+    let after = hal.sample_clock_ns().unwrap();
+    assert!(
+        before <= out.timestamp_ns && out.timestamp_ns <= after,
+        "the sample was stamped on the clock read around it: {before} ≤ {} ≤ {after}",
+        out.timestamp_ns
+    );
+
+    let standing = RobotCommand {
+        motors: core::array::from_fn(|j| {
+            MotorCommand::servo([0.0, 0.8, -1.5][j % 3], 0.0, 0.0, 20.0, 0.5)
+        }),
+    };
+    // 20 ms allowed: twice the default, so a loaded machine does not trip it between the read
+    // and the write that follows it.
+    let config = SafetyConfig {
+        max_sample_gap_ns: 20_000_000,
+        ..SafetyConfig::go1()
+    };
+    let mut layer = SafetyLayer::new(hal, config).unwrap();
+    layer.write_command(&standing).unwrap();
+    assert!(
+        layer
+            .inner_mut()
+            .wait_readable(Duration::from_secs(2))
+            .unwrap()
+    );
+    layer.read_state(&mut out).unwrap();
+    layer.write_command(&standing).unwrap();
+    assert!(layer.faults().is_empty(), "{:?}", layer.faults());
+    std::thread::sleep(Duration::from_millis(60));
+    layer.write_command(&standing).unwrap();
+    assert!(
+        layer.faults().contains(Faults::WATCHDOG),
+        "{:?}",
+        layer.faults()
+    );
+}
+
 #[test]
 fn non_finite_command_is_not_sent() {
     let peer = FakeRobot::start(Robot::Go1);
@@ -446,7 +501,7 @@ fn udp_backend_passes_the_conformance_suite() {
         let mut hal = open(robot, &peer);
         let report = conformance::run(&mut hal, &mut UdpHarness(&peer), 20).unwrap();
         assert_eq!(report.samples_checked, 20);
-        assert!(report.delivery_checked && report.withholding_checked);
+        assert!(report.delivery_checked && report.withholding_checked && report.clock_checked);
     }
 }
 
