@@ -16,10 +16,19 @@
 //! Joint ↔ motor mapping: `q_joint = direction · q_motor + offset_rad`, `dq` and `τ` scale by
 //! `direction`. There is no IMU or foot sensor on these buses; the sample carries the identity
 //! quaternion and zero forces.
+//!
+//! Time: a sample is stamped with the configured monotonic clock when its last reply was
+//! routed, and [`hal::Hal::sample_clock_ns`] reads the same clock, so the safety layer's watchdog
+//! can judge the age of the last sample while replies are missing or the loop only writes.
+//!
+//! A second sender: a stalled loop cannot damp itself, and MIT motors hold their last command.
+//! On buses that can give out a second handle ([`TryCloneBus`]: SocketCAN, the shared
+//! in-memory bus), [`CanHal::command_sink`] builds a send-only [`CanCommandSink`] for
+//! `hal::deadman`, which encodes exactly as `write_command` does (one function for both).
 
-use crate::bus::CanBus;
+use crate::bus::{CanBus, TryCloneBus};
 use crate::mit::{self, MitError, MotorRanges};
-use hal::{ErrorKind, MotorCommand, MotorMode, NUM_MOTORS, RobotCommand, RobotState};
+use hal::{CommandSink, ErrorKind, MotorCommand, MotorMode, NUM_MOTORS, RobotCommand, RobotState};
 
 /// Frames examined per bus per `read_state` call at most.
 pub const MAX_DRAIN_PER_BUS: usize = 64;
@@ -297,21 +306,28 @@ impl<B: CanBus, const NB: usize> CanHal<B, NB> {
         &mut self,
         frame_for: impl Fn(usize, &MotorMap) -> Result<B::Frame, MitError>,
     ) -> Result<(), CanError<B::Error>> {
-        // Build every frame first so a refused value sends nothing.
-        let mut frames: [Option<B::Frame>; NUM_MOTORS] = core::array::from_fn(|_| None);
-        for (i, m) in self.config.motors.iter().enumerate() {
-            frames[i] = Some(frame_for(i, m).map_err(CanError::Encode)?);
+        send_frames(&mut self.buses, &self.config, frame_for)
+    }
+
+    /// A send-only handle for a second sender such as the dead-man
+    /// (`hal::deadman::DeadMan::spawn(can.command_sink()?, config)`): a second handle on every
+    /// bus ([`TryCloneBus::try_clone`]) and this backend's motor map, so its commands are the
+    /// frames `write_command` would send. It never receives, so it takes no reply from the loop.
+    pub fn command_sink(&self) -> Result<CanCommandSink<B, NB>, CanError<B::Error>>
+    where
+        B: TryCloneBus,
+    {
+        let mut buses: [Option<B>; NB] = core::array::from_fn(|_| None);
+        for (bus, (slot, b)) in buses.iter_mut().zip(self.buses.iter()).enumerate() {
+            *slot = Some(
+                b.try_clone()
+                    .map_err(|error| CanError::Bus { bus, error })?,
+            );
         }
-        for (i, f) in frames.iter().enumerate() {
-            let bus = self.config.motors[i].bus;
-            let Some(f) = f else { continue };
-            match self.buses[bus].try_transmit(f) {
-                Ok(true) => {}
-                Ok(false) => return Err(CanError::WouldBlock { bus, motor: i }),
-                Err(error) => return Err(CanError::Bus { bus, error }),
-            }
-        }
-        Ok(())
+        Ok(CanCommandSink {
+            buses: buses.map(|b| b.expect("every slot was filled above or we returned")),
+            config: self.config,
+        })
     }
 
     /// Sends "enter motor mode" to every motor.
@@ -392,6 +408,74 @@ impl<B: CanBus, const NB: usize> CanHal<B, NB> {
     }
 }
 
+/// Builds one frame per joint with `frame_for` and queues each on its motor's bus. Every frame
+/// is built first, so a refused value sends nothing.
+fn send_frames<B: CanBus, const NB: usize>(
+    buses: &mut [B; NB],
+    config: &CanConfig,
+    frame_for: impl Fn(usize, &MotorMap) -> Result<B::Frame, MitError>,
+) -> Result<(), CanError<B::Error>> {
+    let mut frames: [Option<B::Frame>; NUM_MOTORS] = core::array::from_fn(|_| None);
+    for (i, m) in config.motors.iter().enumerate() {
+        frames[i] = Some(frame_for(i, m).map_err(CanError::Encode)?);
+    }
+    for (i, f) in frames.iter().enumerate() {
+        let bus = config.motors[i].bus;
+        let Some(f) = f else { continue };
+        match buses[bus].try_transmit(f) {
+            Ok(true) => {}
+            Ok(false) => return Err(CanError::WouldBlock { bus, motor: i }),
+            Err(error) => return Err(CanError::Bus { bus, error }),
+        }
+    }
+    Ok(())
+}
+
+/// The command frames of `command` (joint units) on the buses: the one encoding of
+/// [`hal::Hal::write_command`] and of [`CanCommandSink`], so the motors get the same frames from
+/// either. A non-finite command sends nothing.
+fn send_command<B: CanBus, const NB: usize>(
+    buses: &mut [B; NB],
+    config: &CanConfig,
+    command: &RobotCommand,
+) -> Result<(), CanError<B::Error>> {
+    if !command.is_finite() {
+        return Err(CanError::Encode(MitError::NonFinite));
+    }
+    send_frames(buses, config, |i, m| {
+        let c = &command.motors[i];
+        // Joint → motor units.
+        let motor_cmd = MotorCommand {
+            q: m.direction * (c.q - m.offset_rad),
+            dq: m.direction * c.dq,
+            tau: m.direction * c.tau,
+            ..*c
+        };
+        mit::encode_command(m.id, &m.ranges, &motor_cmd)
+    })
+}
+
+/// A send-only handle on a [`CanHal`]'s buses ([`CanHal::command_sink`]).
+///
+/// It owns its second handle on every bus and a copy of the motor map, so sending shares
+/// nothing with the loop but the buses themselves: a loop stalled while holding its `CanHal`
+/// does not keep the sink from sending. Sending builds the frames on the stack and does not
+/// allocate; it blocks no longer than 12 non-blocking transmits.
+pub struct CanCommandSink<B: CanBus, const NB: usize> {
+    buses: [B; NB],
+    config: CanConfig,
+}
+
+impl<B: CanBus, const NB: usize> hal::ErrorType for CanCommandSink<B, NB> {
+    type Error = CanError<B::Error>;
+}
+
+impl<B: CanBus, const NB: usize> CommandSink for CanCommandSink<B, NB> {
+    fn send_command(&mut self, command: &RobotCommand) -> Result<(), Self::Error> {
+        send_command(&mut self.buses, &self.config, command)
+    }
+}
+
 impl<B: CanBus, const NB: usize> hal::ErrorType for CanHal<B, NB> {
     type Error = CanError<B::Error>;
 }
@@ -428,24 +512,18 @@ impl<B: CanBus, const NB: usize> hal::Hal for CanHal<B, NB> {
     }
 
     fn write_command(&mut self, command: &RobotCommand) -> Result<(), Self::Error> {
-        if !command.is_finite() {
-            return Err(CanError::Encode(MitError::NonFinite));
-        }
-        self.send_all(|i, m| {
-            let c = &command.motors[i];
-            // Joint → motor units.
-            let motor_cmd = MotorCommand {
-                q: m.direction * (c.q - m.offset_rad),
-                dq: m.direction * c.dq,
-                tau: m.direction * c.tau,
-                ..*c
-            };
-            mit::encode_command(m.id, &m.ranges, &motor_cmd)
-        })
+        send_command(&mut self.buses, &self.config, command)
     }
 
     fn max_blocking_ns(&self) -> u64 {
         // Non-blocking bus calls only: at most NB · MAX_DRAIN_PER_BUS receives or 12 transmits.
         100_000
+    }
+
+    /// The clock the samples are stamped with (module docs, "Time"), never behind the newest
+    /// sample's timestamp. `clock_ns` is monotonic by the contract of [`CanHal::new`]; the
+    /// `max` keeps this reading consistent with the stamps, which are guarded the same way.
+    fn sample_clock_ns(&self) -> Option<u64> {
+        Some((self.clock_ns)().max(self.last_timestamp_ns))
     }
 }

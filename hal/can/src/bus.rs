@@ -27,6 +27,17 @@ pub trait CanBus {
     fn try_receive(&mut self) -> Result<Option<Self::Frame>, Self::Error>;
 }
 
+/// A bus that can give out a second handle on itself, for a second sender (the dead-man): what
+/// either handle transmits goes onto the same bus.
+///
+/// Implementations MUST let the second handle transmit while the first is in use on another
+/// thread, and SHOULD NOT make it share the first one's receive queue in a way that steals
+/// frames: the second handle is only ever used to transmit.
+pub trait TryCloneBus: CanBus + Sized {
+    /// Another handle on the same bus.
+    fn try_clone(&self) -> Result<Self, Self::Error>;
+}
+
 /// A classic CAN frame held in memory (≤ 8 data bytes).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct MemFrame {
@@ -172,5 +183,58 @@ impl<const N: usize> CanBus for MemoryBus<N> {
             return Err(BusFault(self.fault_kind));
         }
         Ok(self.inbox.pop_front())
+    }
+}
+
+/// An in-memory bus that several handles share (feature `std`): each handle transmits into and
+/// receives from the same two queues, so a second handle ([`TryCloneBus::try_clone`], the
+/// dead-man's) and the motors' side (a test thread, through [`SharedMemoryBus::with`]) see one
+/// bus, as two sockets on one CAN interface do.
+///
+/// Why a lock: the handles live on different threads. Each call holds it only for one queue
+/// operation, as a kernel holds its socket's lock, never across a caller's own code.
+#[cfg(feature = "std")]
+#[derive(Debug, Default)]
+pub struct SharedMemoryBus<const N: usize> {
+    bus: std::sync::Arc<std::sync::Mutex<MemoryBus<N>>>,
+}
+
+#[cfg(feature = "std")]
+impl<const N: usize> SharedMemoryBus<N> {
+    /// A new bus with empty queues and one handle on it.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Runs `f` on the bus (the motors' side: [`MemoryBus::take_sent`], [`MemoryBus::inject`],
+    /// fault injection). A handle whose holder panicked leaves the queues usable.
+    pub fn with<R>(&self, f: impl FnOnce(&mut MemoryBus<N>) -> R) -> R {
+        f(&mut self
+            .bus
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner))
+    }
+}
+
+#[cfg(feature = "std")]
+impl<const N: usize> CanBus for SharedMemoryBus<N> {
+    type Frame = MemFrame;
+    type Error = BusFault;
+
+    fn try_transmit(&mut self, frame: &MemFrame) -> Result<bool, BusFault> {
+        self.with(|bus| bus.try_transmit(frame))
+    }
+
+    fn try_receive(&mut self) -> Result<Option<MemFrame>, BusFault> {
+        self.with(|bus| bus.try_receive())
+    }
+}
+
+#[cfg(feature = "std")]
+impl<const N: usize> TryCloneBus for SharedMemoryBus<N> {
+    fn try_clone(&self) -> Result<Self, BusFault> {
+        Ok(SharedMemoryBus {
+            bus: std::sync::Arc::clone(&self.bus),
+        })
     }
 }

@@ -12,11 +12,12 @@
 //! the controller recovers from by itself) are skipped, as before.
 
 use crate::backend::{CanConfig, CanConfigError, CanHal};
-use crate::bus::CanBus;
+use crate::bus::{CanBus, TryCloneBus};
 use embedded_can::Error as _;
 use socketcan::errors::{CAN_ERR_BUSOFF, CAN_ERR_CRTL};
 use socketcan::{CanErrorFrame, CanFrame, CanSocket, ErrorCause, Socket, SocketOptions};
 use std::io;
+use std::os::fd::AsFd;
 use std::sync::OnceLock;
 use std::time::Instant;
 
@@ -127,6 +128,23 @@ impl CanBus for SocketCanBus {
                 Err(e) => return Err(socketcan::Error::Io(e)),
             }
         }
+    }
+}
+
+/// A duplicate of the socket (the same kernel socket under a second descriptor), for the
+/// dead-man's [`crate::CanCommandSink`]: its frames go out on the interface like the loop's,
+/// and, sent from the same socket, are not looped back to the loop as foreign frames. The
+/// duplicate shares the receive queue, which is why the sink only transmits.
+impl TryCloneBus for SocketCanBus {
+    fn try_clone(&self) -> Result<Self, socketcan::Error> {
+        let fd = self
+            .socket
+            .as_fd()
+            .try_clone_to_owned()
+            .map_err(socketcan::Error::Io)?;
+        Ok(SocketCanBus {
+            socket: CanSocket::from(fd),
+        })
     }
 }
 

@@ -303,7 +303,7 @@ fn can_backend_passes_the_conformance_suite() {
     let mut hal = robot(CanConfig::one_bus_per_leg(MotorRanges::AK80_9));
     let report = conformance::run(&mut hal, &mut CanHarness::default(), 20).unwrap();
     assert_eq!(report.samples_checked, 20);
-    assert!(report.delivery_checked && report.withholding_checked);
+    assert!(report.delivery_checked && report.withholding_checked && report.clock_checked);
 }
 
 #[test]
