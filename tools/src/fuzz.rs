@@ -12,10 +12,10 @@
 //! byte is a field, so the re-encoding must equal the accepted input byte for byte, and
 //! encoding the second decode must give the same bytes again (every field, NaN included,
 //! compares by its bits).
-//! For MIT replies the ID, temperature and error bytes must be equal and position, velocity and
-//! torque within one quantisation step: `hal_can::mit::encode_reply` truncates like the motor
-//! firmware, so a decoded value can re-encode one step lower (an exact inverse would need the
-//! reply encoder to round to nearest). A LowCmd whose decoded
+//! For MIT replies likewise: every bit of a 6- or 8-byte reply is a field, and
+//! `hal_can::mit::encode_reply` rounds to the nearest count, so re-encoding the decoded reply
+//! must give the accepted frame back byte for byte, on the same arbitration ID. A LowCmd whose
+//! decoded
 //! values lie outside what the host-side encoder sends — a non-finite set-point (the encoder
 //! refuses it) or a Kp/Kd above [`hal_unitree::wire::KP_MAX`]/[`hal_unitree::wire::KD_MAX`]
 //! (the encoder clamps to the range both signed and unsigned readings agree on) — cannot be
@@ -290,33 +290,9 @@ fn check(target: Target, bytes: &[u8], id: u16) -> Outcome {
             let Ok(again) = again else {
                 return Outcome::RoundTrip(false);
             };
-            let Ok(second) = mit::decode_reply(&again, &ranges) else {
-                return Outcome::RoundTrip(false);
-            };
-            // encode_reply quantises by truncation, as the motor firmware does, so a decoded
-            // value can come back one step lower; more than one step is a failure.
-            let within_one_step = |a: f32, b: f32, min: f32, max: f32, bits: u32| {
-                let step = (max - min) / ((1u32 << bits) - 1) as f32;
-                (a - b).abs() <= step * 1.001
-            };
-            let same = second.id == reply.id
-                && second.temperature_c == reply.temperature_c
-                && second.error == reply.error
-                && within_one_step(
-                    reply.position,
-                    second.position,
-                    ranges.p_min,
-                    ranges.p_max,
-                    16,
-                )
-                && within_one_step(
-                    reply.velocity,
-                    second.velocity,
-                    ranges.v_min,
-                    ranges.v_max,
-                    12,
-                )
-                && within_one_step(reply.torque, second.torque, ranges.t_min, ranges.t_max, 12);
+            let same = embedded_can::Frame::id(&again) == embedded_can::Frame::id(&frame)
+                && embedded_can::Frame::data(&again) == embedded_can::Frame::data(&frame)
+                && mit::decode_reply(&again, &ranges) == Ok(reply);
             Outcome::RoundTrip(same)
         }
     }

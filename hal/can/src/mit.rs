@@ -7,7 +7,9 @@
 //!   applies τ = Kp(p* − p) + Kd(v* − v) + τ_ff.
 //! - Scaling: `x_int = (x − min)·(2^bits − 1)/(max − min)` truncated; back with the inverse. The
 //!   firmware does not clamp, so out-of-range values would spill into the neighbouring field:
-//!   this codec clamps first.
+//!   this codec clamps first. Commands are truncated as the firmware does; replies, which only
+//!   simulated motors and tests encode here, are rounded to the nearest count
+//!   ([`float_to_uint_rounded`]), so that a decoded reply re-encodes to the same bytes.
 //! - Reply, 6 bytes (Ben Katz): `id p[15:8] p[7:0] v[11:4] v[3:0]·t[11:8] t[7:0]`; 8 bytes (AK
 //!   series) add temperature (°C, unscaled u8) and an error code.
 //! - Special frames: `FF ×7` then `FC` enter motor mode, `FD` exit, `FE` set zero position.
@@ -145,7 +147,17 @@ pub fn float_to_uint(x: f32, min: f32, max: f32, bits: u32) -> u16 {
     (((x.clamp(min, max) - min) * levels / (max - min)) as u32).min((1u32 << bits) - 1) as u16
 }
 
-/// Inverse of [`float_to_uint`].
+/// `(clamp(x) − min)·(2^bits − 1)/(max − min)`, rounded to the nearest count: the exact
+/// inverse of [`uint_to_float`] on its values (the f32 error of the round trip is far below
+/// half a count, where truncation turns a value a hair below its count into the count below).
+pub fn float_to_uint_rounded(x: f32, min: f32, max: f32, bits: u32) -> u16 {
+    let levels = ((1u32 << bits) - 1) as f32;
+    // The scaled value is ≥ 0 after the clamp, so adding one half and truncating rounds it; the
+    // integer clamp keeps float rounding at x = max from producing 2^bits.
+    (((x.clamp(min, max) - min) * levels / (max - min) + 0.5) as u32).min((1u32 << bits) - 1) as u16
+}
+
+/// Inverse of [`float_to_uint`] and [`float_to_uint_rounded`].
 pub fn uint_to_float(x: u16, min: f32, max: f32, bits: u32) -> f32 {
     let levels = ((1u32 << bits) - 1) as f32;
     x as f32 * (max - min) / levels + min
@@ -272,7 +284,9 @@ pub fn decode_reply<F: Frame>(frame: &F, ranges: &MotorRanges) -> Result<MotorRe
 }
 
 /// Robot/motor side (for simulated motors and tests): a reply frame, 6 bytes when
-/// `temperature_error` is `None`, 8 bytes otherwise. The frame ID is `host_id`.
+/// `temperature_error` is `None`, 8 bytes otherwise. The frame ID is `host_id`. Values are
+/// rounded to the nearest count, so a reply decoded by [`decode_reply`] encodes back to the
+/// same bytes, and an encoded value is within half a count of what was given.
 pub fn encode_reply<F: Frame>(
     host_id: u16,
     motor_id: u8,
@@ -285,9 +299,9 @@ pub fn encode_reply<F: Frame>(
     if !(position.is_finite() && velocity.is_finite() && torque.is_finite()) {
         return Err(MitError::NonFinite);
     }
-    let p = float_to_uint(position, ranges.p_min, ranges.p_max, 16);
-    let v = float_to_uint(velocity, ranges.v_min, ranges.v_max, 12);
-    let t = float_to_uint(torque, ranges.t_min, ranges.t_max, 12);
+    let p = float_to_uint_rounded(position, ranges.p_min, ranges.p_max, 16);
+    let v = float_to_uint_rounded(velocity, ranges.v_min, ranges.v_max, 12);
+    let t = float_to_uint_rounded(torque, ranges.t_min, ranges.t_max, 12);
     let mut data = [
         motor_id,
         (p >> 8) as u8,

@@ -224,12 +224,61 @@ proptest! {
     }
 
     #[test]
-    fn replies_round_trip_within_one_quantum(r in ranges(), p in -12.5f32..12.5, v in -8.0f32..8.0, t in -12.0f32..12.0, temp in any::<u8>(), err in 0u8..7) {
+    fn replies_round_trip_within_half_a_quantum(r in ranges(), p in -12.5f32..12.5, v in -8.0f32..8.0, t in -12.0f32..12.0, temp in any::<u8>(), err in 0u8..7) {
         let f: MemFrame = mit::encode_reply(0, 4, &r, p, v, t, Some((temp, err))).unwrap();
         let rep = mit::decode_reply(&f, &r).unwrap();
         prop_assert_eq!((rep.id, rep.temperature_c, rep.error), (4, Some(temp), Some(err)));
-        prop_assert!((rep.position - p).abs() <= (r.p_max - r.p_min) / 65535.0 + 1e-4);
-        prop_assert!((rep.velocity - v).abs() <= (r.v_max - r.v_min) / 4095.0 + 1e-4);
-        prop_assert!((rep.torque - t).abs() <= (r.t_max - r.t_min) / 4095.0 + 1e-4);
+        // Rounded to the nearest count: half a quantum, plus f32 rounding of the scaling.
+        let half = |lo: f32, hi: f32, bits: u32| 0.5 * (hi - lo) / ((1u32 << bits) - 1) as f32 + 1e-5;
+        prop_assert!((rep.position - p).abs() <= half(r.p_min, r.p_max, 16));
+        prop_assert!((rep.velocity - v.clamp(r.v_min, r.v_max)).abs() <= half(r.v_min, r.v_max, 12));
+        prop_assert!((rep.torque - t.clamp(r.t_min, r.t_max)).abs() <= half(r.t_min, r.t_max, 12));
     }
+}
+
+/// Issue 13 (the fuzz round trip's one-quantum allowance): `encode_reply` truncated, so a value
+/// decoded from a reply, a hair below its count after the f32 scaling, re-encoded one count
+/// lower. Rounded to the nearest count, every count of every field of every motor's ranges
+/// re-encodes to itself, and a value 0.9 count above a count goes to the next one.
+#[test]
+fn issue_13_encode_reply_rounds_to_the_nearest_quantum_so_decoded_replies_re_encode_exactly() {
+    let all = [
+        MotorRanges::BEN_KATZ,
+        MotorRanges::AK80_9,
+        MotorRanges::AK10_9,
+        MotorRanges::AK60_6,
+        MotorRanges::AK70_10,
+        MotorRanges::AK80_6,
+        MotorRanges::AK80_64,
+    ];
+    for r in all {
+        for p in 0..=u16::MAX {
+            let x = uint_to_float(p, r.p_min, r.p_max, 16);
+            let f: MemFrame = mit::encode_reply(0, 1, &r, x, r.v_min, r.t_min, None).unwrap();
+            assert_eq!(u16::from_be_bytes([f.data()[1], f.data()[2]]), p, "{r:?}");
+        }
+        for c in 0..=0xFFFu16 {
+            let (v, t) = (
+                uint_to_float(c, r.v_min, r.v_max, 12),
+                uint_to_float(c, r.t_min, r.t_max, 12),
+            );
+            let f: MemFrame = mit::encode_reply(0, 1, &r, r.p_min, v, t, None).unwrap();
+            let d = f.data();
+            assert_eq!(
+                (d[3] as u16) << 4 | (d[4] >> 4) as u16,
+                c,
+                "velocity, {r:?}"
+            );
+            assert_eq!(
+                ((d[4] & 0x0F) as u16) << 8 | d[5] as u16,
+                c,
+                "torque, {r:?}"
+            );
+        }
+    }
+    let r = MotorRanges::AK80_9;
+    let quantum = (r.p_max - r.p_min) / 65535.0;
+    let above = uint_to_float(1000, r.p_min, r.p_max, 16) + 0.9 * quantum;
+    let f: MemFrame = mit::encode_reply(0, 1, &r, above, 0.0, 0.0, None).unwrap();
+    assert_eq!(u16::from_be_bytes([f.data()[1], f.data()[2]]), 1001);
 }
