@@ -51,8 +51,8 @@ pub mod team;
 
 pub use dynamics::PayloadInertia;
 pub use mpc::{
-    BarrierForm, ConstraintId, GlobalMpc, GlobalMpcError, GlobalMpcSettings, MpcStatus,
-    RobotSphere, UpdateReport, Violation,
+    BarrierForm, ConstraintId, GlobalMpc, GlobalMpcError, GlobalMpcSettings, MAX_T_NOW_S,
+    MpcStatus, RobotSphere, UpdateReport, Violation,
 };
 pub use obstacles::{Body, CollisionSphere, Obstacle};
 pub use qp::{QpBackend, QpStatus};

@@ -220,17 +220,17 @@ fn start_inside_an_obstacle_gives_a_clear_status() {
     // Non-finite input is refused without touching the plan.
     let mut bad = start(0.35);
     bad.p.x = f64::NAN;
-    assert_eq!(
+    assert!(matches!(
         mpc.update(0.1, &bad, &FlatGround(0.0)).status,
-        MpcStatus::InvalidInput
-    );
+        MpcStatus::InvalidInput(_)
+    ));
     // So is a non-finite target: no NaN reference is built, the plan stays finite.
     let plan_before = mpc.trajectory().clone();
     mpc.set_target(target(2.0, f64::NAN));
-    assert_eq!(
+    assert!(matches!(
         mpc.update(0.1, &start(0.35), &FlatGround(0.0)).status,
-        MpcStatus::InvalidInput
-    );
+        MpcStatus::InvalidInput(_)
+    ));
     assert!(mpc.reference().iter().all(PayloadState::is_finite));
     assert_eq!(mpc.trajectory(), &plan_before);
 }

@@ -51,6 +51,13 @@ use crate::qp::{QpWorkspace, stage_dims};
 use crate::reference::Target;
 use crate::team::{N_ROBOTS, PayloadState, PayloadTrajectory, TeamGeometry};
 
+/// Largest |t| a planner's update accepts, s (about 31 years of run time), for the global MPC's
+/// `t_s` and the local MPC's `t_now_s` alike (`local_mpc` re-exports this one definition). Node
+/// times are `t + τ_k` in f64; at 1e9 s their spacing still resolves 1e-7 s, while a clock in
+/// nanoseconds passed as seconds (~1.7e18, where one f64 step is 256 s) rounds every offset of
+/// the horizon away and lays all nodes at one time.
+pub const MAX_T_NOW_S: f64 = 1e9;
+
 /// The global team MPC.
 pub struct GlobalMpc {
     settings: GlobalMpcSettings,

@@ -66,10 +66,11 @@ pub enum MpcStatus {
     /// A QP failed (infeasible linearization, iteration limit, numerics); the plan is the previous
     /// one, shifted, or the last successful SQP iterate of this update.
     QpFailed(QpStatus),
-    /// The time, the measured state or the target is not finite, or the time is earlier than
-    /// the current plan's start (time went backwards; [`GlobalMpc::reset`] to restart time);
-    /// nothing changed.
-    InvalidInput,
+    /// The time, the measured state or the target is not finite, the time is beyond
+    /// [`MAX_T_NOW_S`](super::MAX_T_NOW_S) (a clock in ns passed as s), or it is earlier than the
+    /// current plan's start (time went backwards; [`GlobalMpc::reset`] to restart time); the
+    /// string says which. Nothing changed.
+    InvalidInput(&'static str),
 }
 
 /// What an update did.

@@ -2,7 +2,7 @@
 //! error-state QP and applies its step, `sqp_iterations` times; and the QP's rows that every stage
 //! has whatever the obstacles: the tracking cost, the linearized dynamics and the input bounds.
 
-use super::{BarrierForm, GlobalMpc, MpcStatus, UpdateReport};
+use super::{BarrierForm, GlobalMpc, MAX_T_NOW_S, MpcStatus, UpdateReport};
 use crate::dynamics::{self, ErrorState, NU, difference, retract};
 use crate::qp::{INF, QpStatus};
 use crate::reference::{TerrainHeight, build_reference};
@@ -30,11 +30,20 @@ impl GlobalMpc {
         let target_finite = self
             .target
             .is_none_or(|t| t.position_xy.iter().all(|v| v.is_finite()) && t.yaw_rad.is_finite());
-        // Time going back behind the plan's start is a broken clock or a replay, not a reason to
-        // drop the plan and start from rest as if nothing had happened.
-        let time_went_back = self.has_plan && t_s < self.plan.t0_s;
-        if !t_s.is_finite() || !x0.is_finite() || !target_finite || time_went_back {
-            report.status = MpcStatus::InvalidInput;
+        let invalid = if !t_s.is_finite() || !x0.is_finite() || !target_finite {
+            Some("time, measured state or target not finite")
+        } else if t_s.abs() > MAX_T_NOW_S {
+            // Node times t + k·dt would all round to one value (see MAX_T_NOW_S).
+            Some("t_s beyond MAX_T_NOW_S (a clock in ns passed as s?)")
+        } else if self.has_plan && t_s < self.plan.t0_s {
+            // Time going back behind the plan's start is a broken clock or a replay, not a
+            // reason to drop the plan and start from rest as if nothing had happened.
+            Some("t_s earlier than the plan's start (reset() to restart time)")
+        } else {
+            None
+        };
+        if let Some(why) = invalid {
+            report.status = MpcStatus::InvalidInput(why);
             return report;
         }
         let n = self.settings.horizon_nodes;

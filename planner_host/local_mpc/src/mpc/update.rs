@@ -8,11 +8,9 @@ use crate::contact::ContactPlan;
 use crate::dynamics::StateVector;
 use crate::target::RobotTarget;
 
-/// Largest |t_now| an update accepts, s (about 31 years of run time). The node times are
-/// `t_now + τ_k` in f64; at 1e9 s their spacing still resolves 1e-7 s, while a clock in
-/// nanoseconds passed as seconds (~1.7e18) rounds every offset of the horizon away and lays all
-/// nodes at one time.
-pub const MAX_T_NOW_S: f64 = 1e9;
+// The largest |t_now| an update accepts is the planners' one bound on their clock, defined with
+// the global MPC (which this crate builds on) so that both MPCs refuse the same times.
+pub use global_mpc::MAX_T_NOW_S;
 
 /// Outcome of one update.
 #[derive(Clone, Copy, Debug, PartialEq)]
