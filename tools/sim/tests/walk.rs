@@ -2,7 +2,10 @@
 //! local MPC on a thread of their own → MRA-WBC → safety layer → simulated motors, in lockstep,
 //! the WBC on the firmware's state estimator fed by noisy, late sensors.
 
-use sim::walk::{RouteSegment, StateSourceKind, WalkConfig, WalkReport, WalkTerrain, run_walk};
+use sim::walk::{
+    RouteSegment, StateSourceKind, TeamWalkConfig, TeamWalkReport, WalkConfig, WalkReport,
+    WalkTerrain, run_team_walk, run_walk,
+};
 
 /// The issue's estimator targets (while trotting at 0.3 m/s): base velocity RMSE ≤ 0.05 m/s,
 /// height error ≤ 1 cm, horizontal drift ≤ 5 % of the distance walked.
@@ -189,4 +192,80 @@ fn walk_a1_crosses_five_stepping_stone_bars() {
         sim::RobotKind::A1,
         "walk_a1_crosses_five_stepping_stone_bars",
     );
+}
+
+/// The team of test 4d: `legs` from the start, adaptation on and off on the same seed.
+fn team_runs(legs: Vec<RouteSegment>, terrain: WalkTerrain) -> (TeamWalkReport, TeamWalkReport) {
+    let duration = legs.iter().map(|s| s.duration_s).sum();
+    let mut config = TeamWalkConfig::aliengo_pair(legs, duration);
+    config.walk.terrain = terrain;
+    let on = run_team_walk(&config).unwrap();
+    config.walk.wbc.adaptation = false;
+    let off = run_team_walk(&config).unwrap();
+    println!("adaptation on: {}", on.to_json());
+    println!("adaptation off: {}", off.to_json());
+    println!(
+        "payload height RMS error: {:.1} mm with adaptation, {:.1} mm without",
+        1e3 * on.payload_height_rms_error_m,
+        1e3 * off.payload_height_rms_error_m
+    );
+    (on, off)
+}
+
+/// Both runs of a team: nobody fell or touched the ground with anything but a foot, every
+/// touchdown on a walkable top, no failed MPC update or degraded WBC tick, the rod within 5 mm
+/// of its length; and adaptation clearly lowers the payload's height error.
+fn assert_team_walked(on: &TeamWalkReport, off: &TeamWalkReport, distance_m: f64) {
+    for team in [on, off] {
+        assert!(team.rod_length_error_max_m <= 5e-3, "{team:?}");
+        for r in &team.robots {
+            assert!(!r.fell, "{team:?}");
+            assert_eq!(r.non_foot_contact_ticks, 0, "{team:?}");
+            assert_eq!(r.touchdowns_outside_safe_regions, 0, "{team:?}");
+            assert_eq!(r.mpc_failures, 0, "{team:?}");
+            assert_eq!(r.controller.degraded_wbc_ticks, 0, "{team:?}");
+            assert!(r.distance_walked_m > distance_m, "{team:?}");
+        }
+    }
+    assert!(
+        on.payload_height_rms_error_m < 0.8 * off.payload_height_rms_error_m,
+        "with {} vs without {}",
+        on.payload_height_rms_error_m,
+        off.payload_height_rms_error_m
+    );
+}
+
+/// The first half of test 4d: two Aliengos joined by the 1 m rod, 10 kg payload the
+/// controllers believe is 7 kg, ±15 N random force on it, walk 4 m at 0.3 m/s on flat ground
+/// on their estimators, once with adaptation and once without.
+#[test]
+fn walk_team_of_two_aliengos_carries_the_payload_4_m_on_flat_ground() {
+    let legs = vec![
+        RouteSegment::hold(1.0),
+        RouteSegment::straight([1.0, 0.0], 4.0, 0.3),
+        RouteSegment::hold(1.0),
+    ];
+    let (on, off) = team_runs(legs, WalkTerrain::Flat);
+    assert_team_walked(&on, &off, 3.8);
+}
+
+/// Test 4d whole: the same team walks 4 m on flat ground and then across five bars of test 4c
+/// at 0.2 m/s.
+///
+/// Not passing yet, so not run by default: the robots' estimators have drifted 5–6 cm by the
+/// first bar (≈1.5 % of the distance), more than the footholds' 5 cm margin from the edges, so
+/// a foot lands on the first bar's near edge (x = 4.60 m) and the team falls; with a 10 cm
+/// margin it gets to the fourth bar. Run it with `--run-ignored all`.
+#[test]
+#[ignore = "issue 15 test 4d is open: the team falls at the bars after 4 m of estimator drift (see the doc)"]
+fn walk_team_of_two_aliengos_walks_4_m_then_crosses_five_bars() {
+    let legs = vec![
+        RouteSegment::hold(1.0),
+        RouteSegment::straight([1.0, 0.0], 4.0, 0.3),
+        RouteSegment::straight([1.0, 0.0], 4.2, 0.2),
+        RouteSegment::hold(1.0),
+    ];
+    let bars = terrain::scenarios::SteppingBars::paper(4.6, 5, -1.5, 1.5);
+    let (on, off) = team_runs(legs, WalkTerrain::Bars(bars));
+    assert_team_walked(&on, &off, 7.5);
 }

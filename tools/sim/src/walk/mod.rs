@@ -486,6 +486,8 @@ pub enum WalkError {
     Estimator(state_estimator::EstimatorError),
     /// The planner thread stopped answering.
     PlannerStopped,
+    /// A robot model could not carry its payload share.
+    Model(quad_model::ModelError),
 }
 
 impl core::fmt::Display for WalkError {
@@ -498,6 +500,7 @@ impl core::fmt::Display for WalkError {
             WalkError::Controller(e) => write!(f, "controller: {e}"),
             WalkError::Estimator(e) => write!(f, "estimator: {e}"),
             WalkError::PlannerStopped => write!(f, "the planner thread stopped"),
+            WalkError::Model(e) => write!(f, "robot model: {e}"),
         }
     }
 }
@@ -534,20 +537,158 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
 /// bit-identical for a fixed seed while wall times are not).
 pub fn run_walk_timed(config: &WalkConfig) -> Result<(WalkReport, StageTiming), WalkError> {
     let mut scn = Scenario::single(config.kind, config.base_height_m);
+    apply_ground_and_sensors(&mut scn, config);
+    let (mut reports, timing, _) = run_loop(config, scn, vec![config.kind.model()])?;
+    Ok((reports.remove(0), timing))
+}
+
+/// What to run as a team (test 4d): two robots of `walk.kind` joined by a rod carrying a
+/// payload heavier than the controllers are told, under a random force on the payload; every
+/// per-robot setting comes from `walk`, and both follow its route's legs side by side.
+#[derive(Clone, Debug)]
+pub struct TeamWalkConfig {
+    /// Per-robot settings (kind, gait, route legs, planner, WBC with adaptation on or off,
+    /// terrain, sensors, seed).
+    pub walk: WalkConfig,
+    /// The rod between the robots' anchors.
+    pub rod: crate::scenario::RodSpec,
+    /// The payload's true mass, kg.
+    pub payload_true_kg: f64,
+    /// The payload mass the controllers are told, kg (each robot's planner and WBC carry half
+    /// of it, of the rod and of the gimbals at its anchor).
+    pub payload_assumed_kg: f64,
+    /// The random force on the payload.
+    pub force: crate::scenario::ForceSpec,
+}
+
+impl TeamWalkConfig {
+    /// Two Aliengos on the paper's 1 m rod with its 10 kg payload believed to be 7 kg, ±15 N on
+    /// every axis redrawn every 0.5 s, trotting along `route` for `duration_s` on their
+    /// estimators, adaptation on. The Aliengo walks at its own standing height (0.35 m) with the
+    /// foothold planner's default reach, which is the Aliengo's.
+    pub fn aliengo_pair(route: Vec<RouteSegment>, duration_s: f64) -> Self {
+        let mut walk = WalkConfig::trot(RobotKind::Aliengo, route, duration_s);
+        walk.base_height_m = 0.35;
+        walk.mpc.nominal_base_height_m = 0.35;
+        walk.footholds = FootholdSettings::default();
+        walk.fall_height_m = 0.2;
+        walk.wbc.adaptation = true;
+        TeamWalkConfig {
+            walk,
+            rod: crate::scenario::RodSpec::PAPER,
+            payload_true_kg: 10.0,
+            payload_assumed_kg: 7.0,
+            force: crate::scenario::ForceSpec::symmetric(
+                crate::scenario::ForceSpec::PAPER_RANGE_N,
+                0.5,
+            ),
+        }
+    }
+}
+
+/// Metrics of a team run: each robot's report and the team's own.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TeamWalkReport {
+    /// Robot 0 (on the +y side) and robot 1.
+    pub robots: Vec<WalkReport>,
+    /// Largest |rod length − its length| seen, m (the rod's joints are ball joints in MuJoCo;
+    /// this is how far they let the anchors drift apart or together).
+    pub rod_length_error_max_m: f64,
+    /// RMS of the payload's height minus its height at the start, m.
+    pub payload_height_rms_error_m: f64,
+    /// Largest |payload height − its height at the start|, m.
+    pub payload_height_max_error_m: f64,
+}
+
+impl TeamWalkReport {
+    /// The report as a JSON value.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "robots": self.robots.iter().map(WalkReport::to_json).collect::<Vec<_>>(),
+            "rod_length_error_max_m": self.rod_length_error_max_m,
+            "payload_height_rms_error_m": self.payload_height_rms_error_m,
+            "payload_height_max_error_m": self.payload_height_max_error_m,
+        })
+    }
+}
+
+/// Runs the team `config` (see [`TeamWalkConfig`]).
+pub fn run_team_walk(config: &TeamWalkConfig) -> Result<TeamWalkReport, WalkError> {
+    let walk = &config.walk;
+    let team = crate::scenario::TeamSpec {
+        rod: config.rod,
+        payload: crate::scenario::PayloadSpec {
+            mass_kg: config.payload_true_kg,
+            ..crate::scenario::PayloadSpec::PAPER
+        },
+        force: config.force,
+    };
+    let mut scn = Scenario::team([walk.kind; 2], walk.base_height_m, team);
+    apply_ground_and_sensors(&mut scn, walk);
+    // What each robot is told it carries: half the assumed payload, rod and gimbals, at its
+    // rod anchor.
+    let share =
+        (config.payload_assumed_kg + config.rod.mass_kg + 4.0 * crate::mjcf::GIMBAL_MASS_KG) / 2.0;
+    let mut models = Vec::new();
+    for robot in &scn.robots {
+        let mut model = walk.kind.model();
+        model
+            .try_add_base_point_mass(share, Vector3::from(robot.rod_anchor_in_base))
+            .map_err(WalkError::Model)?;
+        models.push(model);
+    }
+    let (robots, _, team) = run_loop(walk, scn, models)?;
+    let n = team.payload_samples.max(1) as f64;
+    Ok(TeamWalkReport {
+        robots,
+        rod_length_error_max_m: team.rod_length_error_max_m,
+        payload_height_rms_error_m: (team.payload_height_sq_sum / n).sqrt(),
+        payload_height_max_error_m: team.payload_height_error_max_m,
+    })
+}
+
+/// The world's ground, sensors and seed from `config`.
+fn apply_ground_and_sensors(scn: &mut Scenario, config: &WalkConfig) {
     scn.sensors = config.sensors;
     scn.seed = config.seed;
     scn.ground_plane = config.terrain == WalkTerrain::Flat;
     scn.terrain = config.terrain.world_boxes();
+}
+
+/// What a team run measures beyond each robot's report.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct TeamMetrics {
+    rod_length_error_max_m: f64,
+    payload_height_sq_sum: f64,
+    payload_height_error_max_m: f64,
+    payload_samples: u64,
+}
+
+/// One robot's part of the loop.
+struct Rig {
+    controller: RobotController<SharedRobot, RunStateSource>,
+    route: Route,
+    metrics: Metrics,
+    requests: mpsc::Sender<PlanRequest>,
+    outcomes: mpsc::Receiver<(PlanOutcome, std::time::Duration)>,
+    pending: bool,
+}
+
+/// The walking loop over every robot of `scn` (see the module docs), each robot's WBC, planner
+/// and estimator built on `models[i]` (what that robot believes it is: the robot plus any
+/// payload share it is told of). Each robot follows `config.route`'s legs from its own start.
+fn run_loop(
+    config: &WalkConfig,
+    scn: Scenario,
+    models: Vec<quad_model::Model>,
+) -> Result<(Vec<WalkReport>, StageTiming, TeamMetrics), WalkError> {
     // Every walkable top is at z = 0: the estimator's terrain height.
     let walkable = config.terrain.walkable();
     let ground_height_m = 0.0;
     let dt = scn.control_dt_s();
     let world: SharedWorld = Rc::new(RefCell::new(World::new(scn).map_err(WalkError::Scenario)?));
-    let (q0, _) = world.borrow().robot_q_v(0);
-    let route = Route::new(Vector3::new(q0[0], q0[1], q0[2]), 0.0, &config.route)
-        .map_err(WalkError::Route)?;
+    let n_robots = world.borrow().num_robots();
     let gait = GaitSchedule::new(0.0, config.gait).map_err(WalkError::Gait)?;
-    let model = config.kind.model();
     let regions =
         SafeRegions::from_boxes(&walkable, config.region_margin_m).map_err(WalkError::Gait)?;
     let settings = PlannerSettings {
@@ -557,165 +698,213 @@ pub fn run_walk_timed(config: &WalkConfig) -> Result<(WalkReport, StageTiming), 
         base_height_m: config.base_height_m,
         convergence_rate_per_s: config.convergence_rate_per_s,
     };
-    let state_source = match config.state_source {
-        StateSourceKind::Estimator(settings) => RunStateSourceKind::Estimated(Box::new(
-            EstimatedState::new(
-                &model,
-                settings,
-                gait.clone(),
-                ground_height_m,
-                Vector3::new(q0[0], q0[1], q0[2]),
-            )
-            .map_err(WalkError::Estimator)?,
-        )),
-        StateSourceKind::GroundTruth => {
-            RunStateSourceKind::Truth(GroundTruth::new(world.clone(), 0))
-        }
-    };
-    let state_source = RunStateSource {
-        kind: state_source,
-        elapsed: std::time::Duration::ZERO,
-    };
-    let mut planner =
-        RobotPlanner::new(&model, settings, regions, gait, route).map_err(WalkError::Planner)?;
-    let mut controller = RobotController::new(
-        &model,
-        config.wbc.clone(),
-        SharedRobot::new(world.clone(), 0),
-        safety_config(config.kind),
-        state_source,
-        dt,
-    )
-    .map_err(WalkError::Controller)?;
-
     let ticks = (config.duration_s / dt).round() as u64;
-    let mut timing = Timing::default();
-    let run_start = std::time::Instant::now();
     let period = config.mpc_period_ticks.max(1);
     let gait_period_ticks = ((config.gait.period_s / dt).round() as usize).max(1);
-    let mut metrics = Metrics::new(gait_period_ticks);
-
+    let payload_z0 = world.borrow().payload_pose().map(|(p, _)| p[2]);
+    let mut timing = Timing::default();
+    let mut team = TeamMetrics::default();
+    let mut planners = Vec::new();
+    let mut rigs = Vec::new();
+    for (i, model) in models.iter().enumerate().take(n_robots) {
+        let (q0, _) = world.borrow().robot_q_v(i);
+        let start = Vector3::new(q0[0], q0[1], q0[2]);
+        let route = Route::new(start, 0.0, &config.route).map_err(WalkError::Route)?;
+        let kind = match config.state_source {
+            StateSourceKind::Estimator(settings) => RunStateSourceKind::Estimated(Box::new(
+                EstimatedState::new(model, settings, gait.clone(), ground_height_m, start)
+                    .map_err(WalkError::Estimator)?,
+            )),
+            StateSourceKind::GroundTruth => {
+                RunStateSourceKind::Truth(GroundTruth::new(world.clone(), i))
+            }
+        };
+        let state_source = RunStateSource {
+            kind,
+            elapsed: std::time::Duration::ZERO,
+        };
+        planners.push(
+            RobotPlanner::new(
+                model,
+                settings.clone(),
+                regions.clone(),
+                gait.clone(),
+                route,
+            )
+            .map_err(WalkError::Planner)?,
+        );
+        let controller = RobotController::new(
+            model,
+            config.wbc.clone(),
+            SharedRobot::new(world.clone(), i),
+            safety_config(world.borrow().kind(i)),
+            state_source,
+            dt,
+        )
+        .map_err(WalkError::Controller)?;
+        let (requests, request_rx) = mpsc::channel::<PlanRequest>();
+        let (outcome_tx, outcomes) = mpsc::channel::<(PlanOutcome, std::time::Duration)>();
+        rigs.push((
+            Rig {
+                controller,
+                route,
+                metrics: Metrics::new(gait_period_ticks, i),
+                requests,
+                outcomes,
+                pending: false,
+            },
+            request_rx,
+            outcome_tx,
+        ));
+    }
+    let run_start = std::time::Instant::now();
+    let mut robots: Vec<Rig> = Vec::new();
     std::thread::scope(|scope| -> Result<(), WalkError> {
-        let (request_tx, request_rx) = mpsc::channel::<PlanRequest>();
-        let (outcome_tx, outcome_rx) = mpsc::channel::<(PlanOutcome, std::time::Duration)>();
-        scope.spawn(move || {
-            while let Ok((t, q, v)) = request_rx.recv() {
-                let start = std::time::Instant::now();
-                let outcome = planner.plan(t, &q, &v);
-                if outcome_tx.send((outcome, start.elapsed())).is_err() {
-                    break;
+        for ((rig, request_rx, outcome_tx), mut planner) in rigs.drain(..).zip(planners.drain(..)) {
+            // Each robot's planner on a thread of its own.
+            scope.spawn(move || {
+                while let Ok((t, q, v)) = request_rx.recv() {
+                    let start = std::time::Instant::now();
+                    let outcome = planner.plan(t, &q, &v);
+                    if outcome_tx.send((outcome, start.elapsed())).is_err() {
+                        break;
+                    }
                 }
-            }
-        });
-        let mut pending = false;
+            });
+            robots.push(rig);
+        }
         for k in 0..ticks {
-            if k % period == 0 && pending {
-                // The plan from the state one MPC period ago is due now.
-                let waited = std::time::Instant::now();
-                let (outcome, planning) =
-                    outcome_rx.recv().map_err(|_| WalkError::PlannerStopped)?;
-                timing.waiting += waited.elapsed();
-                timing.planner += planning;
-                pending = false;
-                metrics.record_update(&outcome, world.borrow().time_s());
-                if let Some(plan) = outcome.plan {
-                    // A refused plan is counted by the controller, which keeps the previous one.
-                    let _ = controller.install_plan(plan);
+            for (i, rig) in robots.iter_mut().enumerate() {
+                if k % period == 0 && rig.pending {
+                    // The plan from the state one MPC period ago is due now.
+                    let waited = std::time::Instant::now();
+                    let (outcome, planning) =
+                        rig.outcomes.recv().map_err(|_| WalkError::PlannerStopped)?;
+                    timing.waiting += waited.elapsed();
+                    timing.planner += planning;
+                    rig.pending = false;
+                    rig.metrics.record_update(&outcome, world.borrow().time_s());
+                    if let Some(plan) = outcome.plan {
+                        // A refused plan is counted by the controller, which keeps the previous.
+                        let _ = rig.controller.install_plan(plan);
+                    }
                 }
-            }
-            // A tick without a sample or estimate sends nothing; the safety layer's watchdog
-            // handles a run of them, and the counters report them.
-            let ticked = std::time::Instant::now();
-            let fresh = controller.tick().is_ok();
-            timing.controller += ticked.elapsed();
-            // The estimate is of this instant (the WBC used it as such): compare before the step.
-            if fresh && let Some((_, q, v)) = controller.last_estimate() {
-                metrics.record_estimate(&world.borrow().robot_q_v(0), q, v);
-            }
-            if k % period == 0
-                && let Some((t, q, v)) = controller.last_estimate()
-            {
-                request_tx
-                    .send((*t, *q, *v))
-                    .map_err(|_| WalkError::PlannerStopped)?;
-                pending = true;
+                // A tick without a sample or estimate sends nothing; the safety layer's
+                // watchdog handles a run of them, and the counters report them.
+                let ticked = std::time::Instant::now();
+                let fresh = rig.controller.tick().is_ok();
+                timing.controller += ticked.elapsed();
+                // The estimate is of this instant (the WBC used it as such): compare before
+                // the step.
+                if fresh && let Some((_, q, v)) = rig.controller.last_estimate() {
+                    rig.metrics
+                        .record_estimate(&world.borrow().robot_q_v(i), q, v);
+                }
+                if k % period == 0
+                    && let Some((t, q, v)) = rig.controller.last_estimate()
+                {
+                    rig.requests
+                        .send((*t, *q, *v))
+                        .map_err(|_| WalkError::PlannerStopped)?;
+                    rig.pending = true;
+                }
             }
             let stepped = std::time::Instant::now();
             world.borrow_mut().step();
             timing.physics += stepped.elapsed();
             let w = world.borrow();
             let t = w.time_s();
-            metrics.record_tick(&w, &route.at(t), config.fall_height_m);
+            for rig in robots.iter_mut() {
+                rig.metrics
+                    .record_tick(&w, &rig.route.at(t), config.fall_height_m);
+            }
+            if let Some(e) = w.rod_length_error_m() {
+                team.rod_length_error_max_m = team.rod_length_error_max_m.max(e);
+            }
+            if let (Some(z0), Some((p, _))) = (payload_z0, w.payload_pose()) {
+                let e = p[2] - z0;
+                team.payload_height_sq_sum += e * e;
+                team.payload_height_error_max_m = team.payload_height_error_max_m.max(e.abs());
+                team.payload_samples += 1;
+            }
         }
-        if pending {
-            let _ = outcome_rx.recv();
+        for rig in robots.iter_mut() {
+            if rig.pending {
+                let _ = rig.outcomes.recv();
+            }
         }
         timing.wall = run_start.elapsed();
+        // Closing the request channels ends the planner threads before the scope joins them.
+        for rig in robots.iter_mut() {
+            let (closed, _) = mpsc::channel();
+            rig.requests = closed;
+        }
         Ok(())
     })?;
 
     let w = world.borrow();
-    let safety = controller.safety();
-    let report = WalkReport {
-        duration_s: w.time_s(),
-        fell: metrics.fall_time_s.is_some(),
-        fall_time_s: metrics.fall_time_s,
-        min_base_height_m: metrics.min_height,
-        non_foot_contact_ticks: metrics.non_foot_ticks,
-        max_position_error_m: metrics.max_pos_err,
-        final_position_error_m: metrics.last_pos_err,
-        velocity_rmse_m_s: (metrics.v_sq / metrics.n.max(1) as f64).sqrt(),
-        velocity_rmse_period_mean_m_s: (metrics.v_mean_sq / metrics.n_mean.max(1) as f64).sqrt(),
-        max_yaw_error_rad: metrics.max_yaw_err,
-        mpc_updates: metrics.updates,
-        mpc_failures: metrics.failures,
-        shooting_gap_mean: metrics.gap_sum / metrics.gap_n.max(1) as f64,
-        shooting_gap_max: metrics.gap_max,
-        controller: *controller.counters(),
-        damped_commands: safety.counters().damped_commands,
-        shaped_commands: safety.counters().shaped_commands,
-        safety_faults: safety.faults().0,
-        touchdowns: w.touchdowns().len(),
-        touchdowns_outside_safe_regions: w
-            .touchdowns()
-            .iter()
-            .filter(|td| {
-                !config
+    let mut reports = Vec::new();
+    let mut estimator_s = 0.0;
+    let mut updates = 0;
+    for (i, rig) in robots.iter().enumerate() {
+        let metrics = &rig.metrics;
+        let controller = &rig.controller;
+        let safety = controller.safety();
+        let outside = |td: &&crate::world::Touchdown| {
+            td.robot == i
+                && !config
                     .terrain
                     .on_walkable_top(&td.position, TOUCHDOWN_HEIGHT_TOLERANCE_M)
-            })
-            .count(),
-        first_touchdown_outside: w
-            .touchdowns()
-            .iter()
-            .find(|td| {
-                !config
-                    .terrain
-                    .on_walkable_top(&td.position, TOUCHDOWN_HEIGHT_TOLERANCE_M)
-            })
-            .copied(),
-        first_mpc_failure_s: metrics.first_failure_s,
-        estimator_velocity_rmse_m_s: (metrics.est_v_sq / metrics.est_n.max(1) as f64).sqrt(),
-        estimator_height_error_max_m: metrics.est_h_max,
-        estimator_drift_max_m: metrics.est_drift_max,
-        distance_walked_m: metrics.distance,
-        state_hash: w.state_hash(),
-    };
+        };
+        estimator_s += controller.state_source().elapsed.as_secs_f64();
+        updates += metrics.updates;
+        reports.push(WalkReport {
+            duration_s: w.time_s(),
+            fell: metrics.fall_time_s.is_some(),
+            fall_time_s: metrics.fall_time_s,
+            min_base_height_m: metrics.min_height,
+            non_foot_contact_ticks: metrics.non_foot_ticks,
+            max_position_error_m: metrics.max_pos_err,
+            final_position_error_m: metrics.last_pos_err,
+            velocity_rmse_m_s: (metrics.v_sq / metrics.n.max(1) as f64).sqrt(),
+            velocity_rmse_period_mean_m_s: (metrics.v_mean_sq / metrics.n_mean.max(1) as f64)
+                .sqrt(),
+            max_yaw_error_rad: metrics.max_yaw_err,
+            mpc_updates: metrics.updates,
+            mpc_failures: metrics.failures,
+            shooting_gap_mean: metrics.gap_sum / metrics.gap_n.max(1) as f64,
+            shooting_gap_max: metrics.gap_max,
+            controller: *controller.counters(),
+            damped_commands: safety.counters().damped_commands,
+            shaped_commands: safety.counters().shaped_commands,
+            safety_faults: safety.faults().0,
+            touchdowns: w.touchdowns().iter().filter(|td| td.robot == i).count(),
+            touchdowns_outside_safe_regions: w.touchdowns().iter().filter(outside).count(),
+            first_touchdown_outside: w.touchdowns().iter().find(outside).copied(),
+            first_mpc_failure_s: metrics.first_failure_s,
+            estimator_velocity_rmse_m_s: (metrics.est_v_sq / metrics.est_n.max(1) as f64).sqrt(),
+            estimator_height_error_max_m: metrics.est_h_max,
+            estimator_drift_max_m: metrics.est_drift_max,
+            distance_walked_m: metrics.distance,
+            state_hash: w.state_hash(),
+        });
+    }
     let timing = StageTiming {
         wall_s: timing.wall.as_secs_f64(),
         physics_s: timing.physics.as_secs_f64(),
         controller_s: timing.controller.as_secs_f64(),
-        estimator_s: controller.state_source().elapsed.as_secs_f64(),
+        estimator_s,
         planner_s: timing.planner.as_secs_f64(),
         waiting_s: timing.waiting.as_secs_f64(),
         ticks,
-        updates: metrics.updates,
+        updates,
     };
-    Ok((report, timing))
+    Ok((reports, timing, team))
 }
 
 /// Running metrics of a run.
 struct Metrics {
+    robot: usize,
     fall_time_s: Option<f64>,
     min_height: f64,
     non_foot_ticks: u64,
@@ -745,8 +934,9 @@ struct Metrics {
 }
 
 impl Metrics {
-    fn new(window: usize) -> Self {
+    fn new(window: usize, robot: usize) -> Self {
         Self {
+            robot,
             fall_time_s: None,
             min_height: f64::INFINITY,
             non_foot_ticks: 0,
@@ -808,7 +998,7 @@ impl Metrics {
     }
 
     fn record_tick(&mut self, world: &World, target: &local_mpc::RobotTarget, fall_height_m: f64) {
-        let (q, v) = world.robot_q_v(0);
+        let (q, v) = world.robot_q_v(self.robot);
         self.min_height = self.min_height.min(q[2]);
         let contacts = world.non_foot_contacts();
         if contacts > 0 {
