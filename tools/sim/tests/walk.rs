@@ -180,13 +180,7 @@ fn walk_go1_crosses_five_stepping_stone_bars() {
 }
 
 /// Test 4c: one A1 crosses the five bars at 0.2 m/s.
-///
-/// Not passing yet, so not run by default: on its estimator the A1 puts a foot on the near edge
-/// of the far floor (x = 3.60 m) 17–19 s in and falls; its estimator drifts 4.6 % of the distance
-/// on the bars (1.7 % on flat ground, the Go1 1.6 % on the same bars). On ground truth the same
-/// run crosses with every touchdown on a walkable top. Run it with `--run-ignored all`.
 #[test]
-#[ignore = "issue 15 test 4c is open: the A1 falls at the last gap on its estimator (see the doc)"]
 fn walk_a1_crosses_five_stepping_stone_bars() {
     cross_five_bars(
         sim::RobotKind::A1,
@@ -252,12 +246,13 @@ fn walk_team_of_two_aliengos_carries_the_payload_4_m_on_flat_ground() {
 /// Test 4d whole: the same team walks 4 m on flat ground and then across five bars of test 4c
 /// at 0.2 m/s.
 ///
-/// Not passing yet, so not run by default: the robots' estimators have drifted 5–6 cm by the
-/// first bar (≈1.5 % of the distance), more than the footholds' 5 cm margin from the edges, so
-/// a foot lands on the first bar's near edge (x = 4.60 m) and the team falls; with a 10 cm
-/// margin it gets to the fourth bar. Run it with `--run-ignored all`.
+/// Not passing yet, so not run by default: the team falls on the bars, feet on a bar's near edge
+/// (x = 5.80 m, the third bar, with the default 8 cm margin from the edges; the first bar with
+/// 5 cm, the fourth with 10 cm). After 4 m on flat ground the estimators have drifted several
+/// centimetres, and the feet land where the drifted estimate put the footholds.
+/// Run it with `--run-ignored all`.
 #[test]
-#[ignore = "issue 15 test 4d is open: the team falls at the bars after 4 m of estimator drift (see the doc)"]
+#[ignore = "issue 15 test 4d is open: the team falls on the bars after 4 m of estimator drift (see the doc)"]
 fn walk_team_of_two_aliengos_walks_4_m_then_crosses_five_bars() {
     let legs = vec![
         RouteSegment::hold(1.0),

@@ -226,9 +226,11 @@ pub struct WalkConfig {
     /// The ground.
     pub terrain: WalkTerrain,
     /// Margin (m) by which the safe regions are shrunk from the walkable tops' edges: the
-    /// footholds stay this far inside. Default 0.05: the foot-sphere radius (2 cm) plus the
-    /// landing error of a swing (1–3 cm). With 0.02 an A1 crossing bars put a foot on a bar's
-    /// edge, where the nominal foothold over a gap was projected, and it slid off the side.
+    /// footholds stay this far inside. Default 0.08: the foot-sphere radius (2 cm), the landing
+    /// error of a swing (1–3 cm) and the estimator's drift over a few metres (1.5 % of the
+    /// distance). With 0.02 an A1 crossing bars put a foot on a bar's edge, where the nominal
+    /// foothold over a gap was projected, and it slid off the side; with 0.05 its feet landed
+    /// near edges often enough to slip, its estimate drifted 4.6 % and it fell at the last gap.
     pub region_margin_m: f64,
     /// Base height above the ground, standing and walking, m.
     pub base_height_m: f64,
@@ -274,7 +276,7 @@ impl WalkConfig {
         WalkConfig {
             kind,
             terrain: WalkTerrain::Flat,
-            region_margin_m: 0.05,
+            region_margin_m: 0.08,
             base_height_m: local_mpc::fixtures::BASE_HEIGHT_M,
             gait: GaitParams::trot(0.5, 0.6),
             route,
