@@ -3,7 +3,8 @@
 //! The uncertainty of the floating-base rows is modelled as θ = α‖η‖ + β (paper §III-C) and its
 //! estimate θ̂ = α̂‖η‖ + β̂ is compensated by μ_adapt = −θ̂. The estimates follow
 //! α̂̇ = Γ·Proj(α̂, y_α), β̂̇ = Γ·Proj(β̂, y_β) with y_α = −GᵀPη̃‖η‖ and y_β = −GᵀPη̃.
-//! [`adaptive_acceleration`] completes μ_adapt on the joint rows so stance feet stay put.
+//! μ_adapt acts on the floating-base rows; the stance legs' joint rows that keep their feet
+//! still under it are formed with the rest of ν̈_ff ([`crate::stance`]).
 //!
 //! Why the projection: a pure gradient law lets the estimates drift without bound under noise or
 //! unmodelled dynamics; projection keeps each estimate inside a configured convex set while
@@ -21,9 +22,6 @@
 #![allow(non_snake_case)]
 
 use nalgebra::{SMatrix, SVector};
-use quad_model::{Data, N_LEGS, TangentVector};
-
-use crate::stance::stance_leg_joint_rates;
 
 /// 6-vector of the floating-base coordinates.
 pub type Vector6 = SVector<f64, 6>;
@@ -162,41 +160,6 @@ impl Adaptation {
         self.alpha_hat = Vector6::zeros();
         self.beta_hat = Vector6::zeros();
     }
-}
-
-/// μ_adapt over all 18 coordinates from its floating-base part `mu_base` (= −θ̂).
-///
-/// θ̂ lives on the floating-base rows only (Γ is 6 x 6), but a base acceleration of a robot
-/// standing on its feet implies joint accelerations: a stance foot stays put, so
-/// J_{i,b} μ_b + J_{i,j} μ_j = 0 with J_{i,j} the 3 x 3 block of leg i's joints. Completing μ_adapt
-/// this way matters: left at zero on the joint rows, the QP's stance rows would have to add the
-/// leg motion to μ_nom, and minimizing ‖μ_nom‖ would then cancel the adaptive base acceleration
-/// instead of the leg motion. Swing legs get no adaptive joint acceleration; a (near-)singular
-/// leg (straight knee) gets none either rather than a huge one.
-// Index loops follow the per-coordinate notation of the equations.
-#[allow(clippy::needless_range_loop)]
-pub fn adaptive_acceleration(
-    data: &Data,
-    contact: &[bool; N_LEGS],
-    mu_base: &Vector6,
-) -> TangentVector {
-    let mut mu = TangentVector::zeros();
-    for k in 0..6 {
-        mu[k] = mu_base[k];
-    }
-    for (i, stance) in contact.iter().enumerate() {
-        if !stance {
-            continue;
-        }
-        let j_base: nalgebra::SMatrix<f64, 3, 6> =
-            data.foot_jacobian[i].fixed_view::<3, 6>(0, 0).into_owned();
-        if let Some(mj) = stance_leg_joint_rates(data, i, &-(j_base * mu_base)) {
-            for a in 0..3 {
-                mu[6 + 3 * i + a] = mj[a];
-            }
-        }
-    }
-    mu
 }
 
 #[cfg(test)]

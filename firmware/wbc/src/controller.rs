@@ -10,10 +10,10 @@
 //! 3. reference model (adaptation on): the nominal robot's state (q̂, v̂), its own kinematics and
 //!    dynamics and the *reference WBC* (same QP, no adaptive term) giving μ̂_nom and η̃ = η̂ − η
 //!    (`reference_model`);
-//! 4. θ̂ = α̂‖η‖ + β̂ and μ_adapt = −θ̂ on the floating-base rows, completed on the stance joints
-//!    ([`adaptive_acceleration`]);
+//! 4. θ̂ = α̂‖η‖ + β̂ and μ_adapt = −θ̂ on the floating-base rows;
 //! 5. the WBC QP at the measured state around ν̈_ff = ν̈_d + μ_adapt → μ_nom, F, τ (`stage`;
-//!    the stance legs' joint rows of ν̈_ff are made contact-consistent first,
+//!    the stance legs' joint rows of ν̈_ff, μ_adapt's share included, are made
+//!    contact-consistent first,
 //!    [`crate::stance::stance_consistent_acceleration`]);
 //! 6. adaptation laws with η̃; then the reference model is integrated one step with
 //!    ν̈̂ = ν̈_ff + μ̂_nom (ν̈_ff of the reference WBC; semi-implicit Euler on the Lie group);
@@ -35,7 +35,6 @@ use crate::settings::{NV, WbcSettings};
 use crate::stage::WbcStage;
 use crate::stance::stance_consistent_velocity;
 
-pub use crate::adaptation::adaptive_acceleration;
 use crate::messages::validate_inputs;
 pub use crate::messages::{
     MAX_INPUT_MAGNITUDE, WbcDiagnostics, WbcError, WbcOutput, WbcReference, WbcStatus,
@@ -241,15 +240,19 @@ impl MraWbc {
     }
 
     /// The WBC QP at the measured state (the model already updated there by the tick) around
-    /// ν̈_d + μ_adapt, μ_adapt = −θ̂ completed on the stance joints.
+    /// ν̈_ff = ν̈_d + μ_adapt, μ_adapt = −θ̂ on the floating-base rows. The stance joints' rows
+    /// that keep the feet still under that base acceleration are the stage's to form
+    /// ([`crate::stance::stance_consistent_acceleration`]), once, for the whole of ν̈_ff.
     fn solve_adaptive_wbc(
         &mut self,
         reference: &WbcReference,
         clf: &ClfTerms,
         theta_hat: &Vector6,
     ) -> QpInfo {
-        let mu_adapt = adaptive_acceleration(&self.real.data, &reference.contact, &(-theta_hat));
-        let vdot_ff = reference.vdot_d + mu_adapt;
+        let mut vdot_ff = reference.vdot_d;
+        for k in 0..6 {
+            vdot_ff[k] -= theta_hat[k];
+        }
         self.real.solve(&self.law, reference, &vdot_ff, clf)
     }
 

@@ -28,8 +28,8 @@
 //!   [`WbcStatus::ClfRelaxed`]); [`ClfMode::Hard`] makes an unattainable CLF an infeasible QP.
 //!   Any QP without a solution (and any bad input) yields the *safe command*: zero torque with a
 //!   motor PD towards q_opt's joints ([`WbcSettings::safe_kp`], [`WbcSettings::safe_kd`]).
-//! - **Adaptation**: θ̂ acts on the 6 floating-base rows as in the paper; its joint rows are
-//!   completed so stance feet stay put ([`adaptation::adaptive_acceleration`]), otherwise the
+//! - **Adaptation**: θ̂ acts on the 6 floating-base rows as in the paper; the stance joints'
+//!   rows of ν̈_ff are completed so the feet stay put under it ([`stance`]), otherwise the
 //!   μ-cost would cancel it. The reference model is the nominal robot's *state*, driven by the
 //!   reference WBC and integrated at the loop rate, so jumps of the plan do not appear as η̃.
 //! - **Solver**: Goldfarb–Idnani dual active set on inline storage; the warm start orders the

@@ -6,7 +6,6 @@
 //! swing feet.
 #![allow(clippy::needless_range_loop)]
 
-use mra_wbc::controller::adaptive_acceleration;
 use mra_wbc::testbed::{Scenario, payload_models};
 use mra_wbc::{WbcSettings, WbcStatus};
 use nalgebra::Vector3;
@@ -36,14 +35,14 @@ fn solutions_satisfy_full_body_dynamics_stance_and_zero_swing_force() {
         let m = *crba(&nominal, &mut data, &q);
         let c = *nonlinear_effects(&nominal, &mut data, &q, &v);
         let theta = nalgebra::SVector::<f64, 6>::from_column_slice(&d.theta_hat);
-        let mu_adapt = adaptive_acceleration(&data, &r.contact, &(-theta));
         let mu = TangentVector::from_column_slice(&d.mu);
-        // ν̈_ff as the WBC forms it: the stance legs' joint rows made contact-consistent.
-        let vdot_ff = mra_wbc::stance::stance_consistent_acceleration(
-            &data,
-            &r.contact,
-            &(r.vdot_d + mu_adapt),
-        );
+        // ν̈_ff as the WBC forms it: ν̈_d − θ̂ on the base rows, the stance legs' joint rows made
+        // contact-consistent.
+        let mut vdot_d = r.vdot_d;
+        for k in 0..6 {
+            vdot_d[k] -= theta[k];
+        }
+        let vdot_ff = mra_wbc::stance::stance_consistent_acceleration(&data, &r.contact, &vdot_d);
         let vdot = vdot_ff + mu;
         let mut residual = m * vdot + c;
         for i in 0..4 {
