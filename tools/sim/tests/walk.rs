@@ -105,13 +105,7 @@ fn walk_runs_on_the_estimator_by_default_and_on_ground_truth_behind_the_switch()
 /// degraded WBC tick, and the estimator within its targets.
 #[test]
 fn walk_go1_forward_turn_and_sideways_on_the_estimator() {
-    let route = vec![
-        RouteSegment::hold(1.0),
-        RouteSegment::straight([1.0, 0.0], 4.0, 0.3),
-        RouteSegment::turn(core::f64::consts::FRAC_PI_2, 0.5),
-        RouteSegment::straight([0.0, 1.0], 2.0, 0.3),
-        RouteSegment::hold(1.0),
-    ];
+    let route = sim::walk::route::forward_turn_sideways();
     let duration = route.iter().map(|s| s.duration_s).sum();
     let config = WalkConfig::go1_trot(route, duration);
     let start = std::time::Instant::now();

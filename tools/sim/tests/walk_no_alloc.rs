@@ -8,10 +8,10 @@ use std::rc::Rc;
 
 use alloc_counter::{CountingAllocator, count_allocations};
 use nalgebra::Vector3;
-use sim::scenario::{Scenario, TerrainBox};
+use sim::scenario::Scenario;
 use sim::walk::{
-    EstimatedState, PlannerSettings, RobotController, RobotPlanner, Route, RouteSegment,
-    SharedRobot, StateSourceKind, WalkConfig, safety_config,
+    EstimatedState, RobotController, RobotPlanner, Route, RouteSegment, SharedRobot,
+    StateSourceKind, WALKABLE_TOP_Z_M, WalkConfig, safety_config,
 };
 use sim::world::World;
 use terrain::{GaitSchedule, SafeRegions};
@@ -27,7 +27,6 @@ fn walk_controller_tick_allocates_nothing() {
     };
     let mut scn = Scenario::single(config.kind, config.base_height_m);
     scn.sensors = config.sensors;
-    let floor = TerrainBox::from_bounds(-20.0, 20.0, -20.0, 20.0, -0.5, 0.0);
     let dt = scn.control_dt_s();
     let world = Rc::new(RefCell::new(World::new(scn).unwrap()));
     let (q0, _) = world.borrow().robot_q_v(0);
@@ -35,16 +34,12 @@ fn walk_controller_tick_allocates_nothing() {
     let route = Route::new(start, 0.0, &config.route).unwrap();
     let gait = GaitSchedule::new(0.0, config.gait).unwrap();
     let model = config.kind.model();
-    let settings = PlannerSettings {
-        mpc: config.mpc.clone(),
-        footholds: config.footholds,
-        swing: config.swing,
-        base_height_m: config.base_height_m,
-        convergence_rate_per_s: config.convergence_rate_per_s,
-    };
-    let regions = SafeRegions::from_boxes(&[floor], 0.02).unwrap();
+    let settings = config.planner_settings();
+    let regions =
+        SafeRegions::from_boxes(&config.terrain.walkable(), config.region_margin_m).unwrap();
     let mut planner = RobotPlanner::new(&model, settings, regions, gait.clone(), route).unwrap();
-    let state = EstimatedState::new(&model, estimator_settings, gait, floor.top(), start).unwrap();
+    let state =
+        EstimatedState::new(&model, estimator_settings, gait, WALKABLE_TOP_Z_M, start).unwrap();
     let mut controller = RobotController::new(
         &model,
         config.wbc.clone(),

@@ -11,7 +11,7 @@
 //! whose `sim_speed` is simulated s per wall s (≥ 1: the loop keeps up with real time), with
 //! every stage as µs per control tick (per planner update for the planner).
 
-use sim::walk::{RouteSegment, WalkConfig, run_walk_timed};
+use sim::walk::{WalkConfig, run_walk_timed};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -30,13 +30,7 @@ fn main() {
         }
         k += 2;
     }
-    let route = vec![
-        RouteSegment::hold(1.0),
-        RouteSegment::straight([1.0, 0.0], 4.0, 0.3),
-        RouteSegment::turn(core::f64::consts::FRAC_PI_2, 0.5),
-        RouteSegment::straight([0.0, 1.0], 2.0, 0.3),
-        RouteSegment::hold(1.0),
-    ];
+    let route = sim::walk::route::forward_turn_sideways();
     let duration = route.iter().map(|s| s.duration_s).sum();
     let mut config = WalkConfig::go1_trot(route, duration);
     config.seed = seed;

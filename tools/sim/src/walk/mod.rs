@@ -154,16 +154,20 @@ impl StateSource for RunStateSource {
 }
 
 /// The ground of a walking run, one description for the MuJoCo world, the planner's safe
-/// regions and the estimator's terrain height: every walkable top is at z = 0.
+/// regions and the estimator's terrain height: every walkable top is at [`WALKABLE_TOP_Z_M`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum WalkTerrain {
     /// Flat ground (MuJoCo's ground plane), one safe region.
     Flat,
     /// A floor up to the first bar, the bars, a floor after the last one; the gaps drop to a
     /// pit floor that is no safe region (a foot there is a foot in a gap). The bars' tops must
-    /// be at z = 0.
+    /// be at [`WALKABLE_TOP_Z_M`].
     Bars(terrain::scenarios::SteppingBars),
 }
+
+/// Height of every walkable top of a [`WalkTerrain`] (floors and bar tops), m: the state
+/// estimator's terrain height under every foot.
+pub const WALKABLE_TOP_Z_M: f64 = 0.0;
 
 /// Half size of the floors around a walking run, m.
 const FLOOR_HALF_SIZE_M: f64 = 20.0;
@@ -173,7 +177,14 @@ impl WalkTerrain {
     pub fn walkable(&self) -> Vec<TerrainBox> {
         let h = FLOOR_HALF_SIZE_M;
         match self {
-            WalkTerrain::Flat => vec![TerrainBox::from_bounds(-h, h, -h, h, -0.5, 0.0)],
+            WalkTerrain::Flat => vec![TerrainBox::from_bounds(
+                -h,
+                h,
+                -h,
+                h,
+                WALKABLE_TOP_Z_M - 0.5,
+                WALKABLE_TOP_Z_M,
+            )],
             WalkTerrain::Bars(bars) => {
                 let bottom = bars.top_z_m - bars.drop_m;
                 let (first, ..) = bars.bar_rect(0);
@@ -195,15 +206,15 @@ impl WalkTerrain {
     /// The world's terrain: the walkable boxes and, under bars, the pit floor.
     fn world_boxes(&self) -> Vec<TerrainBox> {
         let h = FLOOR_HALF_SIZE_M;
-        let mut out = match self {
-            WalkTerrain::Flat => return Vec::new(),
-            WalkTerrain::Bars(_) => self.walkable(),
-        };
-        if let WalkTerrain::Bars(bars) = self {
-            let bottom = bars.top_z_m - bars.drop_m;
-            out.push(TerrainBox::from_bounds(-h, h, -h, h, bottom - 0.1, bottom));
+        match self {
+            WalkTerrain::Flat => Vec::new(),
+            WalkTerrain::Bars(bars) => {
+                let bottom = bars.top_z_m - bars.drop_m;
+                let mut out = self.walkable();
+                out.push(TerrainBox::from_bounds(-h, h, -h, h, bottom - 0.1, bottom));
+                out
+            }
         }
-        out
     }
 
     /// Whether `p` (a MuJoCo contact point, world) lies on a walkable top: inside its x-y
@@ -268,6 +279,17 @@ impl WalkConfig {
     /// on its state estimator with Unitree-like sensor noise and latency.
     pub fn go1_trot(route: Vec<RouteSegment>, duration_s: f64) -> Self {
         Self::trot(RobotKind::Go1, route, duration_s)
+    }
+
+    /// What each robot's planner is built with.
+    pub fn planner_settings(&self) -> PlannerSettings {
+        PlannerSettings {
+            mpc: self.mpc.clone(),
+            footholds: self.footholds,
+            swing: self.swing,
+            base_height_m: self.base_height_m,
+            convergence_rate_per_s: self.convergence_rate_per_s,
+        }
     }
 
     /// Robot `kind` trotting as [`WalkConfig::go1_trot`] (same gait, base height and planner
@@ -671,7 +693,6 @@ struct Rig {
     controller: RobotController<SharedRobot, RunStateSource>,
     route: Route,
     metrics: Metrics,
-    requests: mpsc::Sender<PlanRequest>,
     outcomes: mpsc::Receiver<(PlanOutcome, std::time::Duration)>,
     pending: bool,
 }
@@ -684,22 +705,15 @@ fn run_loop(
     scn: Scenario,
     models: Vec<quad_model::Model>,
 ) -> Result<(Vec<WalkReport>, StageTiming, TeamMetrics), WalkError> {
-    // Every walkable top is at z = 0: the estimator's terrain height.
     let walkable = config.terrain.walkable();
-    let ground_height_m = 0.0;
+    let ground_height_m = WALKABLE_TOP_Z_M;
     let dt = scn.control_dt_s();
     let world: SharedWorld = Rc::new(RefCell::new(World::new(scn).map_err(WalkError::Scenario)?));
     let n_robots = world.borrow().num_robots();
     let gait = GaitSchedule::new(0.0, config.gait).map_err(WalkError::Gait)?;
     let regions =
         SafeRegions::from_boxes(&walkable, config.region_margin_m).map_err(WalkError::Gait)?;
-    let settings = PlannerSettings {
-        mpc: config.mpc.clone(),
-        footholds: config.footholds,
-        swing: config.swing,
-        base_height_m: config.base_height_m,
-        convergence_rate_per_s: config.convergence_rate_per_s,
-    };
+    let settings = config.planner_settings();
     let ticks = (config.duration_s / dt).round() as u64;
     let period = config.mpc_period_ticks.max(1);
     let gait_period_ticks = ((config.gait.period_s / dt).round() as usize).max(1);
@@ -708,6 +722,10 @@ fn run_loop(
     let mut team = TeamMetrics::default();
     let mut planners = Vec::new();
     let mut rigs = Vec::new();
+    // The request senders, robot by robot: owned by the scope's closure below, so however it
+    // returns (an error included) they are dropped, each planner thread's `recv` ends and the
+    // scope can join it.
+    let mut requests: Vec<mpsc::Sender<PlanRequest>> = Vec::new();
     for (i, model) in models.iter().enumerate().take(n_robots) {
         let (q0, _) = world.borrow().robot_q_v(i);
         let start = Vector3::new(q0[0], q0[1], q0[2]);
@@ -744,14 +762,14 @@ fn run_loop(
             dt,
         )
         .map_err(WalkError::Controller)?;
-        let (requests, request_rx) = mpsc::channel::<PlanRequest>();
+        let (request_tx, request_rx) = mpsc::channel::<PlanRequest>();
+        requests.push(request_tx);
         let (outcome_tx, outcomes) = mpsc::channel::<(PlanOutcome, std::time::Duration)>();
         rigs.push((
             Rig {
                 controller,
                 route,
                 metrics: Metrics::new(gait_period_ticks, i),
-                requests,
                 outcomes,
                 pending: false,
             },
@@ -762,6 +780,7 @@ fn run_loop(
     let run_start = std::time::Instant::now();
     let mut robots: Vec<Rig> = Vec::new();
     std::thread::scope(|scope| -> Result<(), WalkError> {
+        let requests = requests;
         for ((rig, request_rx, outcome_tx), mut planner) in rigs.drain(..).zip(planners.drain(..)) {
             // Each robot's planner on a thread of its own.
             scope.spawn(move || {
@@ -805,7 +824,7 @@ fn run_loop(
                 if k % period == 0
                     && let Some((t, q, v)) = rig.controller.last_estimate()
                 {
-                    rig.requests
+                    requests[i]
                         .send((*t, *q, *v))
                         .map_err(|_| WalkError::PlannerStopped)?;
                     rig.pending = true;
@@ -836,11 +855,6 @@ fn run_loop(
             }
         }
         timing.wall = run_start.elapsed();
-        // Closing the request channels ends the planner threads before the scope joins them.
-        for rig in robots.iter_mut() {
-            let (closed, _) = mpsc::channel();
-            rig.requests = closed;
-        }
         Ok(())
     })?;
 

@@ -47,6 +47,18 @@ impl RouteSegment {
     }
 }
 
+/// Test 4b's legs, also the closed-loop benchmark's: a second standing, 4 m forward at 0.3 m/s,
+/// a 90° turn on the spot at 0.5 rad/s, 2 m sideways (to the left) at 0.3 m/s, a second standing.
+pub fn forward_turn_sideways() -> Vec<RouteSegment> {
+    vec![
+        RouteSegment::hold(1.0),
+        RouteSegment::straight([1.0, 0.0], 4.0, 0.3),
+        RouteSegment::turn(core::f64::consts::FRAC_PI_2, 0.5),
+        RouteSegment::straight([0.0, 1.0], 2.0, 0.3),
+        RouteSegment::hold(1.0),
+    ]
+}
+
 /// Most legs a route holds (fixed, so a route is a plain `Copy` value a thread can own).
 pub const MAX_SEGMENTS: usize = 8;
 
