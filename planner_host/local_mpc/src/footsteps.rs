@@ -169,6 +169,13 @@ impl FootstepPlanner {
         self.landing_lock_fraction < 1.0 && t_now_s >= lock_s && t_now_s < phase.touchdown_s
     }
 
+    /// Replaces the regions by the same regions seen from a moved frame
+    /// ([`terrain::FootholdPlanner::set_moved_regions`]); landings already locked stay where they
+    /// were planned, as a swing under way does not follow a map update.
+    pub fn set_moved_regions(&mut self, regions: SafeRegions) -> Result<(), TerrainError> {
+        self.footholds.set_moved_regions(regions)
+    }
+
     /// The safe regions.
     pub fn regions(&self) -> &SafeRegions {
         self.footholds.regions()

@@ -237,6 +237,22 @@ impl FootholdPlanner {
         self.previous.clear();
     }
 
+    /// Replaces the regions by the same regions seen from a moved frame (same count and order,
+    /// e.g. a map re-registered as the robot's odometry drifts): unlike
+    /// [`Self::set_regions`], the choice between regions keeps its hysteresis. `Err` (and no
+    /// change, [`TerrainError::LengthMismatch`] with the region counts) when the count differs,
+    /// since indices would then mean other regions.
+    pub fn set_moved_regions(&mut self, regions: SafeRegions) -> Result<(), TerrainError> {
+        if regions.len() != self.regions.len() {
+            return Err(TerrainError::LengthMismatch {
+                expected: self.regions.len(),
+                got: regions.len(),
+            });
+        }
+        self.regions = regions;
+        Ok(())
+    }
+
     /// Most half-planes of any region: a [`Foothold::with_capacity`] of this size never
     /// reallocates in [`Self::project_into`].
     pub fn max_half_planes(&self) -> usize {
@@ -577,5 +593,29 @@ mod tests {
         let q =
             raibert_nominal_foothold(Vector3::zeros(), Vector3::x(), Vector3::zeros(), 0.4, 0.0);
         assert_eq!(q, Vector3::zeros());
+    }
+
+    #[test]
+    fn moved_regions_must_be_the_same_regions() {
+        let boxes = |n: usize| -> Vec<crate::TerrainBox> {
+            (0..n)
+                .map(|i| {
+                    let x = i as f64;
+                    crate::TerrainBox::from_bounds(x, x + 0.5, -1.0, 1.0, -0.5, 0.0)
+                })
+                .collect()
+        };
+        let two = SafeRegions::from_boxes(&boxes(2), 0.0).unwrap();
+        let mut planner = FootholdPlanner::new(two.clone(), FootholdSettings::default()).unwrap();
+        let three = SafeRegions::from_boxes(&boxes(3), 0.0).unwrap();
+        assert_eq!(
+            planner.set_moved_regions(three),
+            Err(TerrainError::LengthMismatch {
+                expected: 2,
+                got: 3
+            })
+        );
+        assert_eq!(planner.regions().len(), 2);
+        assert_eq!(planner.set_moved_regions(two), Ok(()));
     }
 }

@@ -134,6 +134,29 @@ impl ConvexRegion {
         polygon_centroid(&self.boundary)
     }
 
+    /// The region carried by the planar rigid motion `p ↦ R(yaw_rad)·p + translation_m` of
+    /// x-y (z kept): the same surface seen from a frame turned by `-yaw_rad` about the vertical
+    /// and moved, e.g. a map registered in a robot's odometry frame. `None` when the motion is
+    /// not finite.
+    pub fn moved(&self, yaw_rad: f64, translation_m: &Vector2<f64>) -> Option<Self> {
+        if !(yaw_rad.is_finite() && translation_m.iter().all(|c| c.is_finite())) {
+            return None;
+        }
+        let (s, c) = yaw_rad.sin_cos();
+        let turn = |v: &Vector2<f64>| Vector2::new(c * v.x - s * v.y, s * v.x + c * v.y);
+        let points: Vec<Vector2<f64>> = self
+            .boundary
+            .iter()
+            .map(|p| turn(p) + translation_m)
+            .collect();
+        let normal_xy = turn(&self.normal.xy());
+        let normal = Vector3::new(normal_xy.x, normal_xy.y, self.normal.z);
+        // A point p of the old plane, n·p = offset, moves to p' = R p + t with n' = R n, so
+        // n'·p' = offset + n'·t.
+        let offset = self.offset + normal_xy.dot(translation_m);
+        Self::new(&points, normal, offset)
+    }
+
     /// The region with every edge moved inward by `margin_m` (x-y), or `None` when nothing is
     /// left. The plane is kept.
     pub fn shrunk(&self, margin_m: f64) -> Option<Self> {
@@ -291,6 +314,34 @@ mod tests {
         let d = r.signed_distance(&Vector2::new(2.0, 3.0));
         assert!((d - 2f64.sqrt()).abs() < 1e-12);
         assert_eq!(r.height_at(&Vector2::new(7.0, 7.0)), 0.3);
+    }
+
+    #[test]
+    fn a_moved_region_holds_the_moved_points_at_their_old_heights() {
+        // A slope, so the plane's motion is checked, not only the polygon's.
+        let r = ConvexRegion::new(
+            &square(0.0, 0.0, 1.0, 0.5),
+            Vector3::new(-0.2, 0.1, 1.0),
+            0.05,
+        )
+        .unwrap();
+        let (yaw, t) = (0.3_f64, Vector2::new(0.4, -1.2));
+        let m = r.moved(yaw, &t).unwrap();
+        let (s, c) = yaw.sin_cos();
+        let carry = |p: Vector2<f64>| Vector2::new(c * p.x - s * p.y, s * p.x + c * p.y) + t;
+        for p in [
+            Vector2::new(0.5, 0.25),
+            Vector2::new(0.05, 0.45),
+            Vector2::new(1.3, 0.2),
+            Vector2::new(-0.4, 0.9),
+        ] {
+            let q = carry(p);
+            assert!((m.signed_distance(&q) - r.signed_distance(&p)).abs() < 1e-12);
+            assert!((m.height_at(&q) - r.height_at(&p)).abs() < 1e-12);
+        }
+        assert!((m.area() - r.area()).abs() < 1e-12);
+        assert!(r.moved(f64::NAN, &t).is_none());
+        assert!(r.moved(0.0, &Vector2::new(f64::INFINITY, 0.0)).is_none());
     }
 
     #[test]
