@@ -238,23 +238,14 @@ fn walk_team_of_two_aliengos_carries_the_payload_4_m_on_flat_ground() {
 }
 
 /// Test 4d whole: the same team walks 4 m on flat ground and then across five bars of test 4c
-/// at 0.2 m/s.
-///
-/// Not passing yet, so not run by default: the team falls on the bars, feet on a bar's near edge
-/// (x = 5.80 m, the third bar, with the default 8 cm margin from the edges; the first bar with
-/// 5 cm, the fourth with 10 cm). After 4 m on flat ground the estimators have drifted several
-/// centimetres, and the feet land where the drifted estimate put the footholds.
-/// Run it with `--run-ignored all`.
+/// at 0.2 m/s. The estimators drift about 10 cm over the course; each robot's planners see the
+/// bars in its odometry frame, as its terrain receiver would map them
+/// ([`sim::walk::TerrainView::RECEIVER`]), so the drift moves the map along.
 #[test]
-#[ignore = "issue 15 test 4d is open: the team falls on the bars after 4 m of estimator drift (see the doc)"]
 fn walk_team_of_two_aliengos_walks_4_m_then_crosses_five_bars() {
-    let legs = vec![
-        RouteSegment::hold(1.0),
-        RouteSegment::straight([1.0, 0.0], 4.0, 0.3),
-        RouteSegment::straight([1.0, 0.0], 4.2, 0.2),
-        RouteSegment::hold(1.0),
-    ];
-    let bars = terrain::scenarios::SteppingBars::paper(4.6, 5, -1.5, 1.5);
-    let (on, off) = team_runs(legs, WalkTerrain::Bars(bars));
+    let (on, off) = team_runs(
+        sim::walk::route::flat_then_bars(),
+        WalkTerrain::bars_after_4_m(),
+    );
     assert_team_walked(&on, &off, 7.5);
 }

@@ -22,6 +22,7 @@
 
 pub mod controller;
 pub mod estimated;
+pub mod perception;
 pub mod planner;
 pub mod route;
 
@@ -42,6 +43,7 @@ pub use controller::{
     ControllerCounters, ControllerError, RobotController, StateSource, TickError,
 };
 pub use estimated::EstimatedState;
+pub use perception::{PlanarPose, TerrainReceiver, TerrainView};
 pub use planner::{ConvergingReference, PlanOutcome, PlannerError, PlannerSettings, RobotPlanner};
 pub use route::{Route, RouteError, RouteSegment};
 
@@ -173,6 +175,12 @@ pub const WALKABLE_TOP_Z_M: f64 = 0.0;
 const FLOOR_HALF_SIZE_M: f64 = 20.0;
 
 impl WalkTerrain {
+    /// Test 4d's ground: the five bars of test 4c (0.45 m wide, 0.15 m gaps) from x = 4.6 m,
+    /// 3 m wide, so a team starting at the origin walks 4 m on the floor before them.
+    pub fn bars_after_4_m() -> Self {
+        WalkTerrain::Bars(terrain::scenarios::SteppingBars::paper(4.6, 5, -1.5, 1.5))
+    }
+
     /// The boxes whose tops are safe footholds.
     pub fn walkable(&self) -> Vec<TerrainBox> {
         let h = FLOOR_HALF_SIZE_M;
@@ -238,11 +246,16 @@ pub struct WalkConfig {
     pub terrain: WalkTerrain,
     /// Margin (m) by which the safe regions are shrunk from the walkable tops' edges: the
     /// footholds stay this far inside. Default 0.08: the foot-sphere radius (2 cm), the landing
-    /// error of a swing (1–3 cm) and the estimator's drift over a few metres (1.5 % of the
-    /// distance). With 0.02 an A1 crossing bars put a foot on a bar's edge, where the nominal
-    /// foothold over a gap was projected, and it slid off the side; with 0.05 its feet landed
-    /// near edges often enough to slip, its estimate drifted 4.6 % and it fell at the last gap.
+    /// error of a swing (1–3 cm) and the estimator's drift (1.5 % of the distance; with
+    /// [`TerrainView::RECEIVER`] only the drift since the terrain was seen). Chosen while the
+    /// planners still saw the map in the world frame: with 0.02 an A1 crossing bars put a foot
+    /// on a bar's edge, where the nominal foothold over a gap was projected, and it slid off the
+    /// side; with 0.05 its feet landed near edges often enough to slip, its estimate drifted
+    /// 4.6 % and it fell at the last gap.
     pub region_margin_m: f64,
+    /// How the planners see the terrain. Default [`TerrainView::RECEIVER`]: in the robot's
+    /// odometry frame, as its own terrain receiver maps it.
+    pub terrain_view: TerrainView,
     /// Base height above the ground, standing and walking, m.
     pub base_height_m: f64,
     /// The gait, from t = 0.
@@ -299,6 +312,7 @@ impl WalkConfig {
             kind,
             terrain: WalkTerrain::Flat,
             region_margin_m: 0.08,
+            terrain_view: TerrainView::RECEIVER,
             base_height_m: local_mpc::fixtures::BASE_HEIGHT_M,
             gait: GaitParams::trot(0.5, 0.6),
             route,
@@ -549,8 +563,14 @@ pub fn safety_config(kind: RobotKind) -> SafetyConfig {
     }
 }
 
-/// A state the planner thread plans from: (time s, q, v).
-type PlanRequest = (f64, ConfigVector, TangentVector);
+/// What the planner thread plans from: the state estimated at `t_s`, and the terrain receiver's
+/// new map when one arrived since the last request.
+struct PlanRequest {
+    t_s: f64,
+    q: ConfigVector,
+    v: TangentVector,
+    regions: Option<SafeRegions>,
+}
 
 /// Runs `config` (see the module docs).
 pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
@@ -590,10 +610,19 @@ impl TeamWalkConfig {
     /// every axis redrawn every 0.5 s, trotting along `route` for `duration_s` on their
     /// estimators, adaptation on. The Aliengo walks at its own standing height (0.35 m) with the
     /// foothold planner's default reach, which is the Aliengo's.
+    ///
+    /// The local MPC weighs the base's horizontal velocity error 1000 (the single robot's
+    /// tuning has 100): with 100 the team swayed sideways as one, ±0.15 m at a period of about
+    /// 5 s under the random force (±1 cm without it), a lightly damped mode of the two
+    /// planners pulling on one payload; on the bars the sway grew to ±0.35 m and the team fell
+    /// after the last bar. With 300 it swayed ±0.07 m, with 1000 ±0.03 m. A faster convergence
+    /// to the route instead (6/s or 10/s instead of 3/s) made it fall within 6 s.
     pub fn aliengo_pair(route: Vec<RouteSegment>, duration_s: f64) -> Self {
         let mut walk = WalkConfig::trot(RobotKind::Aliengo, route, duration_s);
         walk.base_height_m = 0.35;
         walk.mpc.nominal_base_height_m = 0.35;
+        walk.mpc.w_base[6] = 1000.0;
+        walk.mpc.w_base[7] = 1000.0;
         walk.footholds = FootholdSettings::default();
         walk.fall_height_m = 0.2;
         walk.wbc.adaptation = true;
@@ -638,6 +667,13 @@ impl TeamWalkReport {
 
 /// Runs the team `config` (see [`TeamWalkConfig`]).
 pub fn run_team_walk(config: &TeamWalkConfig) -> Result<TeamWalkReport, WalkError> {
+    run_team_walk_timed(config).map(|(report, _)| report)
+}
+
+/// [`run_team_walk`], also reporting where the wall time went (both robots' stages summed).
+pub fn run_team_walk_timed(
+    config: &TeamWalkConfig,
+) -> Result<(TeamWalkReport, StageTiming), WalkError> {
     let walk = &config.walk;
     let team = crate::scenario::TeamSpec {
         rod: config.rod,
@@ -661,14 +697,15 @@ pub fn run_team_walk(config: &TeamWalkConfig) -> Result<TeamWalkReport, WalkErro
             .map_err(WalkError::Model)?;
         models.push(model);
     }
-    let (robots, _, team) = run_loop(walk, scn, models)?;
+    let (robots, timing, team) = run_loop(walk, scn, models)?;
     let n = team.payload_samples.max(1) as f64;
-    Ok(TeamWalkReport {
+    let report = TeamWalkReport {
         robots,
         rod_length_error_max_m: team.rod_length_error_max_m,
         payload_height_rms_error_m: (team.payload_height_sq_sum / n).sqrt(),
         payload_height_max_error_m: team.payload_height_error_max_m,
-    })
+    };
+    Ok((report, timing))
 }
 
 /// The world's ground, sensors and seed from `config`.
@@ -692,6 +729,7 @@ struct TeamMetrics {
 struct Rig {
     controller: RobotController<SharedRobot, RunStateSource>,
     route: Route,
+    receiver: TerrainReceiver,
     metrics: Metrics,
     outcomes: mpsc::Receiver<(PlanOutcome, std::time::Duration)>,
     pending: bool,
@@ -705,14 +743,11 @@ fn run_loop(
     scn: Scenario,
     models: Vec<quad_model::Model>,
 ) -> Result<(Vec<WalkReport>, StageTiming, TeamMetrics), WalkError> {
-    let walkable = config.terrain.walkable();
     let ground_height_m = WALKABLE_TOP_Z_M;
     let dt = scn.control_dt_s();
     let world: SharedWorld = Rc::new(RefCell::new(World::new(scn).map_err(WalkError::Scenario)?));
     let n_robots = world.borrow().num_robots();
     let gait = GaitSchedule::new(0.0, config.gait).map_err(WalkError::Gait)?;
-    let regions =
-        SafeRegions::from_boxes(&walkable, config.region_margin_m).map_err(WalkError::Gait)?;
     let settings = config.planner_settings();
     let ticks = (config.duration_s / dt).round() as u64;
     let period = config.mpc_period_ticks.max(1);
@@ -739,19 +774,17 @@ fn run_loop(
                 RunStateSourceKind::Truth(GroundTruth::new(world.clone(), i))
             }
         };
+        let receiver =
+            TerrainReceiver::new(&config.terrain, config.region_margin_m, config.terrain_view)
+                .map_err(WalkError::Gait)?;
+        let regions = receiver.initial().map_err(WalkError::Gait)?;
         let state_source = RunStateSource {
             kind,
             elapsed: std::time::Duration::ZERO,
         };
         planners.push(
-            RobotPlanner::new(
-                model,
-                settings.clone(),
-                regions.clone(),
-                gait.clone(),
-                route,
-            )
-            .map_err(WalkError::Planner)?,
+            RobotPlanner::new(model, settings.clone(), regions, gait.clone(), route)
+                .map_err(WalkError::Planner)?,
         );
         let controller = RobotController::new(
             model,
@@ -769,6 +802,7 @@ fn run_loop(
             Rig {
                 controller,
                 route,
+                receiver,
                 metrics: Metrics::new(gait_period_ticks, i),
                 outcomes,
                 pending: false,
@@ -784,9 +818,16 @@ fn run_loop(
         for ((rig, request_rx, outcome_tx), mut planner) in rigs.drain(..).zip(planners.drain(..)) {
             // Each robot's planner on a thread of its own.
             scope.spawn(move || {
-                while let Ok((t, q, v)) = request_rx.recv() {
+                while let Ok(request) = request_rx.recv() {
                     let start = std::time::Instant::now();
-                    let outcome = planner.plan(t, &q, &v);
+                    let outcome = match request.regions {
+                        Some(regions) => planner
+                            .set_moved_regions(regions)
+                            .map_or_else(PlanOutcome::terrain_refused, |()| {
+                                planner.plan(request.t_s, &request.q, &request.v)
+                            }),
+                        None => planner.plan(request.t_s, &request.q, &request.v),
+                    };
                     if outcome_tx.send((outcome, start.elapsed())).is_err() {
                         break;
                     }
@@ -824,8 +865,20 @@ fn run_loop(
                 if k % period == 0
                     && let Some((t, q, v)) = rig.controller.last_estimate()
                 {
+                    let (qt, _) = world.borrow().robot_q_v(i);
+                    let regions = rig
+                        .receiver
+                        .observe(*t, planar_pose(q), planar_pose(&qt))
+                        .transpose()
+                        .map_err(WalkError::Gait)?;
+                    let request = PlanRequest {
+                        t_s: *t,
+                        q: *q,
+                        v: *v,
+                        regions,
+                    };
                     requests[i]
-                        .send((*t, *q, *v))
+                        .send(request)
                         .map_err(|_| WalkError::PlannerStopped)?;
                     rig.pending = true;
                 }
@@ -1054,6 +1107,15 @@ impl Metrics {
         let (_, _, yaw) = quat.euler_angles();
         let d = local_mpc::rotation::unwrap_angle(yaw, target.theta[2]) - target.theta[2];
         self.max_yaw_err = self.max_yaw_err.max(d.abs());
+    }
+}
+
+/// The base's planar pose of a Pinocchio-convention `q`.
+fn planar_pose(q: &ConfigVector) -> PlanarPose {
+    let (_, _, yaw) = base_orientation(q).euler_angles();
+    PlanarPose {
+        xy: nalgebra::Vector2::new(q[0], q[1]),
+        yaw,
     }
 }
 

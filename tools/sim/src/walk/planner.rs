@@ -46,9 +46,21 @@ pub struct PlanOutcome {
     pub info: Option<UpdateInfo>,
     /// The footstep planner's error, if it failed.
     pub footsteps: Option<FootstepError>,
+    /// Why a new map was refused (the update then planned nothing).
+    pub terrain: Option<TerrainError>,
 }
 
 impl PlanOutcome {
+    /// The outcome of an update whose new map was refused.
+    pub fn terrain_refused(error: TerrainError) -> Self {
+        Self {
+            plan: None,
+            info: None,
+            footsteps: None,
+            terrain: Some(error),
+        }
+    }
+
     /// True when the update gave no new plan.
     pub fn failed(&self) -> bool {
         self.plan.is_none()
@@ -168,6 +180,7 @@ impl RobotPlanner {
                     plan: None,
                     info: None,
                     footsteps: Some(e),
+                    terrain: None,
                 };
             }
         };
@@ -185,7 +198,14 @@ impl RobotPlanner {
             plan,
             info: Some(info),
             footsteps: None,
+            terrain: None,
         }
+    }
+
+    /// Replaces the safe regions by the same regions seen from a moved frame (a terrain
+    /// receiver's map update, [`super::TerrainReceiver`]).
+    pub fn set_moved_regions(&mut self, regions: SafeRegions) -> Result<(), TerrainError> {
+        self.footsteps.set_moved_regions(regions)
     }
 
     /// The route followed.

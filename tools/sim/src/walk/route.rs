@@ -59,6 +59,18 @@ pub fn forward_turn_sideways() -> Vec<RouteSegment> {
     ]
 }
 
+/// Test 4d's legs, also the closed-loop benchmark's: a second standing, 4 m forward at 0.3 m/s
+/// on flat ground, 4.2 m on at 0.2 m/s (over [`super::WalkTerrain::bars_after_4_m`]'s bars),
+/// a second standing.
+pub fn flat_then_bars() -> Vec<RouteSegment> {
+    vec![
+        RouteSegment::hold(1.0),
+        RouteSegment::straight([1.0, 0.0], 4.0, 0.3),
+        RouteSegment::straight([1.0, 0.0], 4.2, 0.2),
+        RouteSegment::hold(1.0),
+    ]
+}
+
 /// Most legs a route holds (fixed, so a route is a plain `Copy` value a thread can own).
 pub const MAX_SEGMENTS: usize = 8;
 
