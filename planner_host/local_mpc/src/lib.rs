@@ -77,7 +77,9 @@ pub mod kinematics;
 pub mod layout;
 pub mod mpc;
 pub mod plan;
+pub mod planner;
 pub mod rotation;
+pub mod route;
 pub mod target;
 
 /// The linear-algebra crate of the public API (so dependents need not pin it themselves).

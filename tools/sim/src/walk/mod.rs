@@ -1,5 +1,5 @@
 //! Walking in MuJoCo under the real pipeline below the global MPC: per robot, footholds and the
-//! local MPC at 200 Hz ([`planner`]) → plan → MRA-WBC at 800 Hz ([`controller`]) →
+//! local MPC at 200 Hz ([`local_mpc::planner`]) → plan → MRA-WBC at 800 Hz ([`controller`]) →
 //! `SafetyLayer` → the simulated motors.
 //!
 //! Lockstep and honest about time: at every MPC period (4 control ticks) each robot's
@@ -23,7 +23,6 @@
 pub mod controller;
 pub mod estimated;
 pub mod perception;
-pub mod planner;
 pub mod route;
 
 use std::cell::RefCell;
@@ -43,8 +42,10 @@ pub use controller::{
     ControllerCounters, ControllerError, RobotController, StateSource, TickError,
 };
 pub use estimated::EstimatedState;
+pub use local_mpc::planner::{
+    ConvergingReference, PlanOutcome, PlannerError, PlannerSettings, RobotPlanner,
+};
 pub use perception::{PlanarPose, TerrainReceiver, TerrainView};
-pub use planner::{ConvergingReference, PlanOutcome, PlannerError, PlannerSettings, RobotPlanner};
 pub use route::{Route, RouteError, RouteSegment};
 
 use crate::RobotKind;
@@ -275,7 +276,7 @@ pub struct WalkConfig {
     /// Swing path settings.
     pub swing: SwingSettings,
     /// Rate (1/s) at which the planners' reference closes the gap to the route
-    /// ([`planner::ConvergingReference`]).
+    /// ([`ConvergingReference`]).
     pub convergence_rate_per_s: f64,
     /// Sensor noise and latency of the simulated robot.
     pub sensors: SensorSpec,

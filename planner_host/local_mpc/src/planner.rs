@@ -1,20 +1,21 @@
 //! The host side of one robot's walking loop: footholds and swing paths from the gait and the
 //! terrain, then one local-MPC update, from the state the robot's controller estimated.
 //!
-//! [`RobotPlanner::plan`] is one 200 Hz update; [`super::run_walk`] runs it on a thread of its
-//! own per robot and hands its plan to the controller one MPC period later.
+//! [`RobotPlanner::plan`] is one 200 Hz update. The walking loop runs one per robot on a thread
+//! of its own and hands each plan to the robot's controller one MPC period later: in process
+//! (the simulator's lockstep loop) or across processes (the planner host).
 
-use local_mpc::footsteps::{FootstepError, FootstepInput, FootstepPlanner};
-use local_mpc::layout::{P, QJ, TH, V};
-use local_mpc::mpc::state_from_pinocchio;
-use local_mpc::rotation::rotation_zyx;
-use local_mpc::{LocalMpc, LocalMpcError, LocalMpcSettings, RobotTarget, UpdateInfo, UpdateStatus};
+use crate::footsteps::{FootstepError, FootstepInput, FootstepPlanner};
+use crate::layout::{P, QJ, TH, V};
+use crate::mpc::state_from_pinocchio;
+use crate::rotation::rotation_zyx;
+use crate::{LocalMpc, LocalMpcError, LocalMpcSettings, RobotTarget, UpdateInfo, UpdateStatus};
 use nalgebra::Vector3;
 use quad_model::{ConfigVector, Leg, Model, N_LEGS, TangentVector};
 use robot_plan::PlanMessage;
 use terrain::{FootholdSettings, GaitSchedule, SafeRegions, SwingSettings, TerrainError};
 
-use super::route::Route;
+use crate::route::Route;
 
 /// Why a planner could not be built.
 #[derive(Debug)]
@@ -203,7 +204,7 @@ impl RobotPlanner {
     }
 
     /// Replaces the safe regions by the same regions seen from a moved frame (a terrain
-    /// receiver's map update, [`super::TerrainReceiver`]).
+    /// receiver's map update as the robot's odometry drifts).
     pub fn set_moved_regions(&mut self, regions: SafeRegions) -> Result<(), TerrainError> {
         self.footsteps.set_moved_regions(regions)
     }
@@ -249,7 +250,7 @@ impl<'a> ConvergingReference<'a> {
         rate_per_s: f64,
     ) -> Self {
         let now = route.at(t_now_s);
-        let gap_yaw = local_mpc::rotation::unwrap_angle(yaw, now.theta[2]) - now.theta[2];
+        let gap_yaw = crate::rotation::unwrap_angle(yaw, now.theta[2]) - now.theta[2];
         let finite = p.iter().all(|c| c.is_finite()) && gap_yaw.is_finite();
         Self {
             route,
