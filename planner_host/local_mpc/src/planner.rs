@@ -84,6 +84,31 @@ pub struct PlannerSettings {
     pub convergence_rate_per_s: f64,
 }
 
+impl PlannerSettings {
+    /// The trot tuned in MuJoCo on Unitree robots (the walking tests' planner), for a robot whose
+    /// base stands `base_height_m` above its feet, with the foothold planner's `footholds`
+    /// (its leg reach). The MPC's defaults are its own closed-loop tuning; in MuJoCo the base
+    /// height weight went 800 → 5000, because with 800 the plan let the base sink ~3 cm during
+    /// each two-leg stance, and the horizontal velocity weight 20 → 100, because with 20 the
+    /// base swayed back and forth with a growing amplitude (±0.2 m/s after 3 s) until a Go1
+    /// fell. The reference converges to the route at 3/s ([`ConvergingReference`]).
+    pub fn unitree_trot(base_height_m: f64, footholds: FootholdSettings) -> Self {
+        PlannerSettings {
+            mpc: LocalMpcSettings {
+                w_base: [
+                    300.0, 300.0, 5000.0, 100.0, 100.0, 100.0, 100.0, 100.0, 20.0, 5.0, 5.0, 5.0,
+                ],
+                nominal_base_height_m: base_height_m,
+                ..LocalMpcSettings::default()
+            },
+            footholds,
+            swing: SwingSettings::default(),
+            base_height_m,
+            convergence_rate_per_s: 3.0,
+        }
+    }
+}
+
 /// One robot's footstep planner and local MPC, following a [`Route`].
 pub struct RobotPlanner {
     mpc: LocalMpc,

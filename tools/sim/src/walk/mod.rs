@@ -309,35 +309,29 @@ impl WalkConfig {
     /// Robot `kind` trotting as [`WalkConfig::go1_trot`] (same gait, base height and planner
     /// settings: the A1 and the Go1 share their leg lengths).
     pub fn trot(kind: RobotKind, route: Vec<RouteSegment>, duration_s: f64) -> Self {
+        let planner = PlannerSettings::unitree_trot(
+            local_mpc::fixtures::BASE_HEIGHT_M,
+            local_mpc::fixtures::foothold_settings(),
+        );
         WalkConfig {
             kind,
             terrain: WalkTerrain::Flat,
             region_margin_m: 0.08,
             terrain_view: TerrainView::RECEIVER,
-            base_height_m: local_mpc::fixtures::BASE_HEIGHT_M,
+            base_height_m: planner.base_height_m,
             gait: GaitParams::trot(0.5, 0.6),
             route,
             duration_s,
             mpc_period_ticks: 4,
-            mpc: LocalMpcSettings {
-                // Tuned in MuJoCo (the defaults are the MPC's own closed-loop tuning): base
-                // height 800 → 5000, because with 800 the plan let the base sink ~3 cm during
-                // each two-leg stance; horizontal velocity 20 → 100, because with 20 the base
-                // swayed back and forth with a growing amplitude (±0.2 m/s after 3 s) until
-                // the Go1 fell.
-                w_base: [
-                    300.0, 300.0, 5000.0, 100.0, 100.0, 100.0, 100.0, 100.0, 20.0, 5.0, 5.0, 5.0,
-                ],
-                ..LocalMpcSettings::default()
-            },
+            mpc: planner.mpc,
             wbc: WbcSettings {
                 // No payload: nothing to adapt to, and the test is of the walking itself.
                 adaptation: false,
                 ..WbcSettings::default()
             },
-            footholds: local_mpc::fixtures::foothold_settings(),
-            swing: SwingSettings::default(),
-            convergence_rate_per_s: 3.0,
+            footholds: planner.footholds,
+            swing: planner.swing,
+            convergence_rate_per_s: planner.convergence_rate_per_s,
             sensors: SensorSpec::unitree_like(),
             state_source: StateSourceKind::default(),
             fall_height_m: 0.15,
