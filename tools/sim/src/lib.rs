@@ -47,8 +47,8 @@ pub mod world;
 
 pub use robot::RobotKind;
 pub use scenario::{
-    ForceSpec, Obstacle, PayloadSpec, PhysicsSpec, RobotSpec, RodSpec, Scenario, ScenarioError,
-    SensorSpec, TeamSpec, TerrainBox, stepping_stone_row,
+    ForceSpec, Obstacle, PayloadSpec, PhysicsSpec, Ramp, RobotSpec, RodSpec, Scenario,
+    ScenarioError, SensorSpec, TeamSpec, TerrainBox, stepping_stone_row,
 };
 pub use stand::{StandConfig, StandReport, run_stand};
 pub use world::{Clearance, SimRobot, Touchdown, World};

@@ -312,13 +312,14 @@ fn rod_xml(out: &mut String, scn: &Scenario, team: &crate::scenario::TeamSpec) {
         f(-p.drop_m)
     );
     let h = p.half_extents;
+    let [ixx, iyy, izz] = p.principal_inertia_kgm2();
     let _ = writeln!(
         out,
         "            <inertial pos=\"0 0 0\" mass=\"{}\" diaginertia=\"{} {} {}\"/>",
         f(p.mass_kg),
-        f(p.mass_kg * (h[1] * h[1] + h[2] * h[2]) / 3.0),
-        f(p.mass_kg * (h[0] * h[0] + h[2] * h[2]) / 3.0),
-        f(p.mass_kg * (h[0] * h[0] + h[1] * h[1]) / 3.0)
+        f(ixx),
+        f(iyy),
+        f(izz)
     );
     let _ = writeln!(
         out,
@@ -392,6 +393,17 @@ pub fn generate(scn: &Scenario, descs: &[&RobotDescription], models: &[Model]) -
             "    <geom name=\"terrain_{k}\" type=\"box\" pos=\"{}\" size=\"{}\" class=\"static\"/>",
             v3(&b.center),
             v3(&b.half_extents)
+        );
+    }
+    for (k, r) in scn.ramps.iter().enumerate() {
+        let (center, half, angle) = r.as_box();
+        let q = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), angle);
+        let _ = writeln!(
+            out,
+            "    <geom name=\"ramp_{k}\" type=\"box\" pos=\"{}\" quat=\"{}\" size=\"{}\" class=\"static\"/>",
+            v3(&center),
+            q4(&q),
+            v3(&half)
         );
     }
     for (k, o) in scn.obstacles.iter().enumerate() {

@@ -87,6 +87,9 @@ pub struct PayloadSpec {
     pub half_extents: [f64; 3],
     /// Payload centre below the rod axis (m, positive = down).
     pub drop_m: f64,
+    /// Principal moments of inertia about the payload's centre along its x, y, z axes (kg·m²);
+    /// `None`: a solid box of `mass_kg` and `half_extents`.
+    pub inertia_kgm2: Option<[f64; 3]>,
 }
 
 impl PayloadSpec {
@@ -96,7 +99,81 @@ impl PayloadSpec {
         mass_kg: 10.0,
         half_extents: [0.1, 0.1, 0.05],
         drop_m: 0.08,
+        inertia_kgm2: None,
     };
+
+    /// Principal moments of inertia about the payload's centre (kg·m²): [`Self::inertia_kgm2`],
+    /// or those of a uniform solid box, `m (b² + c²) / 3` with half extents `a, b, c`.
+    pub fn principal_inertia_kgm2(&self) -> [f64; 3] {
+        let (m, h) = (self.mass_kg, self.half_extents);
+        self.inertia_kgm2.unwrap_or([
+            m * (h[1] * h[1] + h[2] * h[2]) / 3.0,
+            m * (h[0] * h[0] + h[2] * h[2]) / 3.0,
+            m * (h[0] * h[0] + h[1] * h[1]) / 3.0,
+        ])
+    }
+}
+
+/// A ramp of terrain: a box turned about the world y axis whose top face rises (or falls) along
+/// x from `z_m[0]` at `x_m[0]` to `z_m[1]` at `x_m[1]`, spanning `y_m` across, `thickness_m`
+/// thick below that face. Axis-aligned [`TerrainBox`]es cannot hold a slope.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ramp {
+    /// x of the low and high ends of the top face's centre line (m), `x_m[0] < x_m[1]`.
+    pub x_m: [f64; 2],
+    /// Lateral extent (m), `y_m[0] < y_m[1]`.
+    pub y_m: [f64; 2],
+    /// Heights of the top face at `x_m[0]` and `x_m[1]` (m).
+    pub z_m: [f64; 2],
+    /// Thickness of the slab under the top face, along its normal (m, > 0).
+    pub thickness_m: f64,
+}
+
+impl Ramp {
+    /// Angle of the top face about world y (rad): positive when it rises along +x.
+    pub fn pitch_rad(&self) -> f64 {
+        (self.z_m[1] - self.z_m[0]).atan2(self.x_m[1] - self.x_m[0])
+    }
+
+    /// Height of the top face above `x` (m), for `x` in `x_m`.
+    pub fn height_at(&self, x: f64) -> f64 {
+        let s = (x - self.x_m[0]) / (self.x_m[1] - self.x_m[0]);
+        self.z_m[0] + s * (self.z_m[1] - self.z_m[0])
+    }
+
+    /// Unit normal of the top face (world frame, z up).
+    pub fn normal(&self) -> [f64; 3] {
+        let a = self.pitch_rad();
+        [-a.sin(), 0.0, a.cos()]
+    }
+
+    /// The box's centre (m), half extents along its own axes (m) and its rotation about world y
+    /// (rad, MuJoCo's right-handed angle: the negative of [`Self::pitch_rad`]).
+    pub fn as_box(&self) -> ([f64; 3], [f64; 3], f64) {
+        let (dx, dz) = (self.x_m[1] - self.x_m[0], self.z_m[1] - self.z_m[0]);
+        let n = self.normal();
+        let h = self.thickness_m / 2.0;
+        let center = [
+            self.x_m[0] + dx / 2.0 - n[0] * h,
+            (self.y_m[0] + self.y_m[1]) / 2.0,
+            self.z_m[0] + dz / 2.0 - n[2] * h,
+        ];
+        let half = [
+            (dx * dx + dz * dz).sqrt() / 2.0,
+            (self.y_m[1] - self.y_m[0]) / 2.0,
+            h,
+        ];
+        (center, half, -self.pitch_rad())
+    }
+
+    fn is_valid(&self) -> bool {
+        let all = self.x_m.iter().chain(&self.y_m).chain(&self.z_m);
+        all.clone().all(|v| v.is_finite())
+            && self.x_m[0] < self.x_m[1]
+            && self.y_m[0] < self.y_m[1]
+            && self.thickness_m.is_finite()
+            && self.thickness_m > 0.0
+    }
 }
 
 /// Random external force on the payload (paper: each component in ±15 N).
@@ -240,6 +317,8 @@ pub struct Scenario {
     pub ground_plane: bool,
     /// Terrain boxes.
     pub terrain: Vec<TerrainBox>,
+    /// Sloped terrain (MuJoCo geoms `ramp_k`); empty in every built-in scenario.
+    pub ramps: Vec<Ramp>,
     /// Obstacles.
     pub obstacles: Vec<Obstacle>,
     /// One or two robots.
@@ -261,6 +340,7 @@ impl Scenario {
             physics: PhysicsSpec::default(),
             ground_plane: true,
             terrain: Vec::new(),
+            ramps: Vec::new(),
             obstacles: Vec::new(),
             robots: vec![robot],
             team: None,
@@ -291,6 +371,7 @@ impl Scenario {
             physics: PhysicsSpec::default(),
             ground_plane: true,
             terrain: Vec::new(),
+            ramps: Vec::new(),
             obstacles: Vec::new(),
             robots: vec![r0, r1],
             team: Some(team),
@@ -381,6 +462,9 @@ impl Scenario {
                 return Err(ScenarioError::BadValue("terrain box"));
             }
         }
+        if !self.ramps.iter().all(Ramp::is_valid) {
+            return Err(ScenarioError::BadValue("ramp"));
+        }
         for o in &self.obstacles {
             // MuJoCo needs a size on every geom: no zero radius, no zero-length bar.
             let sized = match o {
@@ -439,6 +523,11 @@ impl Scenario {
                 .iter()
                 .all(|x| x.is_finite() && *x > 0.0)
                 || !t.payload.drop_m.is_finite()
+                || !t
+                    .payload
+                    .principal_inertia_kgm2()
+                    .iter()
+                    .all(|x| x.is_finite() && *x > 0.0)
             {
                 return Err(ScenarioError::BadValue("payload geometry"));
             }

@@ -757,4 +757,66 @@ mod tests {
         }
         assert_eq!(changes, 10);
     }
+
+    #[test]
+    fn a_ramp_is_a_turned_box_whose_top_face_joins_its_two_edges() {
+        use crate::scenario::Ramp;
+        let mut scn = Scenario::single(RobotKind::Go1, 0.3);
+        // 15° up along +x from (1, 0) to (2, tan 15°), 0.2 m thick.
+        let rise = 15f64.to_radians().tan();
+        let ramp = Ramp {
+            x_m: [1.0, 2.0],
+            y_m: [-0.5, 0.5],
+            z_m: [0.0, rise],
+            thickness_m: 0.2,
+        };
+        scn.ramps.push(ramp);
+        let world = World::new(scn).unwrap();
+        let m = world.mj_data().model();
+        let g = m.name_to_id(MjtObjBase::mjOBJ_GEOM, "ramp_0").unwrap();
+        let c = world.mj_data().geom_xpos()[g];
+        let r = world.mj_data().geom_xmat()[g];
+        let half = m.geom_size()[g];
+        // Both ends of the top face's centre line: centre ± a·x_axis + (t/2)·z_axis (columns of
+        // the row-major rotation).
+        for (sign, x, z) in [(-1.0, 1.0, 0.0), (1.0, 2.0, rise)] {
+            let px = c[0] + sign * half[0] * r[0] + half[2] * r[2];
+            let pz = c[2] + sign * half[0] * r[6] + half[2] * r[8];
+            assert!((px - x).abs() < 1e-9 && (pz - z).abs() < 1e-9, "{px} {pz}");
+        }
+        assert!((ramp.height_at(1.5) - rise / 2.0).abs() < 1e-12);
+        assert!((ramp.normal()[2] - 15f64.to_radians().cos()).abs() < 1e-12);
+        // A scenario without ramps writes none.
+        let plain = World::new(Scenario::single(RobotKind::Go1, 0.3)).unwrap();
+        assert!(!plain.mjcf().contains("ramp"));
+    }
+
+    #[test]
+    fn the_payload_takes_its_given_inertia_or_a_solid_boxs() {
+        use crate::scenario::{ForceSpec, PayloadSpec, TeamSpec};
+        let inertia_of = |payload: PayloadSpec| {
+            let team = TeamSpec {
+                payload,
+                ..TeamSpec::paper(ForceSpec::NONE)
+            };
+            let world = World::new(Scenario::team([RobotKind::Go1; 2], 0.3, team)).unwrap();
+            let m = world.mj_data().model();
+            let b = m.name_to_id(MjtObjBase::mjOBJ_BODY, "payload").unwrap();
+            m.body_inertia()[b]
+        };
+        let solid = inertia_of(PayloadSpec::PAPER);
+        let expected = PayloadSpec::PAPER.principal_inertia_kgm2();
+        // 10 kg, half extents 0.1, 0.1, 0.05: (0.01 + 0.0025)·10/3 about x and y.
+        assert!((expected[0] - 0.125 / 3.0).abs() < 1e-12);
+        for k in 0..3 {
+            assert!((solid[k] - expected[k]).abs() < 1e-9);
+        }
+        let given = inertia_of(PayloadSpec {
+            inertia_kgm2: Some([0.05, 0.06, 0.07]),
+            ..PayloadSpec::PAPER
+        });
+        for (k, want) in [0.05, 0.06, 0.07].into_iter().enumerate() {
+            assert!((given[k] - want).abs() < 1e-9, "{given:?}");
+        }
+    }
 }
