@@ -1,0 +1,575 @@
+//! Course files: one TOML file describes an experiment (terrain, obstacles, the team, the
+//! payload, the disturbance, the target, the time limit and a few controller settings), and
+//! everything a run needs is derived from it, so the simulated world, the planners' terrain and
+//! the global MPC's obstacles cannot disagree.
+//!
+//! ```no_run
+//! let course = course::load("tools/course/scenarios/a_paper_obstacle_course.toml")?;
+//! let scenario = course.scenario(); // the MuJoCo world: sim::World::new(scenario)
+//! let terrain = course.planner_terrain(); // walkable surfaces; gaps are no region
+//! let regions = terrain.safe_regions(course.foothold_margin_m());
+//! let obstacles = course.obstacles(); // global_mpc::Obstacle, as in the world
+//! # Ok::<(), course::CourseError>(())
+//! ```
+//!
+//! Why this shape:
+//! - Loading is all or nothing ([`load`]): the schema is read with serde (every table
+//!   `deny_unknown_fields`), then every value is checked once ([`Course`] exists only when the
+//!   whole file is valid). An error names the field path and line ([`CourseError`]): schema
+//!   errors get the path from `serde_path_to_error` and the line from toml's span; semantic
+//!   errors look the path up in toml's spanned document.
+//! - The file describes surfaces as a person would (floors, stones, bar rows, slopes, stairs, a
+//!   height grid; pits that are not walkable); the derived types are the consumers' own
+//!   ([`sim::Scenario`], [`terrain::TerrainBox`], [`terrain::SafeRegions`],
+//!   [`global_mpc::Obstacle`], [`global_mpc::TeamGeometry`]), built in one place each.
+//!
+//! The reference of every field, with units and defaults, is `FORMAT.md` next to this crate
+//! (and the docs of [`format`]).
+#![warn(missing_docs)]
+
+mod error;
+pub mod format;
+mod validate;
+
+use error::Spans;
+pub use error::{CourseError, ErrorKind};
+pub use format::CourseFile;
+use format::{Mount, ObstacleSpec, RobotKindName, SensorModel, Shape};
+use global_mpc::{Obstacle, PayloadInertia, TeamGeometry};
+use nalgebra::{Matrix3, Vector2, Vector3};
+use std::path::Path;
+use terrain::{
+    ConvexRegion, HeightMap, SafeRegions, SegmentationSettings, TerrainBox, TerrainError,
+};
+
+/// Reads, parses and checks a course file.
+pub fn load(path: impl AsRef<Path>) -> Result<Course, CourseError> {
+    let path = path.as_ref();
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| CourseError {
+        kind: ErrorKind::Io,
+        file: file.clone(),
+        field: String::new(),
+        line: None,
+        reason: e.to_string(),
+    })?;
+    Course::from_toml(&text, &file)
+}
+
+/// A valid course: every value checked, every default resolved on request.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Course {
+    spec: CourseFile,
+}
+
+/// Walking height of the A1 and the Go1 in the walking loop (m).
+const SMALL_BASE_HEIGHT_M: f64 = local_mpc::fixtures::BASE_HEIGHT_M;
+/// Walking height of the Aliengo in the walking loop (m).
+const ALIENGO_BASE_HEIGHT_M: f64 = 0.35;
+/// Default rod collision radius (m), the simulator's paper rod.
+const ROD_RADIUS_M: f64 = sim::RodSpec::PAPER.radius_m;
+/// Default foothold margin (m), the walking loop's region margin.
+const FOOTHOLD_MARGIN_M: f64 = 0.08;
+
+impl Course {
+    /// Parses and checks `text`; `file` names it in errors.
+    pub fn from_toml(text: &str, file: &str) -> Result<Course, CourseError> {
+        let spans = Spans::new(text);
+        let de = toml::de::Deserializer::parse(text).map_err(|e| {
+            let line = e.span().map(|s| spans.line_of(s.start));
+            CourseError {
+                kind: ErrorKind::Syntax,
+                file: file.to_string(),
+                field: String::new(),
+                line,
+                reason: e.message().to_string(),
+            }
+        })?;
+        let spec: CourseFile = serde_path_to_error::deserialize(de).map_err(|e| {
+            let field = e.path().to_string();
+            let inner = e.into_inner();
+            CourseError {
+                kind: ErrorKind::Schema,
+                file: file.to_string(),
+                field: if field == "." { String::new() } else { field },
+                line: inner.span().map(|s| spans.line_of(s.start)),
+                reason: inner.message().to_string(),
+            }
+        })?;
+        let course = Course { spec };
+        validate::check(&course).map_err(|(path, reason)| CourseError {
+            kind: ErrorKind::Invalid,
+            file: file.to_string(),
+            line: spans.line(&path),
+            field: path.to_string(),
+            reason,
+        })?;
+        Ok(course)
+    }
+
+    /// The file as read (defaults not yet resolved).
+    pub fn spec(&self) -> &CourseFile {
+        &self.spec
+    }
+
+    /// The file as TOML text (defaults left out); loads back to an equal course.
+    pub fn to_toml(&self) -> String {
+        // Serialising plain data with string keys cannot fail.
+        toml::to_string(&self.spec).unwrap_or_default()
+    }
+
+    /// Simulated time limit (s).
+    pub fn time_limit_s(&self) -> f64 {
+        self.spec.time_limit_s
+    }
+
+    /// The robots' kinds, robot 0 (rod's +y end) first.
+    pub fn robot_kinds(&self) -> [sim::RobotKind; 2] {
+        self.spec.team.robots.map(RobotKindName::kind)
+    }
+
+    /// Nominal base height above the walking surface (m): the override, else the lower of the
+    /// two kinds' walking heights.
+    pub fn base_height_m(&self) -> f64 {
+        self.spec.controller.base_height_m.unwrap_or_else(|| {
+            self.robot_kinds()
+                .iter()
+                .map(|k| match k {
+                    sim::RobotKind::Aliengo => ALIENGO_BASE_HEIGHT_M,
+                    _ => SMALL_BASE_HEIGHT_M,
+                })
+                .fold(f64::INFINITY, f64::min)
+        })
+    }
+
+    /// The payload's top speed along its route (m/s).
+    pub fn walking_speed_mps(&self) -> f64 {
+        self.spec
+            .controller
+            .walking_speed_mps
+            .unwrap_or(global_mpc::ReferenceSettings::default().max_speed_mps)
+    }
+
+    /// How far inside every walkable edge footholds stay (m).
+    pub fn foothold_margin_m(&self) -> f64 {
+        self.spec
+            .controller
+            .foothold_margin_m
+            .unwrap_or(FOOTHOLD_MARGIN_M)
+    }
+
+    /// Goal x-y of the rod midpoint (m) and heading (rad).
+    pub fn goal(&self) -> global_mpc::Target {
+        let g = self.spec.target.goal_xy_m;
+        global_mpc::Target {
+            position_xy: Vector2::new(g[0], g[1]),
+            yaw_rad: self.spec.target.goal_yaw_rad,
+        }
+    }
+
+    /// The route: the waypoints, then the goal (rod midpoint x-y, m).
+    pub fn route_xy_m(&self) -> Vec<[f64; 2]> {
+        let t = &self.spec.target;
+        let mut out = t.waypoints_xy_m.clone();
+        out.push(t.goal_xy_m);
+        out
+    }
+
+    /// Rod collision radius (m).
+    pub fn rod_radius_m(&self) -> f64 {
+        self.spec.team.rod.radius_m.unwrap_or(ROD_RADIUS_M)
+    }
+
+    /// `c_i` of both robots (m, world-aligned): the file's, or the rod ends on top of the trunks.
+    pub fn attachment_offsets_m(&self) -> [[f64; 3]; 2] {
+        self.spec.team.rod.attachment_offsets_m.unwrap_or_else(|| {
+            self.robot_kinds().map(|k| {
+                let h = sim::robot::trunk_half_height(sim::robot::description(k));
+                [0.0, 0.0, -h]
+            })
+        })
+    }
+
+    /// The global MPC's team geometry (rod length and `c_i`).
+    pub fn team_geometry(&self) -> TeamGeometry {
+        let c = self.attachment_offsets_m();
+        TeamGeometry {
+            rod_length_m: self.spec.team.rod.length_m,
+            base_offset: c.map(Vector3::from),
+        }
+    }
+
+    /// The true payload as the simulator builds it.
+    pub fn payload(&self) -> sim::PayloadSpec {
+        let p = &self.spec.payload;
+        sim::PayloadSpec {
+            mass_kg: p.mass_kg,
+            half_extents: p
+                .half_extents_m
+                .unwrap_or(sim::PayloadSpec::PAPER.half_extents),
+            drop_m: p.drop_m.unwrap_or(sim::PayloadSpec::PAPER.drop_m),
+            inertia_kgm2: p.inertia_kgm2,
+        }
+    }
+
+    /// The payload mass the controllers are told (kg).
+    pub fn assumed_payload_mass_kg(&self) -> f64 {
+        let p = &self.spec.payload;
+        p.assumed.map(|a| a.mass_kg).unwrap_or(p.mass_kg)
+    }
+
+    /// The payload's principal inertia the controllers are told (kg·m², about its centre).
+    pub fn assumed_payload_inertia_kgm2(&self) -> [f64; 3] {
+        let truth = self.payload();
+        let scale = self.assumed_payload_mass_kg() / truth.mass_kg;
+        self.spec
+            .payload
+            .assumed
+            .and_then(|a| a.inertia_kgm2)
+            .unwrap_or(truth.principal_inertia_kgm2().map(|i| i * scale))
+    }
+
+    /// What the global MPC models: assumed payload plus the rod, about the rod's middle (the
+    /// payload frame), the payload's own inertia moved by its drop below the rod axis.
+    pub fn assumed_team_inertia(&self) -> PayloadInertia {
+        let rod = &self.spec.team.rod;
+        let m = self.assumed_payload_mass_kg();
+        let d = self.payload().drop_m;
+        let [ix, iy, iz] = self.assumed_payload_inertia_kgm2();
+        let i_rod = rod.mass_kg * rod.length_m * rod.length_m / 12.0;
+        // Parallel axis: the payload's centre is d below the frame origin (about x and y).
+        let inertia = Matrix3::from_diagonal(&Vector3::new(
+            ix + m * d * d + i_rod,
+            iy + m * d * d,
+            iz + i_rod,
+        ));
+        PayloadInertia {
+            mass_kg: m + rod.mass_kg,
+            inertia,
+        }
+    }
+
+    /// The obstacles, in file order, as the global MPC and the simulator take them.
+    pub fn obstacles(&self) -> Vec<Obstacle> {
+        self.spec.obstacles.iter().map(obstacle_of).collect()
+    }
+
+    /// Walkable boxes: floors, stones, bar rows, stair treads, in that order, then the height
+    /// map's cells (one box per cell) for the simulator.
+    fn walkable_boxes(&self) -> Vec<TerrainBox> {
+        let t = &self.spec.terrain;
+        let mut out = Vec::new();
+        for f in &t.floors {
+            out.push(floor_box(f));
+        }
+        for s in &t.stones {
+            out.push(TerrainBox::from_bounds(
+                s.x_m[0],
+                s.x_m[1],
+                s.y_m[0],
+                s.y_m[1],
+                s.bottom_z_m,
+                s.top_z_m,
+            ));
+        }
+        for r in &t.bar_rows {
+            let bars = terrain::scenarios::SteppingBars {
+                x_start_m: r.x_start_m,
+                count: r.count,
+                bar_width_m: r.width_m,
+                gap_m: r.gap_m,
+                y_min_m: r.y_m[0],
+                y_max_m: r.y_m[1],
+                top_z_m: r.top_z_m,
+                drop_m: r.drop_m,
+                with_floor: false,
+            };
+            out.extend(bars.boxes((0.0, 0.0, 0.0, 0.0)));
+        }
+        for s in &t.stairs {
+            for k in 0..s.steps {
+                let x0 = s.x_start_m + k as f64 * s.tread_m;
+                let top = s.base_z_m + (k + 1) as f64 * s.rise_m;
+                out.push(TerrainBox::from_bounds(
+                    x0,
+                    x0 + s.tread_m,
+                    s.y_m[0],
+                    s.y_m[1],
+                    s.base_z_m.min(top) - 0.1,
+                    top,
+                ));
+            }
+        }
+        out
+    }
+
+    /// The height map's cells as boxes (the simulator's version of the grid).
+    fn height_map_boxes(&self) -> Vec<TerrainBox> {
+        let Some(h) = &self.spec.terrain.height_map else {
+            return Vec::new();
+        };
+        let lowest = h.heights_m.iter().copied().fold(f64::INFINITY, f64::min);
+        let bottom = h.bottom_z_m.unwrap_or(lowest - 0.1);
+        let r = h.resolution_m;
+        let mut out = Vec::with_capacity(h.nx * h.ny);
+        for iy in 0..h.ny {
+            for ix in 0..h.nx {
+                let (x, y) = (h.origin_m[0] + r * ix as f64, h.origin_m[1] + r * iy as f64);
+                out.push(TerrainBox::from_bounds(
+                    x - r / 2.0,
+                    x + r / 2.0,
+                    y - r / 2.0,
+                    y + r / 2.0,
+                    bottom,
+                    h.heights_m[iy * h.nx + ix],
+                ));
+            }
+        }
+        out
+    }
+
+    /// The slopes as the simulator's ramps.
+    pub fn ramps(&self) -> Vec<sim::Ramp> {
+        self.spec
+            .terrain
+            .slopes
+            .iter()
+            .map(|s| sim::Ramp {
+                x_m: s.x_m,
+                y_m: s.y_m,
+                z_m: s.z_m,
+                thickness_m: s.thickness_m,
+            })
+            .collect()
+    }
+
+    /// The height map, if the terrain is one.
+    pub fn height_map(&self) -> Option<HeightMap> {
+        let h = self.spec.terrain.height_map.as_ref()?;
+        HeightMap::new(
+            Vector2::from(h.origin_m),
+            h.resolution_m,
+            h.nx,
+            h.ny,
+            h.heights_m.clone(),
+        )
+        .ok()
+    }
+
+    /// The walkable terrain the planners segment: no pits, no ground plane, so every gap is no
+    /// region.
+    pub fn planner_terrain(&self) -> PlannerTerrain {
+        PlannerTerrain {
+            boxes: self.walkable_boxes(),
+            slopes: self.ramps().iter().filter_map(slope_surface).collect(),
+            height_map: self.height_map(),
+        }
+    }
+
+    /// Height of the highest walkable surface over `xy` (m), `None` over a gap or off the map.
+    pub fn walkable_height_at(&self, xy: [f64; 2]) -> Option<f64> {
+        self.planner_terrain().height_at(xy)
+    }
+
+    /// Robot `i`'s base position at the start (m): standing at the base height over the surface
+    /// under the rod midpoint, both rod ends level.
+    pub fn start_base_positions(&self) -> [[f64; 3]; 2] {
+        let [x, y] = self.spec.team.start_xy_m;
+        let ground = self.walkable_height_at([x, y]).unwrap_or(0.0);
+        let c = self.attachment_offsets_m();
+        let l = self.spec.team.rod.length_m;
+        // Robot 0's base at the base height; the rod ends at the same height.
+        let rod_z = ground + self.base_height_m() - c[0][2];
+        [
+            [x + c[0][0], y + l / 2.0 + c[0][1], rod_z + c[0][2]],
+            [x + c[1][0], y - l / 2.0 + c[1][1], rod_z + c[1][2]],
+        ]
+    }
+
+    /// The simulator's world.
+    pub fn scenario(&self) -> sim::Scenario {
+        let kinds = self.robot_kinds();
+        let spec = &self.spec;
+        let rod = sim::RodSpec {
+            length_m: spec.team.rod.length_m,
+            mass_kg: spec.team.rod.mass_kg,
+            radius_m: self.rod_radius_m(),
+        };
+        let d = &spec.disturbance;
+        let force = match (d.min_n, d.max_n) {
+            (Some(min_n), Some(max_n)) => sim::ForceSpec {
+                min_n,
+                max_n,
+                resample_period_s: d.period_s,
+            },
+            _ => sim::ForceSpec::symmetric(d.force_n, d.period_s),
+        };
+        let team = sim::TeamSpec {
+            rod,
+            payload: self.payload(),
+            force,
+        };
+        let mut scn = sim::Scenario::team(kinds, self.base_height_m(), team);
+        let bases = self.start_base_positions();
+        let c = self.attachment_offsets_m();
+        let ground = self.walkable_height_at(spec.team.start_xy_m).unwrap_or(0.0);
+        for (i, robot) in scn.robots.iter_mut().enumerate() {
+            // Joint angles of a stance at this robot's height above the ground under it.
+            let mut standing =
+                sim::robot::standing_spec(kinds[i], [0.0, 0.0, bases[i][2] - ground]);
+            standing.base_position = bases[i];
+            standing.rod_anchor_in_base = c[i].map(|v| -v);
+            *robot = standing;
+        }
+        scn.ground_plane = spec.terrain.ground_plane;
+        let mut boxes = self.walkable_boxes();
+        boxes.extend(self.height_map_boxes());
+        boxes.extend(spec.terrain.pits.iter().map(floor_box));
+        scn.terrain = boxes;
+        scn.ramps = self.ramps();
+        scn.obstacles = self.obstacles();
+        scn.sensors = match spec.sensors {
+            SensorModel::UnitreeLike => sim::SensorSpec::unitree_like(),
+            SensorModel::Ideal => sim::SensorSpec::default(),
+        };
+        scn.seed = d.seed;
+        scn
+    }
+}
+
+/// The walkable terrain of a course as the planners take it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlannerTerrain {
+    /// Walkable boxes (their top faces are the surfaces).
+    pub boxes: Vec<TerrainBox>,
+    /// Sloped surfaces (whole top faces, not yet shrunk).
+    pub slopes: Vec<ConvexRegion>,
+    /// A height grid (then `boxes` and `slopes` are empty).
+    pub height_map: Option<HeightMap>,
+}
+
+impl PlannerTerrain {
+    /// The safe regions, every surface shrunk by `margin_m`: a height map is segmented with the
+    /// default settings at that margin; boxes give their uncovered top faces; slopes their faces.
+    pub fn safe_regions(&self, margin_m: f64) -> Result<SafeRegions, TerrainError> {
+        if let Some(map) = &self.height_map {
+            let settings = SegmentationSettings {
+                margin_m,
+                ..SegmentationSettings::default()
+            };
+            return SafeRegions::from_height_map(map, &settings);
+        }
+        if self.slopes.is_empty() {
+            return SafeRegions::from_boxes(&self.boxes, margin_m);
+        }
+        let mut surfaces = SafeRegions::from_boxes(&self.boxes, 0.0)?
+            .regions()
+            .to_vec();
+        surfaces.extend(self.slopes.iter().cloned());
+        SafeRegions::from_polygons(surfaces, margin_m)
+    }
+
+    /// Height of the highest walkable surface over `xy` (m), `None` where there is none.
+    pub fn height_at(&self, xy: [f64; 2]) -> Option<f64> {
+        let p = Vector2::from(xy);
+        if let Some(map) = &self.height_map {
+            return map.height_at(&p);
+        }
+        let boxes = self
+            .boxes
+            .iter()
+            .filter(|b| b.contains_xy(&p))
+            .map(TerrainBox::top);
+        let slopes = self
+            .slopes
+            .iter()
+            .filter(|s| s.contains(&p, 1e-9))
+            .map(|s| s.height_at(&p));
+        boxes.chain(slopes).reduce(f64::max)
+    }
+}
+
+fn floor_box(f: &format::FloorSpec) -> TerrainBox {
+    TerrainBox::from_bounds(
+        f.x_m[0],
+        f.x_m[1],
+        f.y_m[0],
+        f.y_m[1],
+        f.top_z_m - f.thickness_m,
+        f.top_z_m,
+    )
+}
+
+/// A ramp's top face as a region on its plane.
+fn slope_surface(r: &sim::Ramp) -> Option<ConvexRegion> {
+    let n = Vector3::from(r.normal());
+    let p0 = Vector3::new(r.x_m[0], r.y_m[0], r.z_m[0]);
+    let corners = [
+        Vector2::new(r.x_m[0], r.y_m[0]),
+        Vector2::new(r.x_m[1], r.y_m[0]),
+        Vector2::new(r.x_m[1], r.y_m[1]),
+        Vector2::new(r.x_m[0], r.y_m[1]),
+    ];
+    ConvexRegion::new(&corners, n, n.dot(&p0))
+}
+
+/// The global MPC's (and the world's) obstacle of a checked entry.
+fn obstacle_of(o: &ObstacleSpec) -> Obstacle {
+    let v = |a: Option<[f64; 3]>| Vector3::from(a.unwrap_or_default());
+    match o.shape {
+        Shape::Box => Obstacle::box_from_corners(v(o.min_m), v(o.max_m)),
+        Shape::Sphere => Obstacle::Sphere {
+            center: v(o.center_m),
+            radius_m: o.radius_m.unwrap_or_default(),
+        },
+        Shape::Bar => Obstacle::Bar {
+            a: v(o.from_m),
+            b: v(o.to_m),
+            radius_m: o.radius_m.unwrap_or_default(),
+        },
+    }
+}
+
+/// Lowest point of an obstacle (m) and the x-y of its centre.
+fn lowest_point_and_center(o: &Obstacle) -> (f64, [f64; 2]) {
+    match o {
+        Obstacle::Sphere { center, radius_m } => (center.z - radius_m, [center.x, center.y]),
+        Obstacle::Box {
+            center,
+            half_extents,
+        } => (center.z - half_extents.z, [center.x, center.y]),
+        Obstacle::Bar { a, b, radius_m } => {
+            let m = 0.5 * (a + b);
+            (a.z.min(b.z) - radius_m, [m.x, m.y])
+        }
+    }
+}
+
+/// Whether `mount` agrees with where the obstacle is.
+fn mount_holds(course: &Course, o: &Obstacle, mount: Mount) -> Result<(), String> {
+    let (low, xy) = lowest_point_and_center(o);
+    let surface = course
+        .walkable_height_at(xy)
+        .or(course.spec.terrain.ground_plane.then_some(0.0));
+    let Some(surface) = surface else {
+        return match mount {
+            Mount::Hanging => Ok(()),
+            Mount::Standing => Err(format!(
+                "a standing obstacle needs a surface under its centre ({:.3}, {:.3})",
+                xy[0], xy[1]
+            )),
+        };
+    };
+    let touches = low <= surface + 1e-6;
+    match (mount, touches) {
+        (Mount::Standing, false) => Err(format!(
+            "standing, but its lowest point is {:.3} m above the surface under it",
+            low - surface
+        )),
+        (Mount::Hanging, true) => Err(format!(
+            "hanging, but its lowest point is {:.3} m below the surface under it (it stands)",
+            surface - low
+        )),
+        _ => Ok(()),
+    }
+}
