@@ -306,3 +306,42 @@ fn a_height_map_with_the_wrong_number_of_heights_is_rejected() {
         "has 2 heights, nx·ny = 112",
     );
 }
+
+#[test]
+fn a_sphere_without_its_radius_points_at_its_table() {
+    let text = edited("radius_m = 0.2\n", "");
+    let e = rejected(&text);
+    assert_eq!(e.kind, ErrorKind::Invalid, "{e}");
+    assert_eq!(e.field, "obstacles[1].radius_m", "{e}");
+    assert!(e.reason.contains("a sphere needs radius_m"), "{e}");
+    // The line of the second obstacle's table (its header or its first key).
+    let header = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| l.starts_with("[[obstacles]]"))
+        .nth(1)
+        .unwrap()
+        .0
+        + 1;
+    let line = e.line.unwrap();
+    assert!(
+        (header..header + 2).contains(&line),
+        "{e}: header at {header}"
+    );
+}
+
+#[test]
+fn a_wrong_type_inside_an_array_of_tables_names_the_element() {
+    let text = edited(
+        "floors = [{ x_m = [-1.5, 6.0], y_m = [-1.5, 1.5] }]",
+        "floors = [{ x_m = [-1.5, 6.0], y_m = [-1.5, 1.5] }, { x_m = 7.0, y_m = [-1.5, 1.5] }]",
+    );
+    let e = rejected(&text);
+    assert_error(
+        &e,
+        ErrorKind::Schema,
+        "terrain.floors[1].x_m",
+        line_of(&text, "x_m = 7.0"),
+        "invalid type",
+    );
+}

@@ -1,7 +1,7 @@
 //! MuJoCo world behind the HAL: two quadrupeds, a rod, a payload, stepping stones.
 //!
 //! The mission is judged in closed loop against an independent physics engine, so this crate
-//! builds a MuJoCo world from a [`Scenario`] (terrain boxes, obstacles, one or two Unitree
+//! builds a MuJoCo world from a [`Scenario`] (terrain boxes and ramps, obstacles, one or two Unitree
 //! robots from `quad_model`'s own numbers, the rod with two rotational DOF at each end closing
 //! the loop, a payload whose true mass the controllers do not know, a seeded random force on it)
 //! and puts each robot behind the [`hal::Hal`] trait ([`World::robot`]), so the firmware code that
