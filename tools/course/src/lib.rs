@@ -113,9 +113,8 @@ impl Course {
     }
 
     /// The file as TOML text (defaults left out); loads back to an equal course.
-    pub fn to_toml(&self) -> String {
-        // Serialising plain data with string keys cannot fail.
-        toml::to_string(&self.spec).unwrap_or_default()
+    pub fn to_toml(&self) -> Result<String, toml::ser::Error> {
+        toml::to_string(&self.spec)
     }
 
     /// Simulated time limit (s).

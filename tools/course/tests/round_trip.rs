@@ -112,7 +112,7 @@ goal_xy_m = [3.5, 0.0]
 }
 
 fn round_trip(c: &Course) -> Course {
-    let text = c.to_toml();
+    let text = c.to_toml().unwrap();
     Course::from_toml(&text, "written").unwrap_or_else(|e| panic!("{e}\n{text}"))
 }
 

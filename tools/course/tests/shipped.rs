@@ -284,3 +284,45 @@ fn the_world_and_the_global_mpc_get_the_same_obstacles() {
         assert_eq!(course.scenario().obstacles, course.obstacles(), "{name}");
     }
 }
+
+#[test]
+fn each_shipped_file_holds_what_its_comment_promises() {
+    // (a) two Aliengos, 10 kg believed 7 kg, ±15 N; bars of 0.45 m with 0.15 m gaps.
+    let a = load("a_paper_obstacle_course.toml");
+    let s = a.spec();
+    assert_eq!(a.robot_kinds(), [sim::RobotKind::Aliengo; 2]);
+    assert_eq!(
+        (s.payload.mass_kg, a.assumed_payload_mass_kg()),
+        (10.0, 7.0)
+    );
+    assert_eq!(s.disturbance.force_n, 15.0);
+    assert!(
+        s.terrain
+            .bar_rows
+            .iter()
+            .all(|r| r.width_m == 0.45 && r.gap_m == 0.15)
+    );
+    let names: Vec<&str> = s.obstacles.iter().map(|o| o.name.as_str()).collect();
+    assert_eq!(names, ["block", "low wall", "standing bar"]);
+    // (b) an A1 and a Go1 on a 1 m rod at 0.30 m.
+    let b = load("b_hardware_hanging_box.toml");
+    assert_eq!(b.robot_kinds(), [sim::RobotKind::A1, sim::RobotKind::Go1]);
+    assert_eq!(b.spec().team.rod.length_m, 1.0);
+    // (c) flat, the goal 8 m from the start, reached after a turn.
+    let c = load("c_flat_turn.toml");
+    let g = c.goal().position_xy;
+    assert!((g.norm() - 8.0).abs() < 1e-12);
+    let route = c.route_xy_m();
+    let (w, e) = (route[0], route[1]);
+    let cross = w[0] * (e[1] - w[1]) - w[1] * (e[0] - w[0]);
+    assert!(cross.abs() > 1.0, "the route turns");
+    assert!(c.spec().obstacles.is_empty() && c.spec().terrain.floors.len() == 1);
+    // (d) stones only.
+    let d = load("d_stepping_stones.toml");
+    let t = &d.spec().terrain;
+    assert!(t.floors.is_empty() && t.bar_rows.is_empty() && t.stones.len() > 2);
+    // (e) a slope and stairs.
+    let e = load("e_slope_and_stairs.toml");
+    let t = &e.spec().terrain;
+    assert!(!t.slopes.is_empty() && !t.stairs.is_empty());
+}
