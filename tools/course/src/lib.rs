@@ -24,7 +24,7 @@
 //!   [`global_mpc::Obstacle`], [`global_mpc::TeamGeometry`]), built in one place each.
 //!
 //! The reference of every field, with units and defaults, is `FORMAT.md` next to this crate
-//! (and the docs of [`format`]).
+//! (and the docs of [`mod@format`]).
 #![warn(missing_docs)]
 
 mod error;
