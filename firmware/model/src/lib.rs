@@ -62,6 +62,7 @@ mod centroidal;
 mod data;
 pub mod description;
 mod dynamics;
+mod kind;
 mod kinematics;
 mod lie;
 mod model;
@@ -72,6 +73,7 @@ mod urdf;
 pub use centroidal::{center_of_mass, compute_centroidal_momentum_matrix, jacobian_center_of_mass};
 pub use data::Data;
 pub use dynamics::{compute_generalized_gravity, crba, nonlinear_effects, rnea};
+pub use kind::RobotKind;
 pub use kinematics::{
     compute_foot_bias_accelerations, compute_foot_jacobians, forward_kinematics,
     solve_feet_positions, solve_feet_velocities,

@@ -7,6 +7,7 @@
 //! Optional fields say their default; `Option` fields that stay `None` are resolved by
 //! [`crate::Course`] (e.g. the base height of the robot kinds).
 
+use quad_model::RobotKind;
 use serde::{Deserialize, Serialize};
 
 fn is_default<T: Default + PartialEq>(v: &T) -> bool {
@@ -299,35 +300,12 @@ pub struct ObstacleSpec {
     pub radius_m: Option<f64>,
 }
 
-/// Robot model of a team member.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum RobotKindName {
-    /// Unitree A1.
-    A1,
-    /// Unitree Go1.
-    Go1,
-    /// Unitree Aliengo.
-    Aliengo,
-}
-
-impl RobotKindName {
-    /// The simulator's robot kind.
-    pub fn kind(self) -> sim::RobotKind {
-        match self {
-            RobotKindName::A1 => sim::RobotKind::A1,
-            RobotKindName::Go1 => sim::RobotKind::Go1,
-            RobotKindName::Aliengo => sim::RobotKind::Aliengo,
-        }
-    }
-}
-
 /// The two robots, the rod joining them and where they start.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TeamSpecFile {
     /// Robot 0 (on the rod's +y end) and robot 1 (−y end): `a1`, `go1` or `aliengo`. Required.
-    pub robots: [RobotKindName; 2],
+    pub robots: [RobotKind; 2],
     /// Rod midpoint's x-y at the start (m); the team faces +x with the rod along y, standing on
     /// the walkable surface there at the controllers' base height. Default `[0, 0]`.
     #[serde(default, skip_serializing_if = "is_default")]

@@ -34,7 +34,7 @@ mod validate;
 use error::Spans;
 pub use error::{CourseError, ErrorKind};
 pub use format::CourseFile;
-use format::{Mount, ObstacleSpec, RobotKindName, SensorModel, Shape};
+use format::{Mount, ObstacleSpec, SensorModel, Shape};
 use global_mpc::{Obstacle, PayloadInertia, TeamGeometry};
 use nalgebra::{Matrix3, Vector2, Vector3};
 use std::path::Path;
@@ -124,7 +124,7 @@ impl Course {
 
     /// The robots' kinds, robot 0 (rod's +y end) first.
     pub fn robot_kinds(&self) -> [sim::RobotKind; 2] {
-        self.spec.team.robots.map(RobotKindName::kind)
+        self.spec.team.robots
     }
 
     /// Nominal base height above the walking surface (m): the override, else the lower of the

@@ -7,36 +7,8 @@
 use crate::scenario::RobotSpec;
 use quad_model::description::{Geometry, RobotDescription};
 
-/// Which Unitree robot.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum RobotKind {
-    /// Unitree A1.
-    A1,
-    /// Unitree Go1.
-    Go1,
-    /// Unitree Aliengo.
-    Aliengo,
-}
-
-impl RobotKind {
-    /// Short lower-case name.
-    pub fn name(self) -> &'static str {
-        match self {
-            RobotKind::A1 => "a1",
-            RobotKind::Go1 => "go1",
-            RobotKind::Aliengo => "aliengo",
-        }
-    }
-
-    /// The firmware's model of this robot (what a controller uses).
-    pub fn model(self) -> quad_model::Model {
-        match self {
-            RobotKind::A1 => quad_model::Model::a1(),
-            RobotKind::Go1 => quad_model::Model::go1(),
-            RobotKind::Aliengo => quad_model::Model::aliengo(),
-        }
-    }
-}
+/// Which Unitree robot: the firmware model's kind, one definition for every crate.
+pub use quad_model::RobotKind;
 
 /// The firmware's URDF-shaped description of a robot kind.
 pub fn description(kind: RobotKind) -> &'static RobotDescription {
