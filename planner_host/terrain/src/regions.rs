@@ -8,9 +8,11 @@
 //! 1. A plane is fitted to every cell's 3 × 3 neighbourhood. A cell is *flat* when the worst
 //!    residual is below `max_roughness_m` and the slope below `max_slope_rad`; cells next to a step,
 //!    a gap or unknown ground are not (their window straddles the edge).
-//! 2. Flat cells are grown into 4-connected components of one plane (height predicted by the
-//!    neighbour's plane within `plane_tolerance_m`, normals within `max_normal_change_rad`); a
-//!    least-squares plane is fitted to each component.
+//! 2. Flat cells are grown into 4-connected components of one plane, seeds flattest first: a cell
+//!    joins when its height is predicted within `plane_tolerance_m` and its normal within
+//!    `max_normal_change_rad` both by its neighbour's local plane and by the least-squares plane
+//!    of the component so far (the neighbour test alone walks across a crease, where the local
+//!    fits turn a few degrees per cell); a least-squares plane is fitted to each component.
 //! 3. The component's *support* is its cells plus the adjacent non-flat cells whose own height lies
 //!    on that plane: the last row of a stepping stone is rough only because its neighbour drops, its
 //!    centre is still on the stone. The true edge lies between the last on-plane centre and the
@@ -414,7 +416,74 @@ struct CellFit {
     z_fit: f64,
     gx: f64,
     gy: f64,
+    /// Largest residual of the window's plane fit, m.
+    residual: f64,
     flat: bool,
+}
+
+/// The least-squares plane of a growing component, `z = c0 + c1·x + c2·y` in coordinates
+/// relative to its seed's centre, kept as normal equations so each admitted cell costs O(1).
+struct GrowingPlane {
+    origin: Vector2<f64>,
+    ata: Matrix3<f64>,
+    atb: Vector3<f64>,
+    count: usize,
+    /// The seed's local plane (z, gx, gy), used while the cells cannot determine one.
+    seed: (f64, f64, f64),
+    /// The current plane (z at the origin, gx, gy).
+    plane: (f64, f64, f64),
+}
+
+impl GrowingPlane {
+    fn new(origin: Vector2<f64>, seed: &CellFit) -> Self {
+        Self {
+            origin,
+            ata: Matrix3::zeros(),
+            atb: Vector3::zeros(),
+            count: 0,
+            seed: (seed.z_fit, seed.gx, seed.gy),
+            plane: (seed.z_fit, seed.gx, seed.gy),
+        }
+    }
+
+    fn add(&mut self, centre: Vector2<f64>, z: f64, resolution_m: f64) {
+        let d = centre - self.origin;
+        let row = Vector3::new(1.0, d.x, d.y);
+        self.ata += row * row.transpose();
+        self.atb += row * z;
+        self.count += 1;
+        // Re-solved for every early cell, then every 16th: the plane of a large component barely
+        // moves per cell, and the solve per admitted cell doubled the segmentation time.
+        if self.count > 16 && !self.count.is_multiple_of(16) {
+            return;
+        }
+        // Until the cells span both directions (a strip or fewer than 3 cells), the slope across
+        // is undetermined: keep the seed's local plane.
+        let n = self.count as f64;
+        let spread = self.ata.determinant() > 1e-6 * n.powi(3) * resolution_m.powi(4);
+        self.plane = match (spread, self.ata.cholesky()) {
+            (true, Some(ch)) => {
+                let c = ch.solve(&self.atb);
+                if c.iter().all(|v| v.is_finite()) {
+                    (c.x, c.y, c.z)
+                } else {
+                    self.seed
+                }
+            }
+            _ => self.seed,
+        };
+    }
+
+    fn height_at(&self, centre: Vector2<f64>) -> f64 {
+        let d = centre - self.origin;
+        self.plane.0 + self.plane.1 * d.x + self.plane.2 * d.y
+    }
+}
+
+/// Cosine of the angle between the normals of two planes of slopes `(gx, gy)`.
+fn normal_cos(a: (f64, f64), b: (f64, f64)) -> f64 {
+    (1.0 + a.0 * b.0 + a.1 * b.1)
+        / ((1.0 + a.0 * a.0 + a.1 * a.1).sqrt() * (1.0 + b.0 * b.0 + b.1 * b.1).sqrt())
 }
 
 fn segment(map: &HeightMap, s: &SegmentationSettings) -> (Vec<ConvexRegion>, Vec<CellObstacle>) {
@@ -430,6 +499,7 @@ fn segment(map: &HeightMap, s: &SegmentationSettings) -> (Vec<ConvexRegion>, Vec
             z_fit: f64::NAN,
             gx: 0.0,
             gy: 0.0,
+            residual: f64::INFINITY,
             flat: false
         };
         n
@@ -485,6 +555,7 @@ fn segment(map: &HeightMap, s: &SegmentationSettings) -> (Vec<ConvexRegion>, Vec
                 z_fit: mean,
                 gx,
                 gy,
+                residual: resid,
                 flat: smooth && gx.hypot(gy) <= max_grad,
             };
             obstacles[i] = if smooth {
@@ -495,21 +566,38 @@ fn segment(map: &HeightMap, s: &SegmentationSettings) -> (Vec<ConvexRegion>, Vec
         }
     }
 
-    // 2. Region growing over flat cells.
+    // 2. Region growing over flat cells. A cell joins when it continues its neighbour's local
+    // plane and also the component's own least-squares plane (height and normal): a neighbour
+    // test alone walks across a crease, whose local fits turn a few degrees per cell. Seeds are
+    // taken flattest first, so a component starts inside a plane, not on a crease between two.
     let cos_max = s.max_normal_change_rad.cos();
     let mut label = vec![u32::MAX; n];
     let mut components: Vec<Vec<usize>> = Vec::new();
     let mut queue = Vec::new();
-    for seed in 0..n {
-        if !fits[seed].flat || label[seed] != u32::MAX {
+    let mut seeds: Vec<usize> = (0..n).filter(|&i| fits[i].flat).collect();
+    seeds.sort_by(|&a, &b| {
+        fits[a]
+            .residual
+            .total_cmp(&fits[b].residual)
+            .then(a.cmp(&b))
+    });
+    for seed in seeds {
+        if label[seed] != u32::MAX {
             continue;
         }
         let id = components.len() as u32;
         let mut cells = vec![seed];
         label[seed] = id;
+        let seed_centre = map.cell_center(seed % nx, seed / nx);
+        let mut plane = GrowingPlane::new(seed_centre, &fits[seed]);
+        plane.add(seed_centre, fits[seed].z, res);
         queue.clear();
         queue.push(seed);
-        while let Some(c) = queue.pop() {
+        // Breadth first, so the component's plane is fitted to a compact patch as it grows.
+        let mut head = 0;
+        while head < queue.len() {
+            let c = queue[head];
+            head += 1;
             let (cx, cy) = (c % nx, c / nx);
             let fc = fits[c];
             let neighbours = [
@@ -526,13 +614,17 @@ fn segment(map: &HeightMap, s: &SegmentationSettings) -> (Vec<ConvexRegion>, Vec
                 let dx = ((nb % nx) as f64 - cx as f64) * res;
                 let dy = ((nb / nx) as f64 - cy as f64) * res;
                 let predicted = fc.z_fit + fc.gx * dx + fc.gy * dy;
-                let cos = (1.0 + fc.gx * fn_.gx + fc.gy * fn_.gy)
-                    / ((1.0 + fc.gx * fc.gx + fc.gy * fc.gy).sqrt()
-                        * (1.0 + fn_.gx * fn_.gx + fn_.gy * fn_.gy).sqrt());
-                if (fn_.z_fit - predicted).abs() <= s.plane_tolerance_m && cos >= cos_max {
+                let continues_neighbour = (fn_.z_fit - predicted).abs() <= s.plane_tolerance_m
+                    && normal_cos((fc.gx, fc.gy), (fn_.gx, fn_.gy)) >= cos_max;
+                let centre = map.cell_center(nb % nx, nb / nx);
+                let on_component = (fn_.z_fit - plane.height_at(centre)).abs()
+                    <= s.plane_tolerance_m
+                    && normal_cos((plane.plane.1, plane.plane.2), (fn_.gx, fn_.gy)) >= cos_max;
+                if continues_neighbour && on_component {
                     label[nb] = id;
                     cells.push(nb);
                     queue.push(nb);
+                    plane.add(centre, fn_.z, res);
                 }
             }
         }

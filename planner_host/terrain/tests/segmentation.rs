@@ -333,3 +333,46 @@ fn non_finite_queries_answer_none() {
             .is_none()
     );
 }
+
+/// A 15° ramp between two flat floors, as a height map: three regions, one per plane, each with
+/// its plane's normal, each inside its own surface. Region growing that compared neighbouring
+/// cells only walked across both creases (the local fits change by ~7.5° per cell there) and fit
+/// one plane to floor, ramp and top.
+#[test]
+fn a_ramp_between_floors_splits_at_both_creases() {
+    let slope = 15f64.to_radians();
+    let rise = slope.tan();
+    // Floor x < 1, ramp 1 ≤ x ≤ 2, top x > 2 (z = tan 15°).
+    let height = |x: f64, _y: f64| rise * (x - 1.0).clamp(0.0, 1.0);
+    let map = HeightMap::from_fn(Vector2::new(-0.5, -0.8), 0.05, 71, 33, height).unwrap();
+    let regions = SafeRegions::from_height_map(&map, &SegmentationSettings::default()).unwrap();
+    let ramp_normal = Vector3::new(-rise, 0.0, 1.0).normalize();
+    for (x, normal, name) in [
+        (0.3, Vector3::z(), "floor"),
+        (1.5, ramp_normal, "ramp"),
+        (2.7, Vector3::z(), "top"),
+    ] {
+        let p = Vector2::new(x, 0.0);
+        let over: Vec<_> = regions
+            .regions()
+            .iter()
+            .filter(|r| r.contains(&p, 0.0))
+            .collect();
+        assert_eq!(over.len(), 1, "{name}: {} regions over x = {x}", over.len());
+        let r = over[0];
+        let angle = r.normal.dot(&normal).clamp(-1.0, 1.0).acos().to_degrees();
+        assert!(
+            angle < 1.0,
+            "{name}: normal {:?} is {angle:.2}° off",
+            r.normal
+        );
+        // Every vertex lies on the region's own true surface, within 1 cm.
+        for v in &r.boundary {
+            let err = (r.height_at(v) - height(v.x, v.y)).abs();
+            assert!(
+                err < 0.01,
+                "{name}: vertex {v:?} is {err:.4} m off the terrain"
+            );
+        }
+    }
+}
