@@ -20,8 +20,6 @@
 //! No panics: a failed update (footholds or MPC) keeps the previous plan and is counted, as is
 //! every WBC tick that was not solved normally ([`WalkReport`]).
 
-pub mod controller;
-pub mod estimated;
 pub mod planner;
 pub mod route;
 
@@ -38,10 +36,9 @@ use quad_model::{ConfigVector, N_LEGS, TangentVector};
 use state_estimator::EstimatorSettings;
 use terrain::{FootholdSettings, GaitParams, GaitSchedule, SafeRegions, SwingSettings};
 
-pub use controller::{
-    ControllerCounters, ControllerError, RobotController, StateSource, TickError,
+pub use firmware::{
+    ControllerCounters, ControllerError, EstimatedState, RobotController, StateSource, TickError,
 };
-pub use estimated::EstimatedState;
 pub use planner::{ConvergingReference, PlanOutcome, PlannerError, PlannerSettings, RobotPlanner};
 pub use route::{Route, RouteError, RouteSegment};
 

@@ -15,8 +15,9 @@ use mra_wbc::{MraWbc, WbcError, WbcOutput, WbcReference, WbcSettings, WbcStatus}
 use quad_model::{ConfigVector, Model, N_LEGS, TangentVector};
 use robot_plan::PlanMessage;
 
-/// Where the WBC's base state comes from: the seam for the state estimator. The simulator's
-/// ground truth implements it today ([`super::GroundTruth`]); the firmware's estimator will.
+/// Where the WBC's base state comes from: the seam for the state estimator. The firmware's
+/// estimator implements it ([`crate::EstimatedState`]), and so does the simulator's ground truth
+/// (`sim::walk::GroundTruth`).
 pub trait StateSource {
     /// The state `(q, v)` (Pinocchio convention, see the README) at the time of `sample`, given
     /// the plan's contact flags at that time and the tick length `dt_s`; `None` when no usable

@@ -1,6 +1,6 @@
 //! The firmware's state estimator as the walking loop's [`StateSource`]: what the WBC reads
 //! when the loop runs as on the robot, fed only from the HAL sample (noisy and late when the
-//! world's [`crate::SensorSpec`] says so), never from the simulator's ground truth.
+//! simulated world's sensor settings say so), never from the simulator's ground truth.
 //!
 //! Contact enters as the plan's contact schedule, the same [`GaitSchedule`] the planner plans
 //! with: each leg's trust is the stance ramp of [`state_estimator::scheduled_trust`] at the
@@ -22,7 +22,7 @@ use state_estimator::{
 };
 use terrain::{GaitSchedule, StancePhase};
 
-use super::controller::StateSource;
+use crate::controller::StateSource;
 
 /// [`StateEstimator`] with the contact trust of a gait schedule (see the module docs).
 pub struct EstimatedState {
