@@ -10,7 +10,7 @@
 //! their curves; foot points converted to the WBC's foot-sphere centres by the message itself).
 
 use hal::safety::{SafetyConfig, SafetyConfigError, SafetyLayer};
-use hal::{Hal, RobotState};
+use hal::{Hal, RobotCommand, RobotState};
 use mra_wbc::{MraWbc, WbcError, WbcOutput, WbcReference, WbcSettings, WbcStatus};
 use quad_model::{ConfigVector, Model, N_LEGS, TangentVector};
 use robot_plan::PlanMessage;
@@ -57,6 +57,28 @@ pub struct ControllerCounters {
     pub rejected_plans: u64,
     /// Ticks whose command the safety layer refused to pass (an error on write).
     pub refused_writes: u64,
+    /// Ticks that sent the damping command ([`RobotController::damp`]).
+    pub damping_ticks: u64,
+}
+
+/// What the controller tracks.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Tracking {
+    /// The first measured pose, no plan yet.
+    FirstPose,
+    /// The installed plan.
+    Plan,
+    /// The installed plan until `settle_s` (s, sample clock: when the swings in progress at the
+    /// stop have touched down), then a stand on the pose and feet the plan has there.
+    StandAt {
+        /// The plan time the stand freezes at.
+        settle_s: f64,
+    },
+    /// Every motor in damping with this gain (N·m·s/rad); the estimator keeps running.
+    Damping {
+        /// Damping gain, N·m·s/rad.
+        kd: f32,
+    },
 }
 
 /// Why a controller could not be built.
@@ -84,7 +106,10 @@ pub struct RobotController<H: Hal, S: StateSource> {
     safety: SafetyLayer<H>,
     state_source: S,
     wbc: MraWbc,
-    plan: Option<Box<PlanMessage>>,
+    // Preallocated once; a plan received by reference is copied in, so installing allocates
+    // nothing.
+    plan: Box<PlanMessage>,
+    tracking: Tracking,
     hold: Option<WbcReference>,
     weight_n: f64,
     dt_s: f64,
@@ -110,7 +135,8 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
             safety,
             state_source,
             wbc,
-            plan: None,
+            plan: Box::new(PlanMessage::EMPTY),
+            tracking: Tracking::FirstPose,
             hold: None,
             weight_n: model.total_mass() * model.gravity().norm(),
             dt_s,
@@ -126,7 +152,8 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
     pub fn install_plan(&mut self, plan: Box<PlanMessage>) -> Result<(), robot_plan::PlanError> {
         match plan.validate() {
             Ok(()) => {
-                self.plan = Some(plan);
+                self.plan = plan;
+                self.start_tracking();
                 Ok(())
             }
             Err(e) => {
@@ -136,6 +163,85 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
         }
     }
 
+    /// [`RobotController::install_plan`] for a plan held elsewhere (a shared-memory sample):
+    /// checked, then copied into the controller's own buffer; allocates nothing.
+    pub fn install_plan_from(&mut self, plan: &PlanMessage) -> Result<(), robot_plan::PlanError> {
+        match plan.validate() {
+            Ok(()) => {
+                *self.plan = *plan;
+                self.start_tracking();
+                Ok(())
+            }
+            Err(e) => {
+                self.counters.rejected_plans += 1;
+                Err(e)
+            }
+        }
+    }
+
+    fn start_tracking(&mut self) {
+        // A plan ends a stand (it is fresh); damping stays latched until a restart.
+        if !matches!(self.tracking, Tracking::Damping { .. }) {
+            self.tracking = Tracking::Plan;
+            self.hold = None;
+        }
+    }
+
+    /// Counts a plan refused before it reached the controller (a link-level check failed).
+    pub fn count_rejected_plan(&mut self) {
+        self.counters.rejected_plans += 1;
+    }
+
+    /// Stops following the plan safely: the swings in progress at the last sample's time are
+    /// finished on the plan, then the robot stands on the pose and feet the plan has at that
+    /// moment (before any plan: keeps holding the first pose). Idempotent.
+    pub fn stand(&mut self) {
+        if self.tracking != Tracking::Plan {
+            return;
+        }
+        let t_s = self.sample.timestamp_ns as f64 * 1e-9;
+        let mut settle_s = t_s;
+        // A swing in progress at `settle_s` pushes it to its touchdown; a few rounds cover
+        // gaits whose swings overlap (a trot needs one).
+        for _ in 0..N_LEGS {
+            let mut later = settle_s;
+            for leg in 0..N_LEGS {
+                if let Some(sw) = self.plan.swing_at(leg, settle_s) {
+                    later = later.max(sw.curve.t_touchdown_s);
+                }
+            }
+            if later == settle_s {
+                break;
+            }
+            settle_s = later;
+        }
+        let end = self.plan.nodes().last().map_or(t_s, |n| n.t_s);
+        self.tracking = Tracking::StandAt {
+            settle_s: settle_s.min(end),
+        };
+        self.hold = None;
+    }
+
+    /// Puts every motor in damping with gain `kd` (N·m·s/rad) from the next tick on; latched.
+    pub fn damp(&mut self, kd: f32) {
+        self.tracking = Tracking::Damping { kd };
+    }
+
+    /// What the controller tracks.
+    pub fn tracking(&self) -> Tracking {
+        self.tracking
+    }
+
+    /// The plan installed last (empty before the first).
+    pub fn plan(&self) -> &PlanMessage {
+        &self.plan
+    }
+
+    /// The last HAL sample read.
+    pub fn sample(&self) -> &RobotState {
+        &self.sample
+    }
+
     /// One tick: read → estimate → plan sample → WBC → safety → write.
     pub fn tick(&mut self) -> Result<&WbcOutput, TickError> {
         if self.safety.read_state(&mut self.sample).is_err() {
@@ -143,16 +249,35 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
             return Err(TickError::NoSample);
         }
         let t_s = self.sample.timestamp_ns as f64 * 1e-9;
-        let reference = match (&self.plan, &self.hold) {
-            (Some(plan), _) => Some(plan.sample(t_s)),
-            (None, Some(hold)) => Some(*hold),
-            (None, None) => None,
+        let reference = match self.tracking {
+            Tracking::Plan => Some(self.plan.sample(t_s)),
+            Tracking::StandAt { settle_s } if t_s < settle_s => Some(self.plan.sample(t_s)),
+            Tracking::StandAt { settle_s } => Some(*self.hold.get_or_insert_with(|| {
+                let at = self.plan.sample(settle_s);
+                WbcReference::standing(at.q_opt, self.weight_n).with_footholds(at.p_foot_d)
+            })),
+            Tracking::FirstPose | Tracking::Damping { .. } => self.hold,
         };
         let contact = reference.map_or([true; N_LEGS], |r| r.contact);
-        let Some((q, v)) = self
+        let estimate = self
             .state_source
-            .estimate(&self.sample, &contact, self.dt_s)
-        else {
+            .estimate(&self.sample, &contact, self.dt_s);
+        if let Tracking::Damping { kd } = self.tracking {
+            if let Some((q, v)) = estimate {
+                self.estimate = Some((t_s, q, v));
+            }
+            if self
+                .safety
+                .write_command_computed_at(&RobotCommand::damping(kd), self.sample.tick)
+                .is_err()
+            {
+                self.counters.refused_writes += 1;
+            }
+            self.counters.damping_ticks += 1;
+            self.counters.ticks += 1;
+            return Ok(self.wbc.output());
+        }
+        let Some((q, v)) = estimate else {
             self.counters.missed_estimates += 1;
             return Err(TickError::NoEstimate);
         };
@@ -167,7 +292,7 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
                 hold
             }
         };
-        if self.plan.is_none() {
+        if self.tracking == Tracking::FirstPose {
             self.counters.ticks_without_plan += 1;
         }
         let out = self.wbc.tick(&q, &v, &reference, self.dt_s);

@@ -1,0 +1,34 @@
+#![doc = include_str!("../README.md")]
+#![warn(missing_docs)]
+
+pub mod link;
+mod types;
+
+pub use types::*;
+
+/// Service name of robot `robot`'s plan (local MPC → firmware).
+pub fn plan_service(robot: u32) -> String {
+    format!("mra/robot/{robot}/plan")
+}
+
+/// Service name of robot `robot`'s state (firmware → planners).
+pub fn state_service(robot: u32) -> String {
+    format!("mra/robot/{robot}/state")
+}
+
+/// Service name of robot `robot`'s diagnostics (firmware → anyone).
+pub fn diagnostics_service(robot: u32) -> String {
+    format!("mra/robot/{robot}/diagnostics")
+}
+
+/// Service name of the team plan (global MPC → local planners).
+pub const TEAM_PLAN_SERVICE: &str = "mra/team/plan";
+
+/// `CLOCK_MONOTONIC` now, ns: the clock of every [`Header::stamp_ns`] (one clock for all the
+/// processes of a machine, never stepped by NTP). 0 if the clock cannot be read (it always can
+/// on Linux).
+pub fn monotonic_ns() -> u64 {
+    nix::time::clock_gettime(nix::time::ClockId::CLOCK_MONOTONIC)
+        .map(|t| t.tv_sec() as u64 * 1_000_000_000 + t.tv_nsec() as u64)
+        .unwrap_or(0)
+}

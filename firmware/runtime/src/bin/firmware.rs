@@ -1,0 +1,170 @@
+//! The firmware binary: one robot's 800 Hz loop on absolute-time sleeps, SCHED_FIFO, memory
+//! locked, plans from iceoryx2, state and diagnostics back (see the crate README).
+//!
+//! `firmware [--config FILE] [flags]` (`firmware --help` lists them). A bad configuration is an
+//! error (exit 2) before the HAL is opened. Ends on SIGINT/SIGTERM or after `--duration-s`,
+//! with a few damping ticks, and prints one JSON line of what the run counted.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use crossbeam::queue::ArrayQueue;
+use firmware::config::{FirmwareConfig, HalBackend, RobotModel, USAGE};
+use firmware::node::FirmwareNode;
+use firmware::rt::{self, RtReport};
+use firmware::run::{self, OUTGOING_CAPACITY, Outgoing};
+use firmware::{EstimatedState, RobotController};
+use hal::Hal;
+use nalgebra::Vector3;
+use robot_messages::link;
+use robot_messages::link::FIRMWARE_NODE_PREFIX;
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.iter().any(|a| a == "--help" || a == "-h") {
+        println!("{USAGE}");
+        return;
+    }
+    let config = match FirmwareConfig::from_args(&args) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("firmware: {e}\n{USAGE}");
+            std::process::exit(2);
+        }
+    };
+    let result = match config.hal.backend {
+        HalBackend::UnitreeUdp | HalBackend::Sim => {
+            let wire = match config.robot {
+                RobotModel::Go1 => hal_unitree::Robot::Go1,
+                // `validate` refuses the Aliengo on this backend.
+                _ => hal_unitree::Robot::A1,
+            };
+            let udp = hal_unitree::udp::UdpConfig::new(wire)
+                .with_robot_addr(config.robot_addr())
+                .with_local_addr(config.local_addr());
+            match hal_unitree::udp::UnitreeUdp::open(udp) {
+                Ok(h) => run_with(&config, h),
+                Err(e) => Err(format!("unitree udp: {e}")),
+            }
+        }
+        HalBackend::Socketcan => {
+            let names: [&str; 4] = core::array::from_fn(|i| config.hal.can_interfaces[i].as_str());
+            let can = hal_can::CanConfig::one_bus_per_leg(hal_can::MotorRanges::AK80_9);
+            match hal_can::socket::open_socketcan(names, can) {
+                Ok(mut h) => match h.enter_motor_mode() {
+                    Ok(()) => run_with(&config, h),
+                    Err(e) => Err(format!("socketcan: enter motor mode: {e:?}")),
+                },
+                Err(e) => Err(format!("socketcan: {e:?}")),
+            }
+        }
+    };
+    if let Err(e) = result {
+        eprintln!("firmware: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn run_with<H: Hal>(config: &FirmwareConfig, hal: H) -> Result<(), String> {
+    let model = config.robot.model();
+    let dt_s = config.rt.period_us as f64 * 1e-6;
+    let gait = terrain::GaitSchedule::new(0.0, config.gait.params()).map_err(|e| e.to_string())?;
+    let estimator = EstimatedState::new(
+        &model,
+        state_estimator::EstimatorSettings::default(),
+        gait,
+        0.0,
+        Vector3::zeros(),
+    )
+    .map_err(|e| format!("estimator: {e}"))?;
+    let wbc = config.wbc_settings().map_err(|e| e.to_string())?;
+    let controller = RobotController::new(
+        &model,
+        wbc,
+        hal,
+        config.robot.safety_config(),
+        estimator,
+        dt_s,
+    )
+    .map_err(|e| e.to_string())?;
+    let robot = config.robot_index;
+    let planner_dead = Arc::new(AtomicBool::new(false));
+    let stop = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(signal, stop.clone()).map_err(|e| format!("signal: {e}"))?;
+    }
+    let mut node = FirmwareNode::new(
+        controller,
+        robot,
+        config.safety.clone(),
+        planner_dead.clone(),
+    );
+    let ipc = link::node(&format!("{FIRMWARE_NODE_PREFIX}_{robot}")).map_err(|e| e.to_string())?;
+    let plans = link::subscriber(&link::plan_port(&ipc, robot).map_err(|e| e.to_string())?)
+        .map_err(|e| e.to_string())?;
+    let out = Arc::new(ArrayQueue::<Outgoing>::new(OUTGOING_CAPACITY));
+    let publisher = {
+        let (out, dead, stop) = (out.clone(), planner_dead.clone(), stop.clone());
+        std::thread::Builder::new()
+            .name("firmware-link".into())
+            .spawn(move || run::publisher_thread(robot, out, dead, stop))
+            .map_err(|e| e.to_string())?
+    };
+    // After the link thread exists, so that it stays SCHED_OTHER; mlockall covers the process.
+    let report: RtReport =
+        rt::setup_current_thread(config.rt.lock_memory, config.rt.priority, config.rt.cpu);
+    for w in report.warnings() {
+        eprintln!("firmware: {w}");
+    }
+    let (policy, priority) = rt::current_policy();
+    eprintln!(
+        "firmware: robot {robot} ({:?}), {} µs period, {policy} priority {priority}, cpu {:?}",
+        config.robot, config.rt.period_us, report.cpu
+    );
+    let period_ns = config.rt.period_us * 1000;
+    let max_ticks = config
+        .duration_s
+        .map(|d| (d * 1e9 / period_ns as f64).round() as u64);
+    let periodic = run::run_loop(&mut node, &plans, &out, period_ns, &stop, max_ticks, |_| {});
+    // Stopping: damping for a few ticks, so the motors are not left holding the last command.
+    stop.store(true, Ordering::Relaxed);
+    let mut timing = run::TickTiming::default();
+    let mut damp = rt::Periodic::new(period_ns);
+    node.damp(config.safety.damping_kd);
+    for k in 0..8 {
+        damp.wait();
+        run::iterate(&mut node, &plans, &out, k, &mut timing);
+    }
+    let link_result = publisher.join();
+    let d = *node.diagnostics();
+    let c = *node.controller().counters();
+    println!(
+        "{}",
+        serde_json::json!({
+            "bench": "firmware",
+            "robot": robot,
+            "ticks": d.ticks,
+            "overruns": periodic.overruns,
+            "skipped_deadlines": periodic.skipped,
+            "wakeup_late_max_us": d.wakeup_late_max_ns as f64 * 1e-3,
+            "tick_max_us": d.tick_max_ns as f64 * 1e-3,
+            "plans_accepted": d.plans_accepted,
+            "plans_rejected": d.plans_rejected,
+            "controller_rejected_plans": c.rejected_plans,
+            "safe_stand_entries": d.safe_stand_entries,
+            "damping_ticks": c.damping_ticks,
+            "missed_samples": d.missed_samples,
+            "degraded_wbc_ticks": d.degraded_wbc_ticks,
+            "safety_faults": d.safety_faults,
+            "final_mode": format!("{:?}", node.mode()),
+            "sched_policy": policy,
+            "sched_priority": priority,
+            "memory_locked": report.memory_locked.is_ok(),
+        })
+    );
+    match link_result {
+        Ok(Ok(())) => Ok(()),
+        Ok(Err(e)) => Err(format!("link thread: {e}")),
+        Err(_) => Err("link thread panicked".into()),
+    }
+}

@@ -1,0 +1,186 @@
+//! Real-time set-up of the loop's thread and its clock: `mlockall`, `SCHED_FIFO` at a chosen
+//! priority, an optional CPU pin, and absolute-time sleeps on `CLOCK_MONOTONIC`.
+//!
+//! Why absolute sleeps: a relative `sleep(period − work)` adds every wake-up's lateness to the
+//! next deadline and the loop drifts; `clock_nanosleep(TIMER_ABSTIME)` on deadlines
+//! `t0 + k·period` keeps the k-th tick's deadline fixed whatever happened before it.
+//!
+//! Each step that is not permitted (no `CAP_SYS_NICE`, an `RLIMIT_MEMLOCK` too small, a CPU
+//! outside the cgroup's set) is reported in [`RtReport`] with the reason and the loop runs
+//! without it: a development machine still runs the firmware, and the report says plainly that
+//! its timing is not real-time.
+
+use nix::sys::mman::{MlockAllFlags, mlockall};
+use nix::sys::time::TimeSpec;
+use nix::time::{ClockId, ClockNanosleepFlags, clock_gettime, clock_nanosleep};
+
+/// What the real-time set-up achieved (each `Err` is the reason a step was not taken).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RtReport {
+    /// `mlockall(MCL_CURRENT | MCL_FUTURE)`.
+    pub memory_locked: Result<(), String>,
+    /// SCHED_FIFO at this priority.
+    pub fifo_priority: Result<u8, String>,
+    /// Pinned to this CPU.
+    pub cpu: Result<Option<usize>, String>,
+}
+
+impl RtReport {
+    /// Warnings for what did not take effect, one line each.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if let Err(e) = &self.memory_locked {
+            out.push(format!(
+                "warning: memory not locked ({e}): page faults can stall the loop"
+            ));
+        }
+        if let Err(e) = &self.fifo_priority {
+            out.push(format!(
+                "warning: not SCHED_FIFO ({e}): running SCHED_OTHER, timing is not real-time \
+                 (run as root, with CAP_SYS_NICE, or LimitRTPRIO in the systemd unit)"
+            ));
+        }
+        if let Err(e) = &self.cpu {
+            out.push(format!("warning: not pinned ({e})"));
+        }
+        out
+    }
+}
+
+/// Locks memory (if `lock_memory`), makes the calling thread SCHED_FIFO at `priority` (if > 0)
+/// and pins it to `cpu` (if given). Never fails: see [`RtReport`].
+pub fn setup_current_thread(lock_memory: bool, priority: u8, cpu: Option<usize>) -> RtReport {
+    let memory_locked = if lock_memory {
+        mlockall(MlockAllFlags::MCL_CURRENT | MlockAllFlags::MCL_FUTURE)
+            .map_err(|e| format!("mlockall: {e}"))
+    } else {
+        Err("disabled by configuration".into())
+    };
+    let fifo_priority = if priority == 0 {
+        Err("priority 0 configured".into())
+    } else {
+        set_fifo(priority).map(|()| priority)
+    };
+    let cpu = match cpu {
+        None => Ok(None),
+        Some(c) => {
+            let mut set = nix::sched::CpuSet::new();
+            set.set(c)
+                .and_then(|()| nix::sched::sched_setaffinity(nix::unistd::Pid::from_raw(0), &set))
+                .map(|()| Some(c))
+                .map_err(|e| format!("sched_setaffinity to CPU {c}: {e}"))
+        }
+    };
+    RtReport {
+        memory_locked,
+        fifo_priority,
+        cpu,
+    }
+}
+
+/// SCHED_FIFO at `priority` for the calling thread.
+#[allow(unsafe_code)]
+fn set_fifo(priority: u8) -> Result<(), String> {
+    let param = libc::sched_param {
+        sched_priority: i32::from(priority),
+    };
+    // SAFETY: `pthread_self()` is the calling thread, alive for the call; `param` is a valid,
+    // initialised `sched_param` that outlives the call, which only reads it.
+    let rc = unsafe { libc::pthread_setschedparam(libc::pthread_self(), libc::SCHED_FIFO, &param) };
+    if rc == 0 {
+        Ok(())
+    } else {
+        Err(format!(
+            "pthread_setschedparam(SCHED_FIFO, {priority}): {}",
+            std::io::Error::from_raw_os_error(rc)
+        ))
+    }
+}
+
+/// The scheduling policy and priority of the calling thread as the kernel reports them
+/// (`("SCHED_FIFO", 80)`), to check that the set-up took.
+#[allow(unsafe_code)]
+pub fn current_policy() -> (&'static str, i32) {
+    let mut policy = 0;
+    let mut param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: both out-pointers are valid for writes for the duration of the call.
+    let rc = unsafe { libc::pthread_getschedparam(libc::pthread_self(), &mut policy, &mut param) };
+    if rc != 0 {
+        return ("unknown", 0);
+    }
+    let name = match policy {
+        libc::SCHED_FIFO => "SCHED_FIFO",
+        libc::SCHED_RR => "SCHED_RR",
+        libc::SCHED_OTHER => "SCHED_OTHER",
+        _ => "other",
+    };
+    (name, param.sched_priority)
+}
+
+/// `CLOCK_MONOTONIC` now, ns.
+pub fn now_ns() -> u64 {
+    clock_gettime(ClockId::CLOCK_MONOTONIC).map_or(0, |t| timespec_ns(&t))
+}
+
+fn timespec_ns(t: &TimeSpec) -> u64 {
+    t.tv_sec() as u64 * 1_000_000_000 + t.tv_nsec() as u64
+}
+
+/// Sleeps until `deadline_ns` on `CLOCK_MONOTONIC` (absolute; returns at once if it has
+/// passed), retrying when a signal interrupts. Allocates nothing.
+pub fn sleep_until_ns(deadline_ns: u64) {
+    let t = TimeSpec::new(
+        (deadline_ns / 1_000_000_000) as _,
+        (deadline_ns % 1_000_000_000) as _,
+    );
+    while let Err(nix::errno::Errno::EINTR) = clock_nanosleep(
+        ClockId::CLOCK_MONOTONIC,
+        ClockNanosleepFlags::TIMER_ABSTIME,
+        &t,
+    ) {}
+}
+
+/// Deadlines `t0 + k·period` and the lateness of each wake-up against its deadline.
+#[derive(Clone, Copy, Debug)]
+pub struct Periodic {
+    period_ns: u64,
+    next_ns: u64,
+    /// Wake-ups later than one period (a deadline missed).
+    pub overruns: u64,
+    /// Deadlines skipped after an overrun (the loop re-phases rather than bursting to catch up).
+    pub skipped: u64,
+}
+
+impl Periodic {
+    /// The first deadline one period from now.
+    pub fn new(period_ns: u64) -> Self {
+        Periodic {
+            period_ns,
+            next_ns: now_ns() + period_ns,
+            overruns: 0,
+            skipped: 0,
+        }
+    }
+
+    /// Sleeps until the next deadline; returns (wake-up time, lateness), ns. A wake-up more than
+    /// a period late counts as an overrun and the deadlines already missed are skipped.
+    pub fn wait(&mut self) -> (u64, u64) {
+        let deadline = self.next_ns;
+        sleep_until_ns(deadline);
+        let woke = now_ns();
+        let late = woke.saturating_sub(deadline);
+        self.next_ns = deadline + self.period_ns;
+        if late >= self.period_ns {
+            self.overruns += 1;
+            let missed = late / self.period_ns;
+            self.skipped += missed;
+            self.next_ns += missed * self.period_ns;
+        }
+        (woke, late)
+    }
+
+    /// The period, ns.
+    pub fn period_ns(&self) -> u64 {
+        self.period_ns
+    }
+}
