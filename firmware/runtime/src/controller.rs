@@ -115,6 +115,7 @@ pub struct RobotController<H: Hal, S: StateSource> {
     dt_s: f64,
     sample: RobotState,
     estimate: Option<(f64, ConfigVector, TangentVector)>,
+    last_command: RobotCommand,
     counters: ControllerCounters,
 }
 
@@ -130,6 +131,7 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
         dt_s: f64,
     ) -> Result<Self, ControllerError> {
         let wbc = MraWbc::new(model, wbc_settings).map_err(ControllerError::Wbc)?;
+        let damping = RobotCommand::damping(safety.damping_kd);
         let safety = SafetyLayer::new(hal, safety).map_err(ControllerError::Safety)?;
         Ok(Self {
             safety,
@@ -142,6 +144,7 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
             dt_s,
             sample: RobotState::default(),
             estimate: None,
+            last_command: damping,
             counters: ControllerCounters::default(),
         })
     }
@@ -227,6 +230,14 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
         self.tracking = Tracking::Damping { kd };
     }
 
+    /// Writes the last command again (damping before the first) through the safety layer, for
+    /// a tick without a sample on a link that answers commands (a Unitree MCU, `sim serve`):
+    /// the robot keeps talking, and the safety layer counts the blind write and damps if the
+    /// samples stay away. Returns whether the write went out.
+    pub fn resend_last_command(&mut self) -> bool {
+        self.safety.write_command(&self.last_command).is_ok()
+    }
+
     /// What the controller tracks.
     pub fn tracking(&self) -> Tracking {
         self.tracking
@@ -266,9 +277,10 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
             if let Some((q, v)) = estimate {
                 self.estimate = Some((t_s, q, v));
             }
+            self.last_command = RobotCommand::damping(kd);
             if self
                 .safety
-                .write_command_computed_at(&RobotCommand::damping(kd), self.sample.tick)
+                .write_command_computed_at(&self.last_command, self.sample.tick)
                 .is_err()
             {
                 self.counters.refused_writes += 1;
@@ -301,6 +313,7 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
             WbcStatus::Ok | WbcStatus::ClfRelaxed
         );
         let command = out.command;
+        self.last_command = command;
         if !solved {
             self.counters.degraded_wbc_ticks += 1;
         }

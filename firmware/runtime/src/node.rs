@@ -88,7 +88,11 @@ impl<H: Hal> FirmwareNode<H> {
     /// Supervision, then one controller tick. Returns whether the tick sent a command.
     pub fn tick(&mut self) -> bool {
         self.supervise();
-        let sent = self.controller.tick().is_ok();
+        let sent = match self.controller.tick() {
+            Ok(_) => true,
+            // Keep the link talking (a Unitree MCU and `sim serve` answer commands).
+            Err(_) => self.controller.resend_last_command(),
+        };
         let c = self.controller.counters();
         let d = &mut self.diagnostics;
         d.ticks += 1;

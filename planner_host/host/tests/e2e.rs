@@ -1,0 +1,423 @@
+//! End to end, three processes on this machine: `sim serve` (a simulated Go1 behind the Unitree
+//! UDP protocol on loopback, standing in for the robot's MCU), the `firmware` binary (800 Hz,
+//! SCHED_FIFO where permitted) and the `planner_host` binary (the local MPC at 200 Hz), linked
+//! by iceoryx2 shared memory. The test watches the firmware's state messages as any other
+//! subscriber would (estimated base height and attitude, the firmware's mode) and reads each
+//! program's closing JSON line.
+//!
+//! One robot (the team of two joined by the rod is not run across processes yet).
+//!
+//! The simulator is run under SCHED_FIFO 70 when `chrt` permits (it plays the MCU, which is
+//! hardware on a robot); the planner host runs SCHED_OTHER as it would on the robot.
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use robot_messages::link;
+use robot_messages::{FirmwareMode, Header, RobotPlanMsg, RobotStateMsg, monotonic_ns};
+
+/// Where the test's binaries are: next to `planner_host`, after one `cargo build` of the other
+/// two (fast when they are fresh: the workspace test command has built them already).
+fn binaries() -> PathBuf {
+    static BUILT: Mutex<bool> = Mutex::new(false);
+    let exe = PathBuf::from(env!("CARGO_BIN_EXE_planner_host"));
+    let dir = exe
+        .parent()
+        .expect("a binary has a directory")
+        .to_path_buf();
+    let mut built = BUILT.lock().unwrap_or_else(|e| e.into_inner());
+    if !*built {
+        let target_dir = dir.parent().expect("the profile directory has a parent");
+        let mut cmd = Command::new(option_env!("CARGO").unwrap_or("cargo"));
+        cmd.args(["build", "--quiet", "-p", "firmware", "-p", "sim"])
+            .args(["--bin", "firmware", "--bin", "serve", "--target-dir"])
+            .arg(target_dir)
+            .current_dir(env!("CARGO_MANIFEST_DIR"));
+        if dir.ends_with("release") {
+            cmd.arg("--release");
+        }
+        let status = cmd.status().expect("cargo runs");
+        assert!(status.success(), "building firmware and serve failed");
+        *built = true;
+    }
+    dir
+}
+
+/// A port and a robot index of this test's own (tests run in parallel processes).
+fn unique(offset: u32) -> (u16, u32) {
+    let k = std::process::id() % 2000;
+    (20_000 + (k * 8 + offset) as u16, 1000 + k * 8 + offset)
+}
+
+struct Run {
+    serve: Child,
+    firmware: Child,
+    planner: Option<Child>,
+}
+
+fn spawn(dir: &Path, name: &str, args: &[String], fifo: Option<u8>) -> Child {
+    let chrt_works = fifo.is_some()
+        && Command::new("chrt")
+            .args(["-f", "1", "true"])
+            .status()
+            .is_ok_and(|s| s.success());
+    let mut cmd = if chrt_works {
+        let mut c = Command::new("chrt");
+        c.args(["-f", &fifo.unwrap_or(1).to_string()])
+            .arg(dir.join(name));
+        c
+    } else {
+        Command::new(dir.join(name))
+    };
+    cmd.args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("spawn {name}: {e}"))
+}
+
+fn words(s: &str) -> Vec<String> {
+    s.split_whitespace().map(String::from).collect()
+}
+
+impl Run {
+    fn start(port: u16, robot: u32, firmware_s: f64, planner_s: f64, extra: &str) -> Run {
+        let dir = binaries();
+        let config = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../firmware/runtime/config/go1-sim.toml")
+            .display()
+            .to_string();
+        let serve = spawn(
+            &dir,
+            "serve",
+            &words(&format!("--port {port} --timeout-s 2")),
+            Some(70),
+        );
+        std::thread::sleep(Duration::from_millis(300));
+        let planner = spawn(
+            &dir,
+            "planner_host",
+            &words(&format!("--first-robot {robot} --duration-s {planner_s}")),
+            None,
+        );
+        let firmware = spawn(
+            &dir,
+            "firmware",
+            &words(&format!(
+                "--config {config} --robot-addr 127.0.0.1:{port} --robot-index {robot} \
+                 --duration-s {firmware_s} {extra}"
+            )),
+            None,
+        );
+        Run {
+            serve,
+            firmware,
+            planner: Some(planner),
+        }
+    }
+}
+
+/// Output of a finished child: (success, stdout, stderr).
+fn finish(mut child: Child, limit: Duration) -> (bool, String, String) {
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("wait") {
+            break Some(s);
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let mut out = String::new();
+    let mut err = String::new();
+    if let Some(mut o) = child.stdout.take() {
+        let _ = o.read_to_string(&mut out);
+    }
+    if let Some(mut e) = child.stderr.take() {
+        let _ = e.read_to_string(&mut err);
+    }
+    (status.is_some_and(|s| s.success()), out, err)
+}
+
+fn last_json(out: &str) -> serde_json::Value {
+    out.lines()
+        .rev()
+        .find_map(|l| serde_json::from_str(l).ok())
+        .unwrap_or(serde_json::Value::Null)
+}
+
+/// One state message as the test saw it.
+#[derive(Clone, Copy, Debug)]
+struct Seen {
+    wall_s: f64,
+    t_s: f64,
+    mode: Option<FirmwareMode>,
+    z_m: f64,
+    roll: f64,
+    pitch: f64,
+}
+
+fn roll_pitch(q: &[f64]) -> (f64, f64) {
+    let (x, y, z, w) = (q[3], q[4], q[5], q[6]);
+    let roll = (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y));
+    let pitch = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0).asin();
+    (roll, pitch)
+}
+
+/// Subscribes to robot `robot`'s state until `stop`; the newest state is also kept in `latest`.
+fn watch(
+    robot: u32,
+    stop: Arc<AtomicBool>,
+    latest: Arc<Mutex<Option<RobotStateMsg>>>,
+) -> std::thread::JoinHandle<Vec<Seen>> {
+    std::thread::spawn(move || {
+        let node = link::node(&format!("e2e_watch_{robot}")).unwrap();
+        let states = link::subscriber(&link::state_port(&node, robot).unwrap()).unwrap();
+        let start = Instant::now();
+        let mut seen = Vec::new();
+        while !stop.load(Ordering::Relaxed) {
+            while let Ok(Some(s)) = states.receive() {
+                let (roll, pitch) = roll_pitch(&s.q);
+                seen.push(Seen {
+                    wall_s: start.elapsed().as_secs_f64(),
+                    t_s: s.t_s,
+                    mode: FirmwareMode::from_u32(s.mode),
+                    z_m: s.q[2],
+                    roll,
+                    pitch,
+                });
+                *latest.lock().unwrap() = Some(*s);
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        seen
+    })
+}
+
+fn summary(seen: &[Seen]) -> String {
+    // One line per 0.5 s of the run.
+    let mut out = String::new();
+    let mut next = 0.0;
+    for s in seen {
+        if s.wall_s >= next {
+            out += &format!(
+                "  wall {:5.2} s  t {:7.3} s  {:?}  z {:.3} m  roll {:+.3}  pitch {:+.3}\n",
+                s.wall_s, s.t_s, s.mode, s.z_m, s.roll, s.pitch
+            );
+            next += 0.5;
+        }
+    }
+    out
+}
+
+/// Upright and at height: estimated base above `z_min` m, |roll|, |pitch| below 0.35 rad.
+fn upright(s: &Seen, z_min: f64) -> bool {
+    s.z_m > z_min && s.roll.abs() < 0.35 && s.pitch.abs() < 0.35
+}
+
+#[test]
+fn e2e_go1_trots_in_place_for_10_s_across_three_processes() {
+    let (port, robot) = unique(0);
+    let stop = Arc::new(AtomicBool::new(false));
+    let latest = Arc::new(Mutex::new(None));
+    let watcher = watch(robot, stop.clone(), latest.clone());
+    let mut run = Run::start(port, robot, 12.0, 13.0, "");
+    let (fw_ok, fw_out, fw_err) = finish(run.firmware, Duration::from_secs(40));
+    let (pl_ok, pl_out, pl_err) = finish(run.planner.take().unwrap(), Duration::from_secs(10));
+    let (_, sv_out, sv_err) = finish(run.serve, Duration::from_secs(10));
+    stop.store(true, Ordering::Relaxed);
+    let seen = watcher.join().unwrap();
+    let fw = last_json(&fw_out);
+    let report = format!(
+        "firmware: {fw}\n{fw_err}\nplanner: {pl_out}{pl_err}\nserve: {sv_out}{sv_err}\n{}",
+        summary(&seen)
+    );
+    println!("{report}");
+    assert!(fw_ok && pl_ok, "a process failed\n{report}");
+    assert!(
+        !fw_err.contains("panicked") && !pl_err.contains("panicked"),
+        "{report}"
+    );
+    // Tracking plans from the first one on, for at least 10 s, upright all along.
+    let first = seen
+        .iter()
+        .position(|s| s.mode == Some(FirmwareMode::Tracking))
+        .unwrap_or_else(|| panic!("never tracked a plan\n{report}"));
+    let tracking = &seen[first..];
+    let last = tracking
+        .iter()
+        .rposition(|s| s.mode == Some(FirmwareMode::Tracking))
+        .unwrap();
+    let tracked_s = tracking[last].t_s - tracking[0].t_s;
+    assert!(tracked_s >= 10.0, "tracked {tracked_s:.2} s\n{report}");
+    assert!(
+        tracking[..=last]
+            .iter()
+            .all(|s| s.mode == Some(FirmwareMode::Tracking)),
+        "left tracking\n{report}"
+    );
+    assert!(
+        tracking[..=last].iter().all(|s| upright(s, 0.2)),
+        "fell\n{report}"
+    );
+    assert_eq!(fw["safety_faults"], 0, "{report}");
+    assert_eq!(fw["plans_rejected"], 0, "{report}");
+    // MuJoCo's truth at the end agrees: the base is still up.
+    let z = last_json(&sv_out)["base_positions"][0][2]
+        .as_f64()
+        .unwrap_or(0.0);
+    assert!(z > 0.2, "MuJoCo base height {z}\n{report}");
+}
+
+#[test]
+fn e2e_killing_planner_host_makes_the_go1_stand_then_damp() {
+    let (port, robot) = unique(1);
+    let stop = Arc::new(AtomicBool::new(false));
+    let latest = Arc::new(Mutex::new(None));
+    let watcher = watch(robot, stop.clone(), latest.clone());
+    let mut run = Run::start(port, robot, 9.0, 30.0, "--stand-s 2");
+    // Kill the planner (SIGKILL: no clean-up, its iceoryx2 node is left dead) after 3 s of
+    // tracking.
+    let started = Instant::now();
+    let mut tracking_since = None;
+    while started.elapsed() < Duration::from_secs(15) {
+        let mode = latest
+            .lock()
+            .unwrap()
+            .and_then(|s: RobotStateMsg| FirmwareMode::from_u32(s.mode));
+        if mode == Some(FirmwareMode::Tracking) {
+            let t = *tracking_since.get_or_insert_with(Instant::now);
+            if t.elapsed() > Duration::from_secs(3) {
+                break;
+            }
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let mut planner = run.planner.take().unwrap();
+    planner.kill().unwrap();
+    let _ = planner.wait();
+    let (fw_ok, fw_out, fw_err) = finish(run.firmware, Duration::from_secs(40));
+    let (_, sv_out, sv_err) = finish(run.serve, Duration::from_secs(10));
+    stop.store(true, Ordering::Relaxed);
+    let seen = watcher.join().unwrap();
+    let fw = last_json(&fw_out);
+    let report = format!(
+        "firmware: {fw}\n{fw_err}\nserve: {sv_out}{sv_err}\n{}",
+        summary(&seen)
+    );
+    println!("{report}");
+    assert!(fw_ok, "firmware failed\n{report}");
+    assert!(!fw_err.contains("panicked"), "{report}");
+    assert!(tracking_since.is_some(), "never tracked\n{report}");
+    // Tracking → safe stand → damping, in that order, each once.
+    let mut modes: Vec<FirmwareMode> = seen.iter().filter_map(|s| s.mode).collect();
+    modes.dedup();
+    let from = modes
+        .iter()
+        .position(|m| *m == FirmwareMode::Tracking)
+        .unwrap();
+    assert_eq!(
+        &modes[from..],
+        &[
+            FirmwareMode::Tracking,
+            FirmwareMode::SafeStand,
+            FirmwareMode::Damping
+        ],
+        "{report}"
+    );
+    assert_eq!(fw["safe_stand_entries"], 1, "{report}");
+    assert_eq!(fw["final_mode"], "Damping", "{report}");
+    // Upright through tracking and the stand; under damping it sits down, without tipping.
+    let stand: Vec<&Seen> = seen
+        .iter()
+        .filter(|s| s.mode == Some(FirmwareMode::SafeStand))
+        .collect();
+    let stand_s = stand.last().unwrap().t_s - stand[0].t_s;
+    assert!(stand_s > 1.5, "stood {stand_s:.2} s\n{report}");
+    assert!(
+        stand.iter().all(|s| upright(s, 0.2)),
+        "fell in the stand\n{report}"
+    );
+    assert!(
+        seen.iter()
+            .all(|s| s.roll.abs() < 0.35 && s.pitch.abs() < 0.35),
+        "tipped over\n{report}"
+    );
+}
+
+#[test]
+fn e2e_corrupted_plans_are_rejected_and_counted_while_trotting() {
+    let (port, robot) = unique(2);
+    let stop = Arc::new(AtomicBool::new(false));
+    let latest = Arc::new(Mutex::new(None));
+    let watcher = watch(robot, stop.clone(), latest.clone());
+    let mut run = Run::start(port, robot, 8.0, 9.0, "");
+    // Once tracking, inject one malformed plan of each kind through a second publisher.
+    let node = link::node(&format!("e2e_injector_{robot}")).unwrap();
+    let injector = link::publisher(&link::plan_port(&node, robot).unwrap()).unwrap();
+    let model = quad_model::Model::go1();
+    let started = Instant::now();
+    let mut injected = 0;
+    while started.elapsed() < Duration::from_secs(20) && injected < 5 {
+        let state = *latest.lock().unwrap();
+        let Some(state) = state else {
+            std::thread::sleep(Duration::from_millis(10));
+            continue;
+        };
+        if FirmwareMode::from_u32(state.mode) != Some(FirmwareMode::Tracking) {
+            std::thread::sleep(Duration::from_millis(10));
+            continue;
+        }
+        std::thread::sleep(Duration::from_millis(500));
+        let q = quad_model::ConfigVector::from_column_slice(&state.q);
+        let mut msg = RobotPlanMsg {
+            header: Header::new(robot, u64::MAX - 10 + injected, monotonic_ns()),
+            plan: firmware::standing::standing_plan(&model, &q, state.t_s, 1.0, 1),
+        };
+        match injected {
+            0 => msg.plan.nodes[0].q[8] = f64::NAN,
+            1 => msg.header.version = 99,
+            2 => msg.plan.version = 7,
+            3 => msg.plan.t_state_s = state.t_s - 5.0,
+            _ => msg.plan.nodes[1].t_s = msg.plan.nodes[0].t_s - 0.1,
+        }
+        assert!(link::send(&injector, msg));
+        injected += 1;
+    }
+    let (fw_ok, fw_out, fw_err) = finish(run.firmware, Duration::from_secs(40));
+    let (pl_ok, pl_out, pl_err) = finish(run.planner.take().unwrap(), Duration::from_secs(10));
+    let (_, sv_out, sv_err) = finish(run.serve, Duration::from_secs(10));
+    stop.store(true, Ordering::Relaxed);
+    let seen = watcher.join().unwrap();
+    let fw = last_json(&fw_out);
+    let report = format!(
+        "firmware: {fw}\n{fw_err}\nplanner: {pl_out}{pl_err}\nserve: {sv_out}{sv_err}\n{}",
+        summary(&seen)
+    );
+    println!("{report}");
+    assert_eq!(injected, 5, "{report}");
+    assert!(fw_ok && pl_ok, "a process failed\n{report}");
+    assert!(!fw_err.contains("panicked"), "{report}");
+    assert_eq!(fw["plans_rejected"], 5, "{report}");
+    let first = seen
+        .iter()
+        .position(|s| s.mode == Some(FirmwareMode::Tracking))
+        .unwrap();
+    let last = seen
+        .iter()
+        .rposition(|s| s.mode == Some(FirmwareMode::Tracking))
+        .unwrap();
+    assert!(
+        seen[first..=last]
+            .iter()
+            .all(|s| s.mode == Some(FirmwareMode::Tracking) && upright(s, 0.2)),
+        "left tracking or fell\n{report}"
+    );
+}
