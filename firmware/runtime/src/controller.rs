@@ -81,6 +81,20 @@ pub enum Tracking {
     },
 }
 
+/// Wall time of each stage of the last tick, ns (`std::time::Instant`; reading the clock four
+/// times costs well under a microsecond, and allocates nothing).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StageNs {
+    /// HAL read through the safety layer.
+    pub read_ns: u64,
+    /// The state source (the estimator).
+    pub estimate_ns: u64,
+    /// Plan sample and MRA-WBC (reference model, WBC QP build and solve, adaptation).
+    pub wbc_ns: u64,
+    /// HAL write through the safety layer (shaping included).
+    pub write_ns: u64,
+}
+
 /// Why a controller could not be built.
 #[derive(Debug)]
 pub enum ControllerError {
@@ -116,6 +130,7 @@ pub struct RobotController<H: Hal, S: StateSource> {
     sample: RobotState,
     estimate: Option<(f64, ConfigVector, TangentVector)>,
     last_command: RobotCommand,
+    stages: StageNs,
     counters: ControllerCounters,
 }
 
@@ -145,6 +160,7 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
             sample: RobotState::default(),
             estimate: None,
             last_command: damping,
+            stages: StageNs::default(),
             counters: ControllerCounters::default(),
         })
     }
@@ -255,7 +271,18 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
 
     /// One tick: read → estimate → plan sample → WBC → safety → write.
     pub fn tick(&mut self) -> Result<&WbcOutput, TickError> {
-        if self.safety.read_state(&mut self.sample).is_err() {
+        let clock = std::time::Instant::now();
+        let lap = |since: &mut std::time::Instant| {
+            let now = std::time::Instant::now();
+            let ns = now.duration_since(*since).as_nanos() as u64;
+            *since = now;
+            ns
+        };
+        let mut since = clock;
+        self.stages = StageNs::default();
+        let read = self.safety.read_state(&mut self.sample);
+        self.stages.read_ns = lap(&mut since);
+        if read.is_err() {
             self.counters.missed_samples += 1;
             return Err(TickError::NoSample);
         }
@@ -273,6 +300,7 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
         let estimate = self
             .state_source
             .estimate(&self.sample, &contact, self.dt_s);
+        self.stages.estimate_ns = lap(&mut since);
         if let Tracking::Damping { kd } = self.tracking {
             if let Some((q, v)) = estimate {
                 self.estimate = Some((t_s, q, v));
@@ -308,6 +336,7 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
             self.counters.ticks_without_plan += 1;
         }
         let out = self.wbc.tick(&q, &v, &reference, self.dt_s);
+        self.stages.wbc_ns = lap(&mut since);
         let solved = matches!(
             out.diagnostics.status,
             WbcStatus::Ok | WbcStatus::ClfRelaxed
@@ -324,8 +353,14 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
         {
             self.counters.refused_writes += 1;
         }
+        self.stages.write_ns = lap(&mut since);
         self.counters.ticks += 1;
         Ok(self.wbc.output())
+    }
+
+    /// Wall time of each stage of the last tick (zero for a stage it did not reach).
+    pub fn stage_ns(&self) -> &StageNs {
+        &self.stages
     }
 
     /// The state estimate of the last tick that had one: (time s, q, v).

@@ -10,6 +10,6 @@ pub mod run;
 pub mod standing;
 
 pub use controller::{
-    ControllerCounters, ControllerError, RobotController, StateSource, TickError, Tracking,
+    ControllerCounters, ControllerError, RobotController, StageNs, StateSource, TickError, Tracking,
 };
 pub use estimated::EstimatedState;

@@ -1,0 +1,613 @@
+//! Latency profile of the firmware loop with real timing: the `firmware` crate's loop (the
+//! binary's own code: absolute-time sleeps, SCHED_FIFO, mlockall, iceoryx2 plans, the 800 Hz
+//! tick, the link thread) against the standing mock HAL or the simulator served over Unitree UDP,
+//! with a planner thread publishing a standing plan at 200 Hz from the firmware's state messages.
+//!
+//! `cargo run --release -p tools --bin latency_profile -- [--hal mock|sim] [--robot-addr ADDR]
+//! [--duration-s S] [--priority P] [--cpu N] [--period-us U] [--vs-cyclictest] [--plot FILE]`
+//!
+//! Reports, as HdrHistogram percentiles (µs): wake-up lateness, each stage of the tick (HAL read,
+//! estimation, plan sample + MRA-WBC — reference model, QP build and solve, adaptation —, HAL
+//! write), the plans' receipt, the whole iteration, and planner → firmware latency: the plan's
+//! publication stamp to its receipt by the loop (`plan_latency`, which includes waiting up to a
+//! period for the next tick) and by a busy-polling subscriber (`plan_transport`, the link alone,
+//! measured before the loop), `CLOCK_MONOTONIC` both. `--vs-cyclictest` first runs
+//! cyclictest (Debian's rt-tests) for the same duration at the same period, priority and CPU,
+//! then the loop, and prints the loop's lateness percentiles over cyclictest's. `--plot` writes
+//! the wake-up lateness histograms as an SVG. The last line is JSON (keys such as
+//! `wakeup_late_p999_us`).
+
+use std::process::Command;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use crossbeam::queue::ArrayQueue;
+use firmware::config::SupervisionConfig;
+use firmware::node::FirmwareNode;
+use firmware::rt;
+use firmware::run::{self, OUTGOING_CAPACITY, Outgoing};
+use firmware::standing::{StandingHal, standing_plan};
+use firmware::{EstimatedState, RobotController};
+use hal::Hal;
+use hdrhistogram::Histogram;
+use robot_messages::link;
+use robot_messages::{Header, RobotPlanMsg, monotonic_ns};
+
+const USAGE: &str = "usage: latency_profile [--hal mock|sim] [--robot-addr IP:PORT] \
+[--duration-s S] [--priority 0..99] [--cpu N] [--period-us U] [--vs-cyclictest] [--plot FILE]";
+
+#[derive(Clone, Debug)]
+struct Args {
+    sim: bool,
+    robot_addr: std::net::SocketAddr,
+    duration_s: f64,
+    priority: u8,
+    cpu: Option<usize>,
+    period_us: u64,
+    vs_cyclictest: bool,
+    plot: Option<String>,
+}
+
+fn parse(args: &[String]) -> Result<Args, String> {
+    let mut a = Args {
+        sim: false,
+        robot_addr: "127.0.0.1:8007".parse().expect("a valid literal"),
+        duration_s: 10.0,
+        priority: 80,
+        cpu: None,
+        period_us: 1250,
+        vs_cyclictest: false,
+        plot: None,
+    };
+    let mut k = 0;
+    while k < args.len() {
+        let flag = args[k].as_str();
+        if flag == "--vs-cyclictest" {
+            a.vs_cyclictest = true;
+            k += 1;
+            continue;
+        }
+        let v = args
+            .get(k + 1)
+            .ok_or_else(|| format!("{flag}: missing value"))?;
+        let bad = || format!("{flag} {v}: invalid value");
+        match flag {
+            "--hal" => {
+                a.sim = match v.as_str() {
+                    "mock" => false,
+                    "sim" => true,
+                    _ => return Err(format!("--hal {v}: expected mock or sim")),
+                }
+            }
+            "--robot-addr" => a.robot_addr = v.parse().map_err(|_| bad())?,
+            "--duration-s" => {
+                a.duration_s = v
+                    .parse()
+                    .ok()
+                    .filter(|d: &f64| d.is_finite() && *d > 0.0 && *d <= 3600.0)
+                    .ok_or_else(bad)?
+            }
+            "--priority" => a.priority = v.parse().ok().filter(|p| *p <= 99).ok_or_else(bad)?,
+            "--cpu" => a.cpu = Some(v.parse().map_err(|_| bad())?),
+            "--period-us" => {
+                a.period_us = v
+                    .parse()
+                    .ok()
+                    .filter(|p| (500..=10_000).contains(p))
+                    .ok_or_else(bad)?
+            }
+            "--plot" => a.plot = Some(v.clone()),
+            _ => return Err(format!("unknown flag {flag}")),
+        }
+        k += 2;
+    }
+    Ok(a)
+}
+
+/// A histogram of nanoseconds from 1 ns to 10 s, 3 significant digits (preallocated: recording
+/// allocates nothing).
+fn histogram() -> Histogram<u64> {
+    Histogram::new_with_bounds(1, 10_000_000_000, 3).expect("valid bounds")
+}
+
+/// The histograms of one run.
+struct Profile {
+    late: Histogram<u64>,
+    plans: Histogram<u64>,
+    read: Histogram<u64>,
+    estimate: Histogram<u64>,
+    wbc: Histogram<u64>,
+    write: Histogram<u64>,
+    tick: Histogram<u64>,
+    iteration: Histogram<u64>,
+    plan_latency: Histogram<u64>,
+}
+
+impl Profile {
+    fn new() -> Self {
+        Profile {
+            late: histogram(),
+            plans: histogram(),
+            read: histogram(),
+            estimate: histogram(),
+            wbc: histogram(),
+            write: histogram(),
+            tick: histogram(),
+            iteration: histogram(),
+            plan_latency: histogram(),
+        }
+    }
+}
+
+const QUANTILES: [(&str, f64); 5] = [
+    ("p50", 0.5),
+    ("p99", 0.99),
+    ("p999", 0.999),
+    ("p9999", 0.9999),
+    ("max", 1.0),
+];
+
+fn us(h: &Histogram<u64>, q: f64) -> f64 {
+    if h.is_empty() {
+        return 0.0;
+    }
+    let ns = if q >= 1.0 {
+        h.max()
+    } else {
+        h.value_at_quantile(q)
+    };
+    ns as f64 * 1e-3
+}
+
+fn run_loop_profile(args: &Args) -> Result<(Profile, serde_json::Value), String> {
+    let model = quad_model::Model::go1();
+    let dt_s = args.period_us as f64 * 1e-6;
+    // Robot index of this run's own (a profiler next to a running firmware must not share).
+    let robot = 3000 + std::process::id() % 10_000;
+    let gait = terrain::GaitSchedule::new(0.0, terrain::GaitParams::stand(0.5))
+        .map_err(|e| e.to_string())?;
+    let estimator = EstimatedState::new(
+        &model,
+        state_estimator::EstimatorSettings::default(),
+        gait,
+        0.0,
+        nalgebra::Vector3::zeros(),
+    )
+    .map_err(|e| e.to_string())?;
+    if args.sim {
+        let udp = hal_unitree::udp::UdpConfig::new(hal_unitree::Robot::Go1)
+            .with_robot_addr(args.robot_addr)
+            .with_local_addr("127.0.0.1:0".parse().expect("a valid literal"));
+        let hal = hal_unitree::udp::UnitreeUdp::open(udp).map_err(|e| e.to_string())?;
+        profile_with(args, &model, hal, estimator, dt_s, robot)
+    } else {
+        let hal = StandingHal::new(&model, 0.3);
+        profile_with(args, &model, hal, estimator, dt_s, robot)
+    }
+}
+
+fn profile_with<H: Hal>(
+    args: &Args,
+    model: &quad_model::Model,
+    hal: H,
+    estimator: EstimatedState,
+    dt_s: f64,
+    robot: u32,
+) -> Result<(Profile, serde_json::Value), String> {
+    let wbc = mra_wbc::WbcSettings {
+        adaptation: true,
+        ..mra_wbc::WbcSettings::default()
+    };
+    let controller = RobotController::new(
+        model,
+        wbc,
+        hal,
+        hal::safety::SafetyConfig::go1(),
+        estimator,
+        dt_s,
+    )
+    .map_err(|e| e.to_string())?;
+    let dead = Arc::new(AtomicBool::new(false));
+    let stop = Arc::new(AtomicBool::new(false));
+    let mut node = FirmwareNode::new(
+        controller,
+        robot,
+        SupervisionConfig::default(),
+        dead.clone(),
+    );
+    let ipc = link::node(&format!("latency_profile_{robot}")).map_err(|e| e.to_string())?;
+    let plans = link::subscriber(&link::plan_port(&ipc, robot).map_err(|e| e.to_string())?)
+        .map_err(|e| e.to_string())?;
+    let out = Arc::new(ArrayQueue::<Outgoing>::new(OUTGOING_CAPACITY));
+    let link_thread = {
+        let (out, dead, stop) = (out.clone(), dead.clone(), stop.clone());
+        std::thread::spawn(move || run::publisher_thread(robot, out, dead, stop))
+    };
+    // The planner: a standing plan at the newest state, every 5 ms, stamped at publication.
+    let planner = {
+        let stop = stop.clone();
+        let model = model.clone();
+        std::thread::spawn(move || -> Result<(), String> {
+            let ipc = link::node(&format!("planner_host_{robot}")).map_err(|e| e.to_string())?;
+            let states =
+                link::subscriber(&link::state_port(&ipc, robot).map_err(|e| e.to_string())?)
+                    .map_err(|e| e.to_string())?;
+            let plans = link::publisher(&link::plan_port(&ipc, robot).map_err(|e| e.to_string())?)
+                .map_err(|e| e.to_string())?;
+            let mut sequence = 0;
+            while !stop.load(Ordering::Relaxed) {
+                let mut newest = None;
+                while let Ok(Some(s)) = states.receive() {
+                    newest = Some(*s);
+                }
+                if let Some(s) = newest {
+                    sequence += 1;
+                    let q = quad_model::ConfigVector::from_column_slice(&s.q);
+                    let plan = standing_plan(&model, &q, s.t_s, 1.0, sequence);
+                    link::send(
+                        &plans,
+                        RobotPlanMsg {
+                            header: Header::new(robot, sequence, monotonic_ns()),
+                            plan,
+                        },
+                    );
+                }
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            Ok(())
+        })
+    };
+    let report = rt::setup_current_thread(true, args.priority, args.cpu);
+    for w in report.warnings() {
+        eprintln!("latency_profile: {w}");
+    }
+    let (policy, priority) = rt::current_policy();
+    let period_ns = args.period_us * 1000;
+    let ticks = (args.duration_s * 1e9 / period_ns as f64).round() as u64;
+    let mut p = Profile::new();
+    // One second of start-up (first plan, the QP's first active sets) is not recorded.
+    let warm_up = 1_000_000_000 / period_ns;
+    let mut k = 0u64;
+    let periodic = {
+        let node_ref = &mut node;
+        let mut record = |t: &run::TickTiming, stages: &firmware::StageNs| {
+            k += 1;
+            if k <= warm_up {
+                return;
+            }
+            let _ = p.late.record(t.late_ns.max(1));
+            let _ = p.plans.record(t.plans_ns.max(1));
+            let _ = p.tick.record(t.tick_ns.max(1));
+            let _ = p
+                .iteration
+                .record((t.plans_ns + t.tick_ns + t.publish_ns).max(1));
+            let _ = p.read.record(stages.read_ns.max(1));
+            if stages.estimate_ns > 0 {
+                let _ = p.estimate.record(stages.estimate_ns);
+            }
+            if stages.wbc_ns > 0 {
+                let _ = p.wbc.record(stages.wbc_ns);
+            }
+            if stages.write_ns > 0 {
+                let _ = p.write.record(stages.write_ns);
+            }
+            if let Some(l) = t.plan_latency_ns {
+                let _ = p.plan_latency.record(l.max(1));
+            }
+        };
+        run_profiled(
+            node_ref,
+            &plans,
+            &out,
+            period_ns,
+            ticks + warm_up,
+            &mut record,
+        )
+    };
+    stop.store(true, Ordering::Relaxed);
+    let _ = link_thread.join();
+    let _ = planner.join();
+    let d = *node.diagnostics();
+    let info = serde_json::json!({
+        "hal": if args.sim { "sim" } else { "mock" },
+        "period_us": args.period_us,
+        "duration_s": args.duration_s,
+        "sched_policy": policy,
+        "sched_priority": priority,
+        "cpu": args.cpu,
+        "memory_locked": report.memory_locked.is_ok(),
+        "overruns": periodic.overruns,
+        "plans_accepted": d.plans_accepted,
+        "plans_rejected": d.plans_rejected,
+        "degraded_wbc_ticks": d.degraded_wbc_ticks,
+        "final_mode": format!("{:?}", node.mode()),
+    });
+    Ok((p, info))
+}
+
+/// [`run::run_loop`] with the controller's stage times handed to `record` too.
+fn run_profiled<H: Hal>(
+    node: &mut FirmwareNode<H>,
+    plans: &iceoryx2::port::subscriber::Subscriber<link::Ipc, RobotPlanMsg, ()>,
+    out: &ArrayQueue<Outgoing>,
+    period_ns: u64,
+    ticks: u64,
+    record: &mut impl FnMut(&run::TickTiming, &firmware::StageNs),
+) -> rt::Periodic {
+    let mut periodic = rt::Periodic::new(period_ns);
+    let mut timing = run::TickTiming::default();
+    for k in 0..ticks {
+        let overruns = periodic.overruns;
+        let (_, late) = periodic.wait();
+        timing.late_ns = late;
+        run::iterate(node, plans, out, k, &mut timing);
+        node.record_timing(
+            late,
+            timing.plans_ns + timing.tick_ns + timing.publish_ns,
+            periodic.overruns > overruns,
+        );
+        record(&timing, node.controller().stage_ns());
+    }
+    periodic
+}
+
+/// The link's own latency, apart from the loop's polling: `n` plan messages, each stamped at
+/// publication on one thread and taken by a subscriber busy-polling on another, stamp →
+/// receipt (the firmware adds up to one period to this, waiting for its next tick).
+fn transport_latency(n: usize) -> Result<Histogram<u64>, String> {
+    let robot = 6000 + std::process::id() % 10_000;
+    let e = |x: link::LinkError| x.to_string();
+    let node = link::node(&format!("latency_probe_rx_{robot}")).map_err(e)?;
+    let rx = link::subscriber(&link::plan_port(&node, robot).map_err(e)?).map_err(e)?;
+    let done = Arc::new(AtomicBool::new(false));
+    let sender = {
+        let done = done.clone();
+        std::thread::spawn(move || -> Result<(), String> {
+            let send_all = || -> Result<(), String> {
+                let node = link::node(&format!("latency_probe_tx_{robot}")).map_err(e)?;
+                let tx = link::publisher(&link::plan_port(&node, robot).map_err(e)?).map_err(e)?;
+                let mut msg = RobotPlanMsg::EMPTY;
+                for k in 0..n as u64 {
+                    msg.header = Header::new(robot, k + 1, monotonic_ns());
+                    link::send(&tx, msg);
+                    std::thread::sleep(Duration::from_micros(500));
+                }
+                Ok(())
+            };
+            let result = send_all();
+            done.store(true, Ordering::Relaxed);
+            result
+        })
+    };
+    let mut h = histogram();
+    while !done.load(Ordering::Relaxed) {
+        match rx.receive() {
+            Ok(Some(sample)) => {
+                let now = monotonic_ns();
+                let _ = h.record(now.saturating_sub(sample.header.stamp_ns).max(1));
+            }
+            Ok(None) => std::hint::spin_loop(),
+            Err(_) => break,
+        }
+    }
+    sender
+        .join()
+        .map_err(|_| "probe sender panicked".to_string())??;
+    Ok(h)
+}
+
+/// Runs cyclictest at the same period, priority and CPU for `duration_s`; its latency
+/// histogram (1 µs buckets) as an HdrHistogram of ns.
+fn cyclictest(args: &Args) -> Result<Histogram<u64>, String> {
+    let mut cmd = Command::new("cyclictest");
+    cmd.args(["-m", "-q", "-t", "1", "-h", "20000"])
+        .arg(format!("-p{}", args.priority))
+        .arg(format!("-i{}", args.period_us))
+        .arg(format!("-D{}", args.duration_s.ceil() as u64));
+    if let Some(cpu) = args.cpu {
+        cmd.arg(format!("-a{cpu}"));
+    }
+    let out = cmd.output().map_err(|e| {
+        format!("cyclictest: {e} (install Debian's rt-tests: apt-get install rt-tests)")
+    })?;
+    if !out.status.success() {
+        return Err(format!(
+            "cyclictest failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        ));
+    }
+    let mut h = histogram();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let mut max_us = 0u64;
+    for line in text.lines() {
+        let mut f = line.split_whitespace();
+        if let (Some(a), Some(b)) = (f.next(), f.next())
+            && let (Ok(bucket), Ok(count)) = (a.parse::<u64>(), b.parse::<u64>())
+            && count > 0
+        {
+            // Bucket b holds latencies in [b, b + 1) µs: record its middle.
+            let _ = h.record_n(bucket * 1000 + 500, count);
+        }
+        if let Some(rest) = line.strip_prefix("# Max Latencies:") {
+            max_us = rest.trim().parse().unwrap_or(0);
+        }
+    }
+    if h.is_empty() {
+        return Err("cyclictest printed no histogram".into());
+    }
+    // Beyond the histogram's range cyclictest only counts overflows; its max is exact.
+    if max_us * 1000 > h.max() {
+        let _ = h.record(max_us * 1000);
+    }
+    Ok(h)
+}
+
+fn svg_plot(path: &str, series: &[(&str, &Histogram<u64>, &str)]) -> std::io::Result<()> {
+    // Wake-up lateness, 1 µs bins up to the largest max, log10(count + 1) bars per series.
+    let (w, h) = (900.0, 420.0);
+    let max_us = series
+        .iter()
+        .map(|(_, hist, _)| hist.max() / 1000 + 1)
+        .max()
+        .unwrap_or(1)
+        .clamp(10, 2000);
+    let mut svg = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\">\
+         <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\
+         <text x=\"10\" y=\"20\" font-family=\"sans-serif\" font-size=\"14\">Wake-up lateness \
+         (µs, x) — log10(count + 1) (y)</text>"
+    );
+    let max_log = series
+        .iter()
+        .flat_map(|(_, hist, _)| {
+            hist.iter_linear(1000)
+                .map(|v| v.count_since_last_iteration())
+        })
+        .max()
+        .map_or(1.0, |c| ((c + 1) as f64).log10().max(1.0));
+    for (k, (name, hist, colour)) in series.iter().enumerate() {
+        svg += &format!(
+            "<text x=\"{}\" y=\"40\" fill=\"{colour}\" font-family=\"sans-serif\" \
+             font-size=\"12\">{name}: p50 {:.0}, p99 {:.0}, p99.9 {:.0}, max {:.0} µs</text>",
+            10 + k * 440,
+            us(hist, 0.5),
+            us(hist, 0.99),
+            us(hist, 0.999),
+            us(hist, 1.0)
+        );
+        let mut path_d = String::new();
+        for v in hist.iter_linear(1000) {
+            let x_us = v.value_iterated_to() as f64 / 1000.0;
+            if x_us > max_us as f64 {
+                break;
+            }
+            let c = ((v.count_since_last_iteration() + 1) as f64).log10();
+            let x = 40.0 + x_us / max_us as f64 * (w - 60.0);
+            let y = h - 30.0 - c / max_log * (h - 90.0);
+            path_d += &format!(
+                "{}{x:.1},{y:.1} ",
+                if path_d.is_empty() { "M" } else { "L" }
+            );
+        }
+        svg += &format!(
+            "<path d=\"{path_d}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"1.5\"/>"
+        );
+    }
+    svg += &format!(
+        "<line x1=\"40\" y1=\"{0}\" x2=\"{1}\" y2=\"{0}\" stroke=\"black\"/>\
+         <text x=\"40\" y=\"{2}\" font-size=\"11\">0</text>\
+         <text x=\"{3}\" y=\"{2}\" font-size=\"11\">{max_us} µs</text></svg>",
+        h - 30.0,
+        w - 20.0,
+        h - 12.0,
+        w - 80.0
+    );
+    std::fs::write(path, svg)
+}
+
+fn main() {
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    if argv.iter().any(|a| a == "--help" || a == "-h") {
+        println!("{USAGE}");
+        return;
+    }
+    let args = match parse(&argv) {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("latency_profile: {e}\n{USAGE}");
+            std::process::exit(2);
+        }
+    };
+    let reference = if args.vs_cyclictest {
+        eprintln!(
+            "latency_profile: cyclictest, {} s at {} µs, SCHED_FIFO {}, cpu {:?} ...",
+            args.duration_s, args.period_us, args.priority, args.cpu
+        );
+        match cyclictest(&args) {
+            Ok(h) => Some(h),
+            Err(e) => {
+                eprintln!("latency_profile: {e}");
+                std::process::exit(1);
+            }
+        }
+    } else {
+        None
+    };
+    // Before the loop: the loop's set-up makes this thread SCHED_FIFO on the pinned CPU, where
+    // a busy-polling receiver would starve its own sender.
+    let transport = match transport_latency(4000) {
+        Ok(h) => h,
+        Err(e) => {
+            eprintln!("latency_profile: transport probe: {e}");
+            std::process::exit(1);
+        }
+    };
+    eprintln!(
+        "latency_profile: firmware loop, {} s at {} µs ...",
+        args.duration_s, args.period_us
+    );
+    let (p, info) = match run_loop_profile(&args) {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("latency_profile: {e}");
+            std::process::exit(1);
+        }
+    };
+    let mut json = serde_json::json!({ "bench": "latency_profile" });
+    if let (serde_json::Value::Object(m), serde_json::Value::Object(i)) = (&mut json, info) {
+        m.extend(i);
+    }
+    let rows: [(&str, &Histogram<u64>); 10] = [
+        ("wakeup_late", &p.late),
+        ("plans_receive", &p.plans),
+        ("hal_read", &p.read),
+        ("estimate", &p.estimate),
+        ("wbc", &p.wbc),
+        ("hal_write", &p.write),
+        ("tick", &p.tick),
+        ("iteration", &p.iteration),
+        ("plan_latency", &p.plan_latency),
+        ("plan_transport", &transport),
+    ];
+    println!(
+        "{:<14} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}   (µs)",
+        "stage", "samples", "p50", "p99", "p99.9", "p99.99", "max"
+    );
+    for (name, h) in rows {
+        print!("{name:<14} {:>9}", h.len());
+        for (key, q) in QUANTILES {
+            let v = us(h, q);
+            print!(" {v:>9.1}");
+            json[format!("{name}_{key}_us")] = serde_json::json!((v * 10.0).round() / 10.0);
+        }
+        println!();
+    }
+    if let Some(c) = &reference {
+        print!("{:<14} {:>9}", "cyclictest", c.len());
+        for (key, q) in QUANTILES {
+            let v = us(c, q);
+            print!(" {v:>9.1}");
+            json[format!("cyclictest_{key}_us")] = serde_json::json!((v * 10.0).round() / 10.0);
+            json[format!("wakeup_late_vs_cyclictest_{key}")] =
+                serde_json::json!(((us(&p.late, q) / v.max(1e-3)) * 100.0).round() / 100.0);
+        }
+        println!();
+        print!("{:<14} {:>9}", "ratio", "");
+        for (_, q) in QUANTILES {
+            print!(" {:>9.2}", us(&p.late, q) / us(c, q).max(1e-3));
+        }
+        println!();
+    }
+    if let Some(path) = &args.plot {
+        let mut series = vec![("firmware loop", &p.late, "#c03030")];
+        if let Some(c) = &reference {
+            series.push(("cyclictest", c, "#3050c0"));
+        }
+        match svg_plot(path, &series) {
+            Ok(()) => eprintln!("latency_profile: histogram plot written to {path}"),
+            Err(e) => eprintln!("latency_profile: plot {path}: {e}"),
+        }
+    }
+    println!("{json}");
+}
