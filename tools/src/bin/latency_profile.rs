@@ -10,8 +10,8 @@
 //! estimation, plan sample + MRA-WBC — reference model, QP build and solve, adaptation —, HAL
 //! write), the plans' receipt, the whole iteration, and planner → firmware latency: the plan's
 //! publication stamp to its receipt by the loop (`plan_latency`, which includes waiting up to a
-//! period for the next tick) and by a busy-polling subscriber (`plan_transport`, the link alone,
-//! measured before the loop), `CLOCK_MONOTONIC` both. `--vs-cyclictest` first runs
+//! period for the next tick) and by a busy-polling subscriber (`plan_transport`, the link alone:
+//! a SCHED_FIFO subscriber busy-polling on the loop's CPU, measured before the loop), `CLOCK_MONOTONIC` both. `--vs-cyclictest` first runs
 //! cyclictest (Debian's rt-tests) for the same duration at the same period, priority and CPU,
 //! then the loop, and prints the loop's lateness percentiles over cyclictest's. `--plot` writes
 //! the wake-up lateness histograms as an SVG. The last line is JSON (keys such as
@@ -353,47 +353,65 @@ fn run_profiled<H: Hal>(
 }
 
 /// The link's own latency, apart from the loop's polling: `n` plan messages, each stamped at
-/// publication on one thread and taken by a subscriber busy-polling on another, stamp →
-/// receipt (the firmware adds up to one period to this, waiting for its next tick).
-fn transport_latency(n: usize) -> Result<Histogram<u64>, String> {
+/// publication on one thread and taken by a subscriber busy-polling on another (SCHED_FIFO
+/// `priority` on `cpu`, or the last CPU; the sender on another CPU), stamp → receipt. The
+/// firmware adds up to one period to this, waiting for its next tick.
+fn transport_latency(n: usize, priority: u8, cpu: Option<usize>) -> Result<Histogram<u64>, String> {
     let robot = 6000 + std::process::id() % 10_000;
+    let cpus = std::thread::available_parallelism().map_or(1, |c| c.get());
+    let rx_cpu = cpu.unwrap_or(cpus - 1);
+    let tx_cpu = (rx_cpu + 1) % cpus;
     let e = |x: link::LinkError| x.to_string();
-    let node = link::node(&format!("latency_probe_rx_{robot}")).map_err(e)?;
-    let rx = link::subscriber(&link::plan_port(&node, robot).map_err(e)?).map_err(e)?;
     let done = Arc::new(AtomicBool::new(false));
-    let sender = {
-        let done = done.clone();
-        std::thread::spawn(move || -> Result<(), String> {
-            let send_all = || -> Result<(), String> {
-                let node = link::node(&format!("latency_probe_tx_{robot}")).map_err(e)?;
-                let tx = link::publisher(&link::plan_port(&node, robot).map_err(e)?).map_err(e)?;
-                let mut msg = RobotPlanMsg::EMPTY;
-                for k in 0..n as u64 {
-                    msg.header = Header::new(robot, k + 1, monotonic_ns());
-                    link::send(&tx, msg);
-                    std::thread::sleep(Duration::from_micros(500));
+    let ready = Arc::new(AtomicBool::new(false));
+    let receiver = {
+        let (done, ready) = (done.clone(), ready.clone());
+        std::thread::spawn(move || -> Result<Histogram<u64>, String> {
+            let node = link::node(&format!("latency_probe_rx_{robot}")).map_err(e)?;
+            let rx = link::subscriber(&link::plan_port(&node, robot).map_err(e)?).map_err(e)?;
+            // Only when a second CPU is there for the sender: a busy-polling FIFO thread
+            // would otherwise starve it.
+            if cpus > 1 {
+                let _ = rt::setup_current_thread(false, priority, Some(rx_cpu));
+            }
+            ready.store(true, Ordering::Release);
+            let mut h = histogram();
+            while !done.load(Ordering::Relaxed) {
+                match rx.receive() {
+                    Ok(Some(sample)) => {
+                        let now = monotonic_ns();
+                        let _ = h.record(now.saturating_sub(sample.header.stamp_ns).max(1));
+                    }
+                    Ok(None) => std::hint::spin_loop(),
+                    Err(_) => break,
                 }
-                Ok(())
-            };
-            let result = send_all();
-            done.store(true, Ordering::Relaxed);
-            result
+            }
+            Ok(h)
         })
     };
-    let mut h = histogram();
-    while !done.load(Ordering::Relaxed) {
-        match rx.receive() {
-            Ok(Some(sample)) => {
-                let now = monotonic_ns();
-                let _ = h.record(now.saturating_sub(sample.header.stamp_ns).max(1));
-            }
-            Ok(None) => std::hint::spin_loop(),
-            Err(_) => break,
+    let send_all = || -> Result<(), String> {
+        if cpus > 1 {
+            let _ = rt::setup_current_thread(false, 0, Some(tx_cpu));
         }
-    }
-    sender
+        let node = link::node(&format!("latency_probe_tx_{robot}")).map_err(e)?;
+        let tx = link::publisher(&link::plan_port(&node, robot).map_err(e)?).map_err(e)?;
+        while !ready.load(Ordering::Acquire) {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        let mut msg = RobotPlanMsg::EMPTY;
+        for k in 0..n as u64 {
+            msg.header = Header::new(robot, k + 1, monotonic_ns());
+            link::send(&tx, msg);
+            std::thread::sleep(Duration::from_micros(500));
+        }
+        Ok(())
+    };
+    let sent = std::thread::scope(|scope| scope.spawn(send_all).join());
+    done.store(true, Ordering::Relaxed);
+    let h = receiver
         .join()
-        .map_err(|_| "probe sender panicked".to_string())??;
+        .map_err(|_| "probe receiver panicked".to_string())??;
+    sent.map_err(|_| "probe sender panicked".to_string())??;
     Ok(h)
 }
 
@@ -536,7 +554,7 @@ fn main() {
     };
     // Before the loop: the loop's set-up makes this thread SCHED_FIFO on the pinned CPU, where
     // a busy-polling receiver would starve its own sender.
-    let transport = match transport_latency(4000) {
+    let transport = match transport_latency(4000, args.priority, args.cpu) {
         Ok(h) => h,
         Err(e) => {
             eprintln!("latency_profile: transport probe: {e}");
