@@ -186,6 +186,10 @@ pub struct SupervisionConfig {
     pub damping_kd: f32,
     /// How long the firmware waits for a first plan before damping, s. Default 30.
     pub first_plan_timeout_s: f64,
+    /// The safety layer's watchdog: the longest gap between two HAL samples before it latches
+    /// damping, s. Default: the robot's safety limits' own (0.01 s, 8 periods). Raise it only
+    /// for a host that stalls whole processes (a loaded VM), never on a robot.
+    pub watchdog_gap_s: Option<f64>,
 }
 
 impl Default for SupervisionConfig {
@@ -195,6 +199,7 @@ impl Default for SupervisionConfig {
             stand_s: 2.0,
             damping_kd: 2.0,
             first_plan_timeout_s: 30.0,
+            watchdog_gap_s: None,
         }
     }
 }
@@ -402,6 +407,11 @@ impl FirmwareConfig {
                 s.damping_kd
             ));
         }
+        if let Some(g) = s.watchdog_gap_s
+            && !(g.is_finite() && (0.002..=0.2).contains(&g))
+        {
+            return bad(format!("safety.watchdog_gap_s {g}: expected 0.002..=0.2"));
+        }
         if let Some(d) = self.duration_s
             && !positive(d)
         {
@@ -420,11 +430,19 @@ impl FirmwareConfig {
             .map_err(|e| ConfigError::Invalid(format!("gait: {e}")))?;
         mra_wbc::MraWbc::new(&self.robot.model(), self.wbc_settings()?)
             .map_err(|e| ConfigError::Invalid(format!("gains: {e}")))?;
-        self.robot
-            .safety_config()
+        self.safety_config()
             .validate()
             .map_err(|e| ConfigError::Invalid(format!("safety limits: {e}")))?;
         Ok(())
+    }
+
+    /// The safety layer's configuration: the robot's limits with the `[safety]` watchdog.
+    pub fn safety_config(&self) -> SafetyConfig {
+        let mut c = self.robot.safety_config();
+        if let Some(g) = self.safety.watchdog_gap_s {
+            c.max_sample_gap_ns = (g * 1e9) as u64;
+        }
+        c
     }
 
     /// The WBC settings: the defaults with the `[gains]` overrides.
@@ -509,6 +527,7 @@ mod tests {
             "--duration-s -1",
             "--cpu 4096",
             "--max-plan-age-s 0",
+            "--config /dev/null --robot go1",
             "--robot aliengo",
             "--frobnicate 1",
             "--robot",
@@ -516,6 +535,10 @@ mod tests {
             let e = FirmwareConfig::from_args(&args(bad));
             assert!(e.is_err(), "{bad} accepted");
         }
+        let e = FirmwareConfig::from_toml("robot = \"go1\"\n[safety]\nwatchdog_gap_s = 5.0\n")
+            .unwrap()
+            .validate();
+        assert!(e.is_err());
         let e = FirmwareConfig::from_toml("robot = \"go1\"\n[gains]\nk_p = [1.0, 2.0]\n")
             .unwrap()
             .validate();

@@ -8,9 +8,11 @@
 //! One robot (the team of two joined by the rod is not run across processes yet).
 //!
 //! The simulator is run under SCHED_FIFO 70 when `chrt` permits (it plays the MCU, which is
-//! hardware on a robot), the planner host under SCHED_FIFO 40 (below the firmware's 80): the
-//! test command runs these tests beside MuJoCo tests that load both cores, and a planner starved
-//! for 50 ms makes the firmware stand, correctly, which is not what these tests are about.
+//! hardware on a robot), the planner host at nice −10: the test command runs these tests beside
+//! MuJoCo tests that load both cores. Not SCHED_FIFO: a debug-build planner behind its 200 Hz
+//! never sleeps, and a real-time task that never sleeps spends the kernel's real-time budget
+//! (95 %) until every real-time task of its CPU, the firmware too, is throttled for tens of
+//! milliseconds (seen: a 33 ms stall of the firmware and its watchdog tripping).
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -61,16 +63,18 @@ struct Run {
     planner: Option<Child>,
 }
 
-fn spawn(dir: &Path, name: &str, args: &[String], fifo: Option<u8>) -> Child {
-    let chrt_works = fifo.is_some()
-        && Command::new("chrt")
-            .args(["-f", "1", "true"])
+/// Spawns binary `name` of `dir` under `launcher` (e.g. `chrt -f 70`, `nice -n -10`) when that
+/// works here, else plainly.
+fn spawn(dir: &Path, name: &str, args: &[String], launcher: &[&str]) -> Child {
+    let launcher_works = !launcher.is_empty()
+        && Command::new(launcher[0])
+            .args(&launcher[1..])
+            .arg("true")
             .status()
             .is_ok_and(|s| s.success());
-    let mut cmd = if chrt_works {
-        let mut c = Command::new("chrt");
-        c.args(["-f", &fifo.unwrap_or(1).to_string()])
-            .arg(dir.join(name));
+    let mut cmd = if launcher_works {
+        let mut c = Command::new(launcher[0]);
+        c.args(&launcher[1..]).arg(dir.join(name));
         c
     } else {
         Command::new(dir.join(name))
@@ -97,14 +101,14 @@ impl Run {
             &dir,
             "serve",
             &words(&format!("--port {port} --timeout-s 2")),
-            Some(70),
+            &["chrt", "-f", "70"],
         );
         std::thread::sleep(Duration::from_millis(300));
         let planner = spawn(
             &dir,
             "planner_host",
             &words(&format!("--first-robot {robot} --duration-s {planner_s}")),
-            None,
+            &["nice", "-n", "-10"],
         );
         let firmware = spawn(
             &dir,
@@ -113,7 +117,7 @@ impl Run {
                 "--config {config} --robot-addr 127.0.0.1:{port} --robot-index {robot} \
                  --duration-s {firmware_s} {extra}"
             )),
-            None,
+            &[],
         );
         Run {
             serve,

@@ -78,15 +78,9 @@ fn run_with<H: Hal>(config: &FirmwareConfig, hal: H) -> Result<(), String> {
     )
     .map_err(|e| format!("estimator: {e}"))?;
     let wbc = config.wbc_settings().map_err(|e| e.to_string())?;
-    let controller = RobotController::new(
-        &model,
-        wbc,
-        hal,
-        config.robot.safety_config(),
-        estimator,
-        dt_s,
-    )
-    .map_err(|e| e.to_string())?;
+    let controller =
+        RobotController::new(&model, wbc, hal, config.safety_config(), estimator, dt_s)
+            .map_err(|e| e.to_string())?;
     let robot = config.robot_index;
     let planner_dead = Arc::new(AtomicBool::new(false));
     let stop = Arc::new(AtomicBool::new(false));
