@@ -26,7 +26,7 @@ cargo fmt --all --check
 step "no_std: firmware core (model, plan message, WBC, state estimator), hal core and the Unitree and CAN codecs build for a bare-metal target (no alloc, no std)"
 cargo build --quiet --target thumbv7em-none-eabihf --no-default-features -p quad_model -p robot_plan -p mra_wbc -p state_estimator -p hal -p hal_unitree -p hal_can
 
-step "cross-build: the firmware binary for the robots' arm64 computers (aarch64-unknown-linux-gnu, linked by Debian's gcc-aarch64-linux-gnu)"
+step "cross-build: the firmware and planner_host binaries for the robots' arm64 computers (aarch64-unknown-linux-gnu, linked by Debian's gcc-aarch64-linux-gnu)"
 if ! command -v aarch64-linux-gnu-gcc >/dev/null; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
     echo "run_all.sh: installing the aarch64 cross linker (gcc-aarch64-linux-gnu)" >&2
@@ -38,9 +38,12 @@ if ! command -v aarch64-linux-gnu-gcc >/dev/null; then
   }
 fi
 CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_LINKER=aarch64-linux-gnu-gcc \
-  cargo build --quiet --release --target aarch64-unknown-linux-gnu -p firmware --bin firmware
-arm_bin="${CARGO_TARGET_DIR:-$root/target}/aarch64-unknown-linux-gnu/release/firmware"
-[ -x "$arm_bin" ] || { echo "run_all.sh: FAILED: $arm_bin was not produced" >&2; exit 1; }
+  cargo build --quiet --release --target aarch64-unknown-linux-gnu \
+  -p firmware --bin firmware -p planner_host --bin planner_host
+for arm_bin in firmware planner_host; do
+  arm_bin="${CARGO_TARGET_DIR:-$root/target}/aarch64-unknown-linux-gnu/release/$arm_bin"
+  [ -x "$arm_bin" ] || { echo "run_all.sh: FAILED: $arm_bin was not produced" >&2; exit 1; }
+done
 
 step "clippy"
 cargo clippy --quiet --workspace --all-targets -- -D warnings

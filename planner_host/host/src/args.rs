@@ -1,9 +1,9 @@
 //! The command line of the `planner_host` binary, parsed and validated before anything starts.
 
-use sim::RobotKind;
+use quad_model::RobotKind;
 
 /// Usage line.
-pub const USAGE: &str = "usage: planner_host [--robot go1|a1] [--robots N] [--first-robot K] [--duration-s S] \
+pub const USAGE: &str = "usage: planner_host [--robot go1|a1|aliengo] [--robots N] [--first-robot K] [--duration-s S] \
 [--rate-hz HZ] [--gait-period-s S] [--duty D]";
 
 /// What the planner host runs.
@@ -51,11 +51,8 @@ impl HostArgs {
             };
             match flag {
                 "--robot" => {
-                    a.kind = match v.as_str() {
-                        "go1" => RobotKind::Go1,
-                        "a1" => RobotKind::A1,
-                        _ => return Err(format!("--robot {v}: expected go1 or a1")),
-                    }
+                    a.kind = RobotKind::from_name(v)
+                        .ok_or_else(|| format!("--robot {v}: expected go1, a1 or aliengo"))?
                 }
                 "--robots" => {
                     a.robots = v

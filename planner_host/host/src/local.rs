@@ -9,11 +9,12 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+use local_mpc::planner::{PlannerSettings, RobotPlanner};
+use local_mpc::route::{Route, RouteSegment};
 use quad_model::{ConfigVector, TangentVector};
 use robot_messages::link::{self, PLANNER_NODE_PREFIX};
 use robot_messages::{Header, RobotPlanMsg, RobotStateMsg, monotonic_ns};
-use sim::walk::{RobotPlanner, Route, RouteSegment, WalkConfig};
-use terrain::{GaitParams, GaitSchedule, SafeRegions};
+use terrain::{GaitParams, GaitSchedule, SafeRegions, TerrainBox};
 
 use crate::args::HostArgs;
 
@@ -49,15 +50,19 @@ pub fn run_local(args: &HostArgs, robot: u32, stop: &AtomicBool) -> Result<Local
     let node = link::node(&format!("{PLANNER_NODE_PREFIX}_{robot}")).map_err(e)?;
     let states = link::subscriber(&link::state_port(&node, robot).map_err(e)?).map_err(e)?;
     let plans = link::publisher(&link::plan_port(&node, robot).map_err(e)?).map_err(e)?;
-    let mut config = WalkConfig::trot(args.kind, vec![RouteSegment::hold(1e9)], 0.0);
-    config.gait = if args.duty >= 1.0 {
+    let settings = PlannerSettings::unitree_trot_for(args.kind);
+    // Standing on the spot: the route holds the pose the robot is first seen at.
+    let route_legs = [RouteSegment::hold(1e9)];
+    let gait_params = if args.duty >= 1.0 {
         GaitParams::stand(args.gait_period_s)
     } else {
         GaitParams::trot(args.gait_period_s, args.duty)
     };
-    let gait = GaitSchedule::new(0.0, config.gait).map_err(|e| format!("gait: {e}"))?;
-    let regions = SafeRegions::from_boxes(&config.terrain.walkable(), config.region_margin_m)
-        .map_err(|e| format!("regions: {e}"))?;
+    let gait = GaitSchedule::new(0.0, gait_params).map_err(|e| format!("gait: {e}"))?;
+    // No terrain receiver on this host yet: flat ground at the start height, 20 m around, its
+    // edges 8 cm inside as in the walking tests.
+    let floor = TerrainBox::from_bounds(-20.0, 20.0, -20.0, 20.0, -0.5, 0.0);
+    let regions = SafeRegions::from_boxes(&[floor], 0.08).map_err(|e| format!("regions: {e}"))?;
     let model = args.kind.model();
     let mut planner: Option<RobotPlanner> = None;
     let period = Duration::from_secs_f64(1.0 / args.rate_hz);
@@ -101,12 +106,12 @@ pub fn run_local(args: &HostArgs, robot: u32, stop: &AtomicBool) -> Result<Local
             None => {
                 // The route starts where the robot is when its first state arrives.
                 let start = nalgebra::Vector3::new(state.q[0], state.q[1], state.q[2]);
-                let route = Route::new(start, yaw_of(&state.q), &config.route)
+                let route = Route::new(start, yaw_of(&state.q), &route_legs)
                     .map_err(|e| format!("route: {e}"))?;
                 planner.insert(
                     RobotPlanner::new(
                         &model,
-                        config.planner_settings(),
+                        settings.clone(),
                         regions.clone(),
                         gait.clone(),
                         route,

@@ -8,10 +8,7 @@ use std::sync::Arc;
 
 use nalgebra::{SVector, Vector3};
 use quad_model::{Leg, Model, N_LEGS};
-use terrain::{
-    FootholdSettings, GaitParams, GaitSchedule, KinematicLimits, SafeRegions, SwingSettings,
-    TerrainBox,
-};
+use terrain::{FootholdSettings, GaitParams, GaitSchedule, SafeRegions, SwingSettings, TerrainBox};
 
 use crate::footsteps::{FootstepInput, FootstepPlanner};
 use crate::layout::{P, QJ, TH, V};
@@ -20,24 +17,16 @@ use crate::rotation::rotation_zyx;
 use crate::{ContactPlan, LocalMpc, LocalMpcSettings, RobotTarget, StateVector, UpdateInfo};
 
 /// Base height of the standing Go1 above the ground it starts on, m.
-pub const BASE_HEIGHT_M: f64 = 0.28;
+pub const BASE_HEIGHT_M: f64 = crate::planner::GO1_BASE_HEIGHT_M;
 
 /// The robot of the fixtures.
 pub fn go1() -> Model {
     Model::go1()
 }
 
-/// Foothold settings for the Go1's leg length: nominal reach 0.30 m, hard reach 0.38 m.
+/// Foothold settings for the Go1's leg length ([`crate::planner::go1_footholds`]).
 pub fn foothold_settings() -> FootholdSettings {
-    FootholdSettings {
-        limits: KinematicLimits {
-            nominal_reach_m: 0.30,
-            max_reach_m: 0.38,
-            weight: 20.0,
-            min_hip_clearance_m: 0.12,
-        },
-        ..FootholdSettings::default()
-    }
+    crate::planner::go1_footholds()
 }
 
 /// A flat floor with its top at z = 0.

@@ -109,6 +109,44 @@ impl PlannerSettings {
     }
 }
 
+impl PlannerSettings {
+    /// [`PlannerSettings::unitree_trot`] for `kind` at its walking height: the Go1 and the A1
+    /// (which share their leg lengths) at 0.28 m with a Go1's reach (nominal 0.30 m, at most
+    /// 0.38 m), the Aliengo at 0.35 m with the foothold planner's default reach, which is the
+    /// Aliengo's. What the walking tests run (a team adds its own damping, see the simulator's
+    /// `TeamWalkConfig::aliengo_pair`).
+    pub fn unitree_trot_for(kind: quad_model::RobotKind) -> Self {
+        match kind {
+            quad_model::RobotKind::Go1 | quad_model::RobotKind::A1 => {
+                Self::unitree_trot(GO1_BASE_HEIGHT_M, go1_footholds())
+            }
+            quad_model::RobotKind::Aliengo => {
+                Self::unitree_trot(ALIENGO_BASE_HEIGHT_M, FootholdSettings::default())
+            }
+        }
+    }
+}
+
+/// Walking base height of the Go1 and the A1 above their feet, m.
+pub const GO1_BASE_HEIGHT_M: f64 = 0.28;
+
+/// Walking base height of the Aliengo above its feet, m.
+pub const ALIENGO_BASE_HEIGHT_M: f64 = 0.35;
+
+/// Foothold settings for a Go1's (and an A1's) leg length: nominal reach 0.30 m, hard reach
+/// 0.38 m.
+pub fn go1_footholds() -> FootholdSettings {
+    FootholdSettings {
+        limits: terrain::KinematicLimits {
+            nominal_reach_m: 0.30,
+            max_reach_m: 0.38,
+            weight: 20.0,
+            min_hip_clearance_m: 0.12,
+        },
+        ..FootholdSettings::default()
+    }
+}
+
 /// One robot's footstep planner and local MPC, following a [`Route`].
 pub struct RobotPlanner {
     mpc: LocalMpc,

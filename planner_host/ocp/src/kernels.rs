@@ -10,6 +10,9 @@
 /// The kernel set, chosen once per solver.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Kernels {
+    /// Read only on x86_64, the one architecture with an AVX2 build (an arm64 planner host
+    /// runs the portable kernels).
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     avx2: bool,
 }
 
