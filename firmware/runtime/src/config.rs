@@ -36,61 +36,35 @@ use std::path::Path;
 
 use hal::safety::SafetyConfig;
 use mra_wbc::WbcSettings;
-use quad_model::{Model, NV};
+use quad_model::NV;
 use serde::Deserialize;
 use terrain::GaitParams;
 
-/// The robot model the firmware runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum RobotModel {
-    /// Unitree Go1.
-    Go1,
-    /// Unitree A1.
-    A1,
-    /// Unitree Aliengo.
-    Aliengo,
+/// The robot the firmware runs: the model crate's kind, read by its lower-case name.
+pub use quad_model::RobotKind;
+
+/// The safety layer's limits of `kind`: Unitree's own for the Go1 and A1, the model's joint and
+/// torque limits for the Aliengo.
+pub fn safety_config(kind: RobotKind) -> SafetyConfig {
+    match kind {
+        RobotKind::Go1 => SafetyConfig::go1(),
+        RobotKind::A1 => SafetyConfig::a1(),
+        RobotKind::Aliengo => {
+            let lim = *kind.model().limits();
+            SafetyConfig::new(
+                lim.q_min.map(|x| x as f32),
+                lim.q_max.map(|x| x as f32),
+                lim.tau_max.map(|x| x as f32),
+                lim.dq_max.map(|x| x as f32),
+            )
+        }
+    }
 }
 
-impl RobotModel {
-    /// The model (nominal: what the WBC believes it drives).
-    pub fn model(self) -> Model {
-        match self {
-            RobotModel::Go1 => Model::go1(),
-            RobotModel::A1 => Model::a1(),
-            RobotModel::Aliengo => Model::aliengo(),
-        }
-    }
-
-    /// The safety layer's limits: Unitree's own for the Go1 and A1, the model's joint and
-    /// torque limits for the Aliengo.
-    pub fn safety_config(self) -> SafetyConfig {
-        match self {
-            RobotModel::Go1 => SafetyConfig::go1(),
-            RobotModel::A1 => SafetyConfig::a1(),
-            RobotModel::Aliengo => {
-                let model = self.model();
-                let lim = model.limits();
-                SafetyConfig::new(
-                    lim.q_min.map(|x| x as f32),
-                    lim.q_max.map(|x| x as f32),
-                    lim.tau_max.map(|x| x as f32),
-                    lim.dq_max.map(|x| x as f32),
-                )
-            }
-        }
-    }
-
-    fn parse(s: &str) -> Result<Self, ConfigError> {
-        match s {
-            "go1" => Ok(RobotModel::Go1),
-            "a1" => Ok(RobotModel::A1),
-            "aliengo" => Ok(RobotModel::Aliengo),
-            _ => Err(ConfigError::Invalid(format!(
-                "robot {s:?}: expected go1, a1 or aliengo"
-            ))),
-        }
-    }
+/// `kind` from a flag's value.
+fn parse_robot(s: &str) -> Result<RobotKind, ConfigError> {
+    RobotKind::from_name(s)
+        .ok_or_else(|| ConfigError::Invalid(format!("robot {s:?}: expected go1, a1 or aliengo")))
 }
 
 /// Which HAL backend drives the motors.
@@ -255,7 +229,7 @@ pub struct GainsConfig {
 #[serde(deny_unknown_fields)]
 pub struct FirmwareConfig {
     /// Robot model.
-    pub robot: RobotModel,
+    pub robot: RobotKind,
     /// Index of the robot in its team (service names), default 0.
     #[serde(default)]
     pub robot_index: u32,
@@ -350,7 +324,7 @@ impl FirmwareConfig {
             let v = value(args, k)?;
             match flag {
                 "--config" => {}
-                "--robot" => config.robot = RobotModel::parse(v)?,
+                "--robot" => config.robot = parse_robot(v)?,
                 "--robot-index" => config.robot_index = number(flag, v)?,
                 "--hal" => config.hal.backend = HalBackend::parse(v)?,
                 "--robot-addr" => config.hal.robot_addr = Some(address(flag, v)?),
@@ -423,7 +397,7 @@ impl FirmwareConfig {
                 self.hal.can_interfaces.len()
             ));
         }
-        if self.hal.backend != HalBackend::Socketcan && self.robot == RobotModel::Aliengo {
+        if self.hal.backend != HalBackend::Socketcan && self.robot == RobotKind::Aliengo {
             return bad("robot aliengo: the Unitree UDP wire format is for go1 and a1".into());
         }
         terrain::GaitSchedule::new(0.0, self.gait.params())
@@ -438,7 +412,7 @@ impl FirmwareConfig {
 
     /// The safety layer's configuration: the robot's limits with the `[safety]` watchdog.
     pub fn safety_config(&self) -> SafetyConfig {
-        let mut c = self.robot.safety_config();
+        let mut c = safety_config(self.robot);
         if let Some(g) = self.safety.watchdog_gap_s {
             c.max_sample_gap_ns = (g * 1e9) as u64;
         }
@@ -507,7 +481,7 @@ mod tests {
             "robot = \"a1\"\n[hal]\nbackend = \"sim\"\n[rt]\npriority = 70\ncpu = 0\n",
         )
         .unwrap();
-        assert_eq!(c.robot, RobotModel::A1);
+        assert_eq!(c.robot, RobotKind::A1);
         assert_eq!(c.hal.backend, HalBackend::Sim);
         assert_eq!(c.rt.priority, 70);
         assert_eq!(c.robot_addr(), SocketAddr::from(([127, 0, 0, 1], 8007)));

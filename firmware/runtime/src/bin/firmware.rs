@@ -9,7 +9,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use crossbeam::queue::ArrayQueue;
-use firmware::config::{FirmwareConfig, HalBackend, RobotModel, USAGE};
+use firmware::config::{FirmwareConfig, HalBackend, RobotKind, USAGE};
 use firmware::node::FirmwareNode;
 use firmware::rt::{self, RtReport};
 use firmware::run::{self, OUTGOING_CAPACITY, Outgoing};
@@ -35,7 +35,7 @@ fn main() {
     let result = match config.hal.backend {
         HalBackend::UnitreeUdp | HalBackend::Sim => {
             let wire = match config.robot {
-                RobotModel::Go1 => hal_unitree::Robot::Go1,
+                RobotKind::Go1 => hal_unitree::Robot::Go1,
                 // `validate` refuses the Aliengo on this backend.
                 _ => hal_unitree::Robot::A1,
             };

@@ -27,7 +27,6 @@ use std::cell::RefCell;
 use std::rc::Rc;
 use std::sync::mpsc;
 
-use hal::safety::SafetyConfig;
 use hal::{ErrorKind, Hal, RobotCommand, RobotState};
 use local_mpc::LocalMpcSettings;
 use mra_wbc::WbcSettings;
@@ -537,23 +536,8 @@ impl core::fmt::Display for WalkError {
 
 impl std::error::Error for WalkError {}
 
-/// The safety limits of a robot kind: Unitree's own for the Go1 and A1, the model's joint and
-/// torque limits for the Aliengo.
-pub fn safety_config(kind: RobotKind) -> SafetyConfig {
-    match kind {
-        RobotKind::Go1 => SafetyConfig::go1(),
-        RobotKind::A1 => SafetyConfig::a1(),
-        RobotKind::Aliengo => {
-            let lim = *kind.model().limits();
-            SafetyConfig::new(
-                lim.q_min.map(|x| x as f32),
-                lim.q_max.map(|x| x as f32),
-                lim.tau_max.map(|x| x as f32),
-                lim.dq_max.map(|x| x as f32),
-            )
-        }
-    }
-}
+/// The safety layer's limits of each robot kind, the firmware's.
+pub use firmware::config::safety_config;
 
 /// What the planner thread plans from: the state estimated at `t_s`, and the terrain receiver's
 /// new map when one arrived since the last request.
