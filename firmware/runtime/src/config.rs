@@ -187,8 +187,9 @@ pub struct SupervisionConfig {
     /// How long the firmware waits for a first plan before damping, s. Default 30.
     pub first_plan_timeout_s: f64,
     /// The safety layer's watchdog: the longest gap between two HAL samples before it latches
-    /// damping, s. Default: the robot's safety limits' own (0.01 s, 8 periods). Raise it only
-    /// for a host that stalls whole processes (a loaded VM), never on a robot.
+    /// damping, s, and as many loop periods of consecutive ticks without a sample. Default: the
+    /// robot's safety limits' own (0.01 s, 8 periods). Raise it only for a host that stalls
+    /// whole processes (a loaded VM), never on a robot.
     pub watchdog_gap_s: Option<f64>,
 }
 
@@ -441,6 +442,8 @@ impl FirmwareConfig {
         let mut c = self.robot.safety_config();
         if let Some(g) = self.safety.watchdog_gap_s {
             c.max_sample_gap_ns = (g * 1e9) as u64;
+            let periods = (g * 1e6 / self.rt.period_us as f64).ceil() as u32;
+            c.max_missed_reads = c.max_missed_reads.max(periods);
         }
         c
     }
