@@ -1,5 +1,5 @@
 //! Walking in MuJoCo under the real pipeline below the global MPC: per robot, footholds and the
-//! local MPC at 200 Hz ([`local_mpc::planner`]) → plan → MRA-WBC at 800 Hz ([`controller`]) →
+//! local MPC at 200 Hz ([`local_mpc::planner`]) → plan → MRA-WBC at 800 Hz ([`RobotController`]) →
 //! `SafetyLayer` → the simulated motors.
 //!
 //! Lockstep and honest about time: at every MPC period (4 control ticks) each robot's
