@@ -28,7 +28,7 @@ pub struct Header {
 
 impl Header {
     /// A header of the current version.
-    pub fn new(robot: u32, sequence: u64, stamp_ns: u64) -> Self {
+    pub const fn new(robot: u32, sequence: u64, stamp_ns: u64) -> Self {
         Header {
             version: MESSAGE_FORMAT_VERSION,
             robot,
@@ -96,12 +96,7 @@ unsafe impl ZeroCopySend for RobotPlanMsg {}
 impl RobotPlanMsg {
     /// An empty plan message (does not validate until filled).
     pub const EMPTY: Self = Self {
-        header: Header {
-            version: MESSAGE_FORMAT_VERSION,
-            robot: 0,
-            sequence: 0,
-            stamp_ns: 0,
-        },
+        header: Header::new(0, 0, 0),
         plan: PlanMessage::EMPTY,
     };
 
@@ -197,12 +192,7 @@ pub struct RobotStateMsg {
 impl RobotStateMsg {
     /// All zeros but the header's version.
     pub const ZERO: Self = Self {
-        header: Header {
-            version: MESSAGE_FORMAT_VERSION,
-            robot: 0,
-            sequence: 0,
-            stamp_ns: 0,
-        },
+        header: Header::new(0, 0, 0),
         t_s: 0.0,
         q: [0.0; NQ],
         v: [0.0; NV],
@@ -270,12 +260,7 @@ pub struct TeamPlanMsg {
 impl TeamPlanMsg {
     /// An empty team plan (does not check until filled).
     pub const EMPTY: Self = Self {
-        header: Header {
-            version: MESSAGE_FORMAT_VERSION,
-            robot: 0,
-            sequence: 0,
-            stamp_ns: 0,
-        },
+        header: Header::new(0, 0, 0),
         node_count: 0,
         robot_count: 0,
         grip_offset_m: [[0.0; 3]; MAX_TEAM_ROBOTS],
