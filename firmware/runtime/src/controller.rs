@@ -271,14 +271,13 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
 
     /// One tick: read → estimate → plan sample → WBC → safety → write.
     pub fn tick(&mut self) -> Result<&WbcOutput, TickError> {
-        let clock = std::time::Instant::now();
         let lap = |since: &mut std::time::Instant| {
             let now = std::time::Instant::now();
             let ns = now.duration_since(*since).as_nanos() as u64;
             *since = now;
             ns
         };
-        let mut since = clock;
+        let mut since = std::time::Instant::now();
         self.stages = StageNs::default();
         let read = self.safety.read_state(&mut self.sample);
         self.stages.read_ns = lap(&mut since);

@@ -123,14 +123,9 @@ impl Default for StateSourceKind {
     }
 }
 
-/// The state source of a run, either kind behind one type for the controller, with the wall
-/// time its estimates took (the estimator's stage of the loop's timing).
-struct RunStateSource {
-    kind: RunStateSourceKind,
-    elapsed: std::time::Duration,
-}
-
-enum RunStateSourceKind {
+/// The state source of a run, either kind behind one type for the controller (the
+/// controller's own stage times say how long its estimates took).
+enum RunStateSource {
     Estimated(Box<EstimatedState>),
     Truth(GroundTruth),
 }
@@ -142,13 +137,10 @@ impl StateSource for RunStateSource {
         contact: &[bool; N_LEGS],
         dt_s: f64,
     ) -> Option<(ConfigVector, TangentVector)> {
-        let start = std::time::Instant::now();
-        let out = match &mut self.kind {
-            RunStateSourceKind::Estimated(e) => e.estimate(sample, contact, dt_s),
-            RunStateSourceKind::Truth(g) => g.estimate(sample, contact, dt_s),
-        };
-        self.elapsed += start.elapsed();
-        out
+        match self {
+            RunStateSource::Estimated(e) => e.estimate(sample, contact, dt_s),
+            RunStateSource::Truth(g) => g.estimate(sample, contact, dt_s),
+        }
     }
 }
 
@@ -305,10 +297,9 @@ impl WalkConfig {
     /// Robot `kind` trotting as [`WalkConfig::go1_trot`] (same gait, base height and planner
     /// settings: the A1 and the Go1 share their leg lengths).
     pub fn trot(kind: RobotKind, route: Vec<RouteSegment>, duration_s: f64) -> Self {
-        let planner = PlannerSettings::unitree_trot(
-            local_mpc::fixtures::BASE_HEIGHT_M,
-            local_mpc::fixtures::foothold_settings(),
-        );
+        // Every kind walks the Go1's trot here (the A1 shares its legs; the team's Aliengos
+        // take their own, see `TeamWalkConfig::aliengo_pair`).
+        let planner = PlannerSettings::unitree_trot_for(RobotKind::Go1);
         WalkConfig {
             kind,
             terrain: WalkTerrain::Flat,
@@ -438,6 +429,8 @@ struct Timing {
     wall: std::time::Duration,
     physics: std::time::Duration,
     controller: std::time::Duration,
+    /// Of the controller ticks, the state source ([`RobotController::stage_ns`]).
+    estimator: std::time::Duration,
     planner: std::time::Duration,
     waiting: std::time::Duration,
 }
@@ -595,11 +588,12 @@ impl TeamWalkConfig {
     /// to the route instead (6/s or 10/s instead of 3/s) made it fall within 6 s.
     pub fn aliengo_pair(route: Vec<RouteSegment>, duration_s: f64) -> Self {
         let mut walk = WalkConfig::trot(RobotKind::Aliengo, route, duration_s);
-        walk.base_height_m = 0.35;
-        walk.mpc.nominal_base_height_m = 0.35;
+        let planner = PlannerSettings::unitree_trot_for(RobotKind::Aliengo);
+        walk.base_height_m = planner.base_height_m;
+        walk.mpc = planner.mpc;
         walk.mpc.w_base[6] = 1000.0;
         walk.mpc.w_base[7] = 1000.0;
-        walk.footholds = FootholdSettings::default();
+        walk.footholds = planner.footholds;
         walk.fall_height_m = 0.2;
         walk.wbc.adaptation = true;
         TeamWalkConfig {
@@ -741,23 +735,19 @@ fn run_loop(
         let (q0, _) = world.borrow().robot_q_v(i);
         let start = Vector3::new(q0[0], q0[1], q0[2]);
         let route = Route::new(start, 0.0, &config.route).map_err(WalkError::Route)?;
-        let kind = match config.state_source {
-            StateSourceKind::Estimator(settings) => RunStateSourceKind::Estimated(Box::new(
+        let state_source = match config.state_source {
+            StateSourceKind::Estimator(settings) => RunStateSource::Estimated(Box::new(
                 EstimatedState::new(model, settings, gait.clone(), ground_height_m, start)
                     .map_err(WalkError::Estimator)?,
             )),
             StateSourceKind::GroundTruth => {
-                RunStateSourceKind::Truth(GroundTruth::new(world.clone(), i))
+                RunStateSource::Truth(GroundTruth::new(world.clone(), i))
             }
         };
         let receiver =
             TerrainReceiver::new(&config.terrain, config.region_margin_m, config.terrain_view)
                 .map_err(WalkError::Gait)?;
         let regions = receiver.initial().map_err(WalkError::Gait)?;
-        let state_source = RunStateSource {
-            kind,
-            elapsed: std::time::Duration::ZERO,
-        };
         planners.push(
             RobotPlanner::new(model, settings.clone(), regions, gait.clone(), route)
                 .map_err(WalkError::Planner)?,
@@ -832,6 +822,8 @@ fn run_loop(
                 let ticked = std::time::Instant::now();
                 let fresh = rig.controller.tick().is_ok();
                 timing.controller += ticked.elapsed();
+                timing.estimator +=
+                    std::time::Duration::from_nanos(rig.controller.stage_ns().estimate_ns);
                 // The estimate is of this instant (the WBC used it as such): compare before
                 // the step.
                 if fresh && let Some((_, q, v)) = rig.controller.last_estimate() {
@@ -889,7 +881,6 @@ fn run_loop(
 
     let w = world.borrow();
     let mut reports = Vec::new();
-    let mut estimator_s = 0.0;
     let mut updates = 0;
     for (i, rig) in robots.iter().enumerate() {
         let metrics = &rig.metrics;
@@ -901,7 +892,6 @@ fn run_loop(
                     .terrain
                     .on_walkable_top(&td.position, TOUCHDOWN_HEIGHT_TOLERANCE_M)
         };
-        estimator_s += controller.state_source().elapsed.as_secs_f64();
         updates += metrics.updates;
         reports.push(WalkReport {
             duration_s: w.time_s(),
@@ -938,7 +928,7 @@ fn run_loop(
         wall_s: timing.wall.as_secs_f64(),
         physics_s: timing.physics.as_secs_f64(),
         controller_s: timing.controller.as_secs_f64(),
-        estimator_s,
+        estimator_s: timing.estimator.as_secs_f64(),
         planner_s: timing.planner.as_secs_f64(),
         waiting_s: timing.waiting.as_secs_f64(),
         ticks,
