@@ -125,6 +125,57 @@ impl Run {
             planner: Some(planner),
         }
     }
+
+    /// Waits for the firmware, then the planner host (unless a test killed it already) and the
+    /// simulator, stops `watcher` through `stop`, and gathers what they reported.
+    fn finish(self, stop: &AtomicBool, watcher: std::thread::JoinHandle<Vec<Seen>>) -> Finished {
+        let (fw_ok, fw_out, fw_err) = finish(self.firmware, Duration::from_secs(40));
+        let planner = self.planner.map(|p| finish(p, Duration::from_secs(10)));
+        let (_, sv_out, sv_err) = finish(self.serve, Duration::from_secs(10));
+        stop.store(true, Ordering::Relaxed);
+        let seen = watcher.join().unwrap();
+        let fw = last_json(&fw_out);
+        let (pl_ok, pl_err, planner_line) = match planner {
+            Some((ok, out, err)) => {
+                let line = format!("planner: {out}{err}\n");
+                (ok, err, line)
+            }
+            None => (true, String::new(), String::new()),
+        };
+        let report = format!(
+            "firmware: {fw}\n{fw_err}\n{planner_line}serve: {sv_out}{sv_err}\n{}",
+            summary(&seen)
+        );
+        println!("{report}");
+        Finished {
+            fw_ok,
+            pl_ok,
+            fw,
+            fw_err,
+            pl_err,
+            sv_out,
+            seen,
+            report,
+        }
+    }
+}
+
+/// What a finished run reported.
+struct Finished {
+    /// The firmware exited successfully.
+    fw_ok: bool,
+    /// The planner host exited successfully (true when the test killed it).
+    pl_ok: bool,
+    /// The firmware's closing JSON line.
+    fw: serde_json::Value,
+    fw_err: String,
+    pl_err: String,
+    /// The simulator's standard output.
+    sv_out: String,
+    /// Every state message the watcher saw.
+    seen: Vec<Seen>,
+    /// Everything above, for assertion messages.
+    report: String,
 }
 
 /// Output of a finished child: (success, stdout, stderr).
@@ -234,18 +285,17 @@ fn e2e_go1_trots_in_place_for_10_s_across_three_processes() {
     let stop = Arc::new(AtomicBool::new(false));
     let latest = Arc::new(Mutex::new(None));
     let watcher = watch(robot, stop.clone(), latest.clone());
-    let mut run = Run::start(port, robot, 12.0, 13.0, "");
-    let (fw_ok, fw_out, fw_err) = finish(run.firmware, Duration::from_secs(40));
-    let (pl_ok, pl_out, pl_err) = finish(run.planner.take().unwrap(), Duration::from_secs(10));
-    let (_, sv_out, sv_err) = finish(run.serve, Duration::from_secs(10));
-    stop.store(true, Ordering::Relaxed);
-    let seen = watcher.join().unwrap();
-    let fw = last_json(&fw_out);
-    let report = format!(
-        "firmware: {fw}\n{fw_err}\nplanner: {pl_out}{pl_err}\nserve: {sv_out}{sv_err}\n{}",
-        summary(&seen)
-    );
-    println!("{report}");
+    let run = Run::start(port, robot, 12.0, 13.0, "");
+    let Finished {
+        fw_ok,
+        pl_ok,
+        fw,
+        fw_err,
+        pl_err,
+        sv_out,
+        seen,
+        report,
+    } = run.finish(&stop, watcher);
     assert!(fw_ok && pl_ok, "a process failed\n{report}");
     assert!(
         !fw_err.contains("panicked") && !pl_err.contains("panicked"),
@@ -316,16 +366,14 @@ fn e2e_killing_planner_host_makes_the_go1_stand_then_damp() {
     let mut planner = run.planner.take().unwrap();
     planner.kill().unwrap();
     let _ = planner.wait();
-    let (fw_ok, fw_out, fw_err) = finish(run.firmware, Duration::from_secs(40));
-    let (_, sv_out, sv_err) = finish(run.serve, Duration::from_secs(10));
-    stop.store(true, Ordering::Relaxed);
-    let seen = watcher.join().unwrap();
-    let fw = last_json(&fw_out);
-    let report = format!(
-        "firmware: {fw}\n{fw_err}\nserve: {sv_out}{sv_err}\n{}",
-        summary(&seen)
-    );
-    println!("{report}");
+    let Finished {
+        fw_ok,
+        fw,
+        fw_err,
+        seen,
+        report,
+        ..
+    } = run.finish(&stop, watcher);
     assert!(fw_ok, "firmware failed\n{report}");
     assert!(!fw_err.contains("panicked"), "{report}");
     assert!(tracking_since.is_some(), "never tracked\n{report}");
@@ -371,7 +419,7 @@ fn e2e_corrupted_plans_are_rejected_and_counted_while_trotting() {
     let stop = Arc::new(AtomicBool::new(false));
     let latest = Arc::new(Mutex::new(None));
     let watcher = watch(robot, stop.clone(), latest.clone());
-    let mut run = Run::start(port, robot, 8.0, 9.0, "");
+    let run = Run::start(port, robot, 8.0, 9.0, "");
     // Once tracking, inject one malformed plan of each kind through a second publisher.
     let node = link::node(&format!("e2e_injector_{robot}")).unwrap();
     let injector = link::publisher(&link::plan_port(&node, robot).unwrap()).unwrap();
@@ -404,17 +452,15 @@ fn e2e_corrupted_plans_are_rejected_and_counted_while_trotting() {
         assert!(link::send(&injector, msg));
         injected += 1;
     }
-    let (fw_ok, fw_out, fw_err) = finish(run.firmware, Duration::from_secs(40));
-    let (pl_ok, pl_out, pl_err) = finish(run.planner.take().unwrap(), Duration::from_secs(10));
-    let (_, sv_out, sv_err) = finish(run.serve, Duration::from_secs(10));
-    stop.store(true, Ordering::Relaxed);
-    let seen = watcher.join().unwrap();
-    let fw = last_json(&fw_out);
-    let report = format!(
-        "firmware: {fw}\n{fw_err}\nplanner: {pl_out}{pl_err}\nserve: {sv_out}{sv_err}\n{}",
-        summary(&seen)
-    );
-    println!("{report}");
+    let Finished {
+        fw_ok,
+        pl_ok,
+        fw,
+        fw_err,
+        seen,
+        report,
+        ..
+    } = run.finish(&stop, watcher);
     assert_eq!(injected, 5, "{report}");
     assert!(fw_ok && pl_ok, "a process failed\n{report}");
     assert!(!fw_err.contains("panicked"), "{report}");
