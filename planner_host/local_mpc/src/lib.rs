@@ -73,6 +73,7 @@ pub mod dynamics;
 #[cfg(feature = "fixtures")]
 pub mod fixtures;
 pub mod footsteps;
+pub mod guide;
 pub mod kinematics;
 pub mod layout;
 pub mod mpc;

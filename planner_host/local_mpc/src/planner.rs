@@ -15,7 +15,7 @@ use quad_model::{ConfigVector, Leg, Model, N_LEGS, TangentVector};
 use robot_plan::PlanMessage;
 use terrain::{FootholdSettings, GaitSchedule, SafeRegions, SwingSettings, TerrainError};
 
-use crate::route::Route;
+use crate::guide::Guide;
 
 /// Why a planner could not be built.
 #[derive(Debug)]
@@ -80,7 +80,7 @@ pub struct PlannerSettings {
     /// Base height above the feet, m (the Raibert gain's height).
     pub base_height_m: f64,
     /// Rate (1/s) at which the reference the planner follows closes the gap between the
-    /// measured base and the route ([`ConvergingReference`]).
+    /// measured base and the guide ([`ConvergingReference`]).
     pub convergence_rate_per_s: f64,
 }
 
@@ -147,12 +147,13 @@ pub fn go1_footholds() -> FootholdSettings {
     }
 }
 
-/// One robot's footstep planner and local MPC, following a [`Route`].
+/// One robot's footstep planner and local MPC, following a [`Guide`]: a route of its own or its
+/// share of the team's payload plan.
 pub struct RobotPlanner {
     mpc: LocalMpc,
     footsteps: FootstepPlanner,
     gait: GaitSchedule,
-    route: Route,
+    guide: Guide,
     hips: [Vector3<f64>; N_LEGS],
     base_height_m: f64,
     convergence_rate_per_s: f64,
@@ -162,14 +163,16 @@ pub struct RobotPlanner {
 }
 
 impl RobotPlanner {
-    /// A planner for `model` on `regions`, walking `gait` along `route`.
+    /// A planner for `model` on `regions`, walking `gait` after `guide` (a [`crate::route::Route`]
+    /// or a [`crate::guide::TeamShare`]).
     pub fn new(
         model: &Model,
         settings: PlannerSettings,
         regions: SafeRegions,
         gait: GaitSchedule,
-        route: Route,
+        guide: impl Into<Guide>,
     ) -> Result<Self, PlannerError> {
+        let guide = guide.into();
         let PlannerSettings {
             mpc,
             footholds,
@@ -198,8 +201,8 @@ impl RobotPlanner {
             mpc,
             footsteps,
             gait,
-            yaw: route.start_yaw(),
-            route,
+            yaw: guide.start_yaw(),
+            guide,
             hips,
             base_height_m,
             convergence_rate_per_s,
@@ -218,7 +221,7 @@ impl RobotPlanner {
         let feet: [Vector3<f64>; N_LEGS] =
             core::array::from_fn(|i| x.fixed_rows::<3>(P) + r * kin.h[i]);
         let reference = ConvergingReference::new(
-            &self.route,
+            &self.guide,
             t_s,
             &x.fixed_rows::<3>(P).into_owned(),
             x[TH + 2],
@@ -272,16 +275,24 @@ impl RobotPlanner {
         self.footsteps.set_moved_regions(regions)
     }
 
-    /// The route followed.
-    pub fn route(&self) -> &Route {
-        &self.route
+    /// What the planner follows.
+    pub fn guide(&self) -> &Guide {
+        &self.guide
+    }
+
+    /// Follows `guide` from the next update on (a new team plan from the global MPC). The
+    /// reference still starts at the measured base and converges to the guide, so a new plan
+    /// never makes the reference jump.
+    pub fn set_guide(&mut self, guide: impl Into<Guide>) {
+        self.guide = guide.into();
     }
 }
 
-/// The reference one update follows: the route, approached from the measured base. Its planar
-/// position and yaw start at the measured ones and converge to the route's exponentially,
-/// `p(t) = p_route(t) + e·exp(−k (t − t_now))` with `e` the gap at `t_now` (velocities are the
-/// derivatives); height, roll and pitch are the route's. Footholds (the hips under this
+/// The reference one update follows: the guide (a route, or the robot's share of the payload
+/// plan), approached from the measured base. Its planar
+/// position and yaw start at the measured ones and converge to the guide's exponentially,
+/// `p(t) = p_guide(t) + e·exp(−k (t − t_now))` with `e` the gap at `t_now` (velocities are the
+/// derivatives); height, roll and pitch are the guide's. Footholds (the hips under this
 /// reference at mid-stance, the Raibert feedback against its velocity) and the MPC's cost read
 /// the same reference, so the feet support the motion the MPC plans.
 ///
@@ -294,7 +305,9 @@ impl RobotPlanner {
 /// payload state in the same way.
 #[derive(Clone, Copy, Debug)]
 pub struct ConvergingReference<'a> {
-    route: &'a Route,
+    guide: &'a Guide,
+    /// The measured yaw at `t_now`, near which the guide's yaw is unwrapped.
+    yaw_near: f64,
     t_now_s: f64,
     gap_xy: nalgebra::Vector2<f64>,
     gap_yaw: f64,
@@ -304,19 +317,21 @@ pub struct ConvergingReference<'a> {
 impl<'a> ConvergingReference<'a> {
     /// The reference at `t_now_s` for a base measured at `p` (world, m) with yaw `yaw` (rad),
     /// closing the gap at `rate_per_s` (1/s; a non-finite or negative rate is taken as 0, no
-    /// convergence). A non-finite measurement gives the route itself.
+    /// convergence). A non-finite measurement gives the guide itself.
     pub fn new(
-        route: &'a Route,
+        guide: &'a Guide,
         t_now_s: f64,
         p: &Vector3<f64>,
         yaw: f64,
         rate_per_s: f64,
     ) -> Self {
-        let now = route.at(t_now_s);
+        let yaw_near = if yaw.is_finite() { yaw } else { 0.0 };
+        let now = guide.at(t_now_s, yaw_near);
         let gap_yaw = crate::rotation::unwrap_angle(yaw, now.theta[2]) - now.theta[2];
         let finite = p.iter().all(|c| c.is_finite()) && gap_yaw.is_finite();
         Self {
-            route,
+            guide,
+            yaw_near,
             t_now_s,
             gap_xy: if finite {
                 p.xy() - now.p.xy()
@@ -339,7 +354,7 @@ impl<'a> ConvergingReference<'a> {
 
     /// The reference at `t_s` (≥ t_now; earlier times read the gap at t_now).
     pub fn at(&self, t_s: f64) -> RobotTarget {
-        let mut tg = self.route.at(t_s);
+        let mut tg = self.guide.at(t_s, self.yaw_near);
         let decay = self.decay(t_s);
         tg.p.x += self.gap_xy.x * decay;
         tg.p.y += self.gap_xy.y * decay;
