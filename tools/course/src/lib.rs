@@ -62,10 +62,6 @@ pub struct Course {
     spec: CourseFile,
 }
 
-/// Walking height of the A1 and the Go1 in the walking loop (m).
-const SMALL_BASE_HEIGHT_M: f64 = local_mpc::fixtures::BASE_HEIGHT_M;
-/// Walking height of the Aliengo in the walking loop (m).
-const ALIENGO_BASE_HEIGHT_M: f64 = 0.35;
 /// Default rod collision radius (m), the simulator's paper rod.
 const ROD_RADIUS_M: f64 = sim::RodSpec::PAPER.radius_m;
 /// Default foothold margin (m), the walking loop's region margin.
@@ -133,10 +129,7 @@ impl Course {
         self.spec.controller.base_height_m.unwrap_or_else(|| {
             self.robot_kinds()
                 .iter()
-                .map(|k| match k {
-                    sim::RobotKind::Aliengo => ALIENGO_BASE_HEIGHT_M,
-                    _ => SMALL_BASE_HEIGHT_M,
-                })
+                .map(|k| local_mpc::planner::PlannerSettings::unitree_trot_for(*k).base_height_m)
                 .fold(f64::INFINITY, f64::min)
         })
     }
@@ -435,6 +428,94 @@ impl Course {
         scn
     }
 }
+
+impl Course {
+    /// The closed-loop run of this course: the world, each robot's walking settings (the team
+    /// trot of the lower robot's kind at the course's base height and foothold margin, on its
+    /// estimator, adaptation on), and the global MPC with the course's obstacles, the assumed
+    /// payload, the team geometry and the route to the goal.
+    ///
+    /// Refused (naming the field) when the walking loop cannot run the course yet: slopes and
+    /// height maps (the walking loop's planners and estimator take level walkable tops at
+    /// z = 0), or walkable tops at another height.
+    pub fn team_run(&self) -> Result<sim::walk::TeamCourseConfig, CourseError> {
+        let unsupported = |field: &str, reason: &str| CourseError {
+            kind: ErrorKind::Invalid,
+            file: String::new(),
+            field: field.to_string(),
+            line: None,
+            reason: reason.to_string(),
+        };
+        let terrain = self.planner_terrain();
+        if terrain.height_map.is_some() {
+            return Err(unsupported(
+                "terrain.height_map",
+                "the walking loop does not walk on height maps yet",
+            ));
+        }
+        if !terrain.slopes.is_empty() {
+            return Err(unsupported(
+                "terrain.slopes",
+                "the walking loop does not walk on slopes yet",
+            ));
+        }
+        if terrain
+            .boxes
+            .iter()
+            .any(|b| (b.top() - sim::walk::WALKABLE_TOP_Z_M).abs() > 1e-9)
+        {
+            return Err(unsupported(
+                "terrain",
+                "the walking loop walks on tops at z = 0 only (its estimator's terrain height)",
+            ));
+        }
+        let kinds = self.robot_kinds();
+        // The smaller robot's trot when the kinds differ (A1 + Go1 share theirs).
+        let kind = if kinds[0] == sim::RobotKind::Aliengo {
+            kinds[1]
+        } else {
+            kinds[0]
+        };
+        let mut walk = sim::walk::WalkConfig::team_member(kind, Vec::new(), self.time_limit_s());
+        walk.terrain = sim::walk::WalkTerrain::Surfaces(terrain.boxes.into());
+        walk.base_height_m = self.base_height_m();
+        walk.mpc.nominal_base_height_m = walk.base_height_m;
+        walk.region_margin_m = self.foothold_margin_m();
+        let scenario = self.scenario();
+        walk.sensors = scenario.sensors;
+        walk.seed = scenario.seed;
+        let geometry = self.team_geometry();
+        let mut settings = global_mpc::GlobalMpcSettings::default();
+        // The payload frame is the rod's midpoint, `−c_i` above the bases.
+        settings.reference.nominal_height_m = self.base_height_m() - geometry.base_offset[0].z;
+        settings.reference.max_speed_mps = self.walking_speed_mps();
+        let target = &self.spec.target;
+        Ok(sim::walk::TeamCourseConfig {
+            walk,
+            scenario,
+            payload_assumed_kg: self.assumed_payload_mass_kg(),
+            global: sim::walk::GlobalPlanning {
+                settings,
+                inertia: self.assumed_team_inertia(),
+                geometry,
+                obstacles: self.obstacles(),
+                route_xy_m: self.route_xy_m(),
+                goal_yaw_rad: target.goal_yaw_rad,
+                goal_tolerance_m: target.tolerance_m,
+                waypoint_radius_m: WAYPOINT_RADIUS_M,
+                period_ticks: GLOBAL_MPC_PERIOD_TICKS,
+                settle_s: SETTLE_S,
+            },
+        })
+    }
+}
+
+/// A waypoint counts as passed within this distance of the rod midpoint (m).
+const WAYPOINT_RADIUS_M: f64 = 0.3;
+/// The global MPC's period in control ticks: 100 Hz at 800 Hz.
+const GLOBAL_MPC_PERIOD_TICKS: u64 = 8;
+/// How long the team stands within the goal tolerance before a run ends (s).
+const SETTLE_S: f64 = 1.0;
 
 /// The walkable terrain of a course as the planners take it.
 #[derive(Clone, Debug, PartialEq)]

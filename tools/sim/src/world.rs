@@ -599,6 +599,38 @@ impl World {
         })
     }
 
+    /// Smallest signed distance (m, negative when penetrating) from each moving body to any
+    /// obstacle, searched up to `dist_max_m`: `[payload, rod, robot 0, robot 1]` (a robot's
+    /// geoms are its trunk, legs and feet), `None` where nothing is closer than `dist_max_m`.
+    pub fn clearances(&mut self, dist_max_m: f64) -> [Option<f64>; 4] {
+        let mut out = [None::<f64>; 4];
+        for &og in &self.obstacle_geoms {
+            for &mg in &self.mover_geoms {
+                let name = self
+                    .data
+                    .model()
+                    .id_to_name(MjtObjBase::mjOBJ_GEOM, mg)
+                    .unwrap_or("");
+                let body = if name.starts_with("payload") {
+                    0
+                } else if name.starts_with("rod") {
+                    1
+                } else if name.starts_with("r0_") {
+                    2
+                } else if name.starts_with("r1_") {
+                    3
+                } else {
+                    continue;
+                };
+                let d = self.data.geom_distance(mg, og, dist_max_m, None);
+                if d < dist_max_m && out[body].is_none_or(|b| d < b) {
+                    out[body] = Some(d);
+                }
+            }
+        }
+        out
+    }
+
     /// 64-bit FNV-1a hash of the physical state (time, qpos, qvel, act, applied forces) bit
     /// patterns: equal hashes after the same number of ticks mean a bit-identical run.
     pub fn state_hash(&self) -> u64 {

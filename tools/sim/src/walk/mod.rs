@@ -20,6 +20,7 @@
 //! No panics: a failed update (footholds or MPC) keeps the previous plan and is counted, as is
 //! every WBC tick that was not solved normally ([`WalkReport`]).
 
+pub mod global;
 pub mod perception;
 pub mod route;
 
@@ -37,6 +38,10 @@ use terrain::{FootholdSettings, GaitParams, GaitSchedule, SafeRegions, SwingSett
 
 pub use firmware::{
     ControllerCounters, ControllerError, EstimatedState, RobotController, StateSource, TickError,
+};
+pub use global::{
+    GlobalPlanning, GlobalStats, WALKING_SURFACE_REACH_M, payload_from_robots,
+    walking_surface_height,
 };
 pub use local_mpc::planner::{
     ConvergingReference, PlanOutcome, PlannerError, PlannerSettings, RobotPlanner,
@@ -146,7 +151,7 @@ impl StateSource for RunStateSource {
 
 /// The ground of a walking run, one description for the MuJoCo world, the planner's safe
 /// regions and the estimator's terrain height: every walkable top is at [`WALKABLE_TOP_Z_M`].
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum WalkTerrain {
     /// Flat ground (MuJoCo's ground plane), one safe region.
     Flat,
@@ -154,6 +159,10 @@ pub enum WalkTerrain {
     /// pit floor that is no safe region (a foot there is a foot in a gap). The bars' tops must
     /// be at [`WALKABLE_TOP_Z_M`].
     Bars(terrain::scenarios::SteppingBars),
+    /// The walkable boxes of a world built elsewhere (a course file's): their tops are the safe
+    /// footholds, and the world holds them and whatever else it was built with. Their tops
+    /// must be at [`WALKABLE_TOP_Z_M`].
+    Surfaces(std::sync::Arc<[TerrainBox]>),
 }
 
 /// Height of every walkable top of a [`WalkTerrain`] (floors and bar tops), m: the state
@@ -197,6 +206,7 @@ impl WalkTerrain {
                 out.extend(only_bars.boxes((0.0, 0.0, 0.0, 0.0)));
                 out
             }
+            WalkTerrain::Surfaces(boxes) => boxes.to_vec(),
         }
     }
 
@@ -205,6 +215,7 @@ impl WalkTerrain {
         let h = FLOOR_HALF_SIZE_M;
         match self {
             WalkTerrain::Flat => Vec::new(),
+            WalkTerrain::Surfaces(boxes) => boxes.to_vec(),
             WalkTerrain::Bars(bars) => {
                 let bottom = bars.top_z_m - bars.drop_m;
                 let mut out = self.walkable();
@@ -324,6 +335,27 @@ impl WalkConfig {
             fall_height_m: 0.15,
             seed: 1,
         }
+    }
+}
+
+impl WalkConfig {
+    /// Robot `kind` walking in a team joined by a rod: its own trot at its own walking height
+    /// ([`PlannerSettings::unitree_trot_for`]), adaptation on, and the team's damping of the
+    /// horizontal base velocity (weight 1000 instead of 100; why: [`TeamWalkConfig::aliengo_pair`]).
+    /// A fall is the base below 0.2 m for the Aliengo, 0.15 m for the smaller robots.
+    pub fn team_member(kind: RobotKind, route: Vec<RouteSegment>, duration_s: f64) -> Self {
+        let mut walk = WalkConfig::trot(kind, route, duration_s);
+        let planner = PlannerSettings::unitree_trot_for(kind);
+        walk.base_height_m = planner.base_height_m;
+        walk.mpc = planner.mpc;
+        walk.mpc.w_base[6] = 1000.0;
+        walk.mpc.w_base[7] = 1000.0;
+        walk.footholds = planner.footholds;
+        if kind == RobotKind::Aliengo {
+            walk.fall_height_m = 0.2;
+        }
+        walk.wbc.adaptation = true;
+        walk
     }
 }
 
@@ -510,6 +542,10 @@ pub enum WalkError {
     PlannerStopped,
     /// A robot model could not carry its payload share.
     Model(quad_model::ModelError),
+    /// The global MPC refused its settings, inertia or obstacles.
+    GlobalMpc(global_mpc::GlobalMpcError),
+    /// A course run was asked for something it cannot run; the string says what.
+    Course(&'static str),
 }
 
 impl core::fmt::Display for WalkError {
@@ -523,6 +559,8 @@ impl core::fmt::Display for WalkError {
             WalkError::Estimator(e) => write!(f, "estimator: {e}"),
             WalkError::PlannerStopped => write!(f, "the planner thread stopped"),
             WalkError::Model(e) => write!(f, "robot model: {e}"),
+            WalkError::GlobalMpc(e) => write!(f, "global MPC: {e}"),
+            WalkError::Course(e) => write!(f, "course: {e}"),
         }
     }
 }
@@ -539,6 +577,8 @@ struct PlanRequest {
     q: ConfigVector,
     v: TangentVector,
     regions: Option<SafeRegions>,
+    /// A new team plan to follow, when the global MPC published one since the last request.
+    guide: Option<local_mpc::guide::TeamShare>,
 }
 
 /// Runs `config` (see the module docs).
@@ -551,7 +591,7 @@ pub fn run_walk(config: &WalkConfig) -> Result<WalkReport, WalkError> {
 pub fn run_walk_timed(config: &WalkConfig) -> Result<(WalkReport, StageTiming), WalkError> {
     let mut scn = Scenario::single(config.kind, config.base_height_m);
     apply_ground_and_sensors(&mut scn, config);
-    let (mut reports, timing, _) = run_loop(config, scn, vec![config.kind.model()])?;
+    let (mut reports, timing, _) = run_loop(config, scn, vec![config.kind.model()], None)?;
     Ok((reports.remove(0), timing))
 }
 
@@ -587,17 +627,8 @@ impl TeamWalkConfig {
     /// after the last bar. With 300 it swayed ±0.07 m, with 1000 ±0.03 m. A faster convergence
     /// to the route instead (6/s or 10/s instead of 3/s) made it fall within 6 s.
     pub fn aliengo_pair(route: Vec<RouteSegment>, duration_s: f64) -> Self {
-        let mut walk = WalkConfig::trot(RobotKind::Aliengo, route, duration_s);
-        let planner = PlannerSettings::unitree_trot_for(RobotKind::Aliengo);
-        walk.base_height_m = planner.base_height_m;
-        walk.mpc = planner.mpc;
-        walk.mpc.w_base[6] = 1000.0;
-        walk.mpc.w_base[7] = 1000.0;
-        walk.footholds = planner.footholds;
-        walk.fall_height_m = 0.2;
-        walk.wbc.adaptation = true;
         TeamWalkConfig {
-            walk,
+            walk: WalkConfig::team_member(RobotKind::Aliengo, route, duration_s),
             rod: crate::scenario::RodSpec::PAPER,
             payload_true_kg: 10.0,
             payload_assumed_kg: 7.0,
@@ -655,27 +686,241 @@ pub fn run_team_walk_timed(
     };
     let mut scn = Scenario::team([walk.kind; 2], walk.base_height_m, team);
     apply_ground_and_sensors(&mut scn, walk);
-    // What each robot is told it carries: half the assumed payload, rod and gimbals, at its
-    // rod anchor.
-    let share =
-        (config.payload_assumed_kg + config.rod.mass_kg + 4.0 * crate::mjcf::GIMBAL_MASS_KG) / 2.0;
-    let mut models = Vec::new();
-    for robot in &scn.robots {
-        let mut model = walk.kind.model();
-        model
-            .try_add_base_point_mass(share, Vector3::from(robot.rod_anchor_in_base))
-            .map_err(WalkError::Model)?;
-        models.push(model);
+    let models = team_models(&scn, config.payload_assumed_kg)?;
+    let (robots, timing, team) = run_loop(walk, scn, models, None)?;
+    Ok((team.report(robots), timing))
+}
+
+/// Each robot's model as its controllers believe it: the robot, carrying half of the assumed
+/// payload, of the rod and of the gimbals at its rod anchor.
+fn team_models(
+    scn: &Scenario,
+    payload_assumed_kg: f64,
+) -> Result<Vec<quad_model::Model>, WalkError> {
+    let team = scn.team.ok_or(WalkError::Course("the world has no team"))?;
+    let share = (payload_assumed_kg + team.rod.mass_kg + 4.0 * crate::mjcf::GIMBAL_MASS_KG) / 2.0;
+    scn.robots
+        .iter()
+        .map(|robot| {
+            let mut model = robot.kind.model();
+            model
+                .try_add_base_point_mass(share, Vector3::from(robot.rod_anchor_in_base))
+                .map_err(WalkError::Model)?;
+            Ok(model)
+        })
+        .collect()
+}
+
+/// A team's run through a course: the world (built from a course file), each robot's walking
+/// settings, and the global MPC on top that leads the team to its goal.
+#[derive(Clone, Debug)]
+pub struct TeamCourseConfig {
+    /// Per-robot settings: planner, WBC (adaptation on or off), gait, sensors, seed, the
+    /// walkable surfaces (`terrain`, [`WalkTerrain::Surfaces`]) and the time limit
+    /// (`duration_s`). Its route is not used: the robots follow the global MPC's plan (before
+    /// the first one arrives, 10 ms after the start, they stand).
+    pub walk: WalkConfig,
+    /// The world, with its team, obstacles, sensors and seed.
+    pub scenario: Scenario,
+    /// The payload mass the controllers are told, kg.
+    pub payload_assumed_kg: f64,
+    /// The global MPC and the goal.
+    pub global: GlobalPlanning,
+}
+
+/// How a course run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CourseOutcome {
+    /// The rod midpoint came within the goal tolerance and the team stood there.
+    Reached,
+    /// A robot fell (base below its fall height, or a body part touched anything).
+    Fell,
+    /// The time limit passed first.
+    TimeLimit,
+}
+
+impl CourseOutcome {
+    /// Lowercase name, as in the JSON report.
+    pub fn name(self) -> &'static str {
+        match self {
+            CourseOutcome::Reached => "reached",
+            CourseOutcome::Fell => "fell",
+            CourseOutcome::TimeLimit => "time_limit",
+        }
     }
-    let (robots, timing, team) = run_loop(walk, scn, models)?;
-    let n = team.payload_samples.max(1) as f64;
-    let report = TeamWalkReport {
-        robots,
-        rod_length_error_max_m: team.rod_length_error_max_m,
-        payload_height_rms_error_m: (team.payload_height_sq_sum / n).sqrt(),
-        payload_height_max_error_m: team.payload_height_error_max_m,
+}
+
+/// Smallest signed distances to any obstacle over a run, measured on MuJoCo's geometry, m
+/// (`None`: nothing came within [`CLEARANCE_SEARCH_M`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Clearances {
+    /// The payload box.
+    pub payload_m: Option<f64>,
+    /// The rod capsule.
+    pub rod_m: Option<f64>,
+    /// Each robot's geoms (trunk, legs, feet).
+    pub robots_m: [Option<f64>; 2],
+}
+
+impl Clearances {
+    /// The smallest of them all.
+    pub fn min_m(&self) -> Option<f64> {
+        [
+            self.payload_m,
+            self.rod_m,
+            self.robots_m[0],
+            self.robots_m[1],
+        ]
+        .into_iter()
+        .flatten()
+        .reduce(f64::min)
+    }
+}
+
+/// Obstacles farther than this from every moving geom are not measured, m.
+pub const CLEARANCE_SEARCH_M: f64 = 1.0;
+
+/// Metrics of a course run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TeamCourseReport {
+    /// How it ended.
+    pub outcome: CourseOutcome,
+    /// When the goal was first reached, s.
+    pub time_to_goal_s: Option<f64>,
+    /// The rod midpoint's distance to the goal at the end, m.
+    pub final_goal_distance_m: f64,
+    /// Clearances to the obstacles, sampled at the global MPC's rate.
+    pub clearance: Clearances,
+    /// RMS and largest distance of the rod midpoint (MuJoCo) from the global plan followed, m.
+    pub payload_position_rms_error_m: f64,
+    /// Largest of them.
+    pub payload_position_max_error_m: f64,
+    /// RMS and largest height error of the rod midpoint against that plan, m.
+    pub payload_plan_height_rms_error_m: f64,
+    /// Largest of them.
+    pub payload_plan_height_max_error_m: f64,
+    /// Each robot's final adaptation estimates `[α̂ (6), β̂ (6)]`.
+    pub adaptation: [[f64; 12]; 2],
+    /// The global MPC's figures.
+    pub global: GlobalStats,
+    /// The team's report: each robot's (its route figures against its share of the plan) and
+    /// the rod and payload height figures.
+    pub team: TeamWalkReport,
+}
+
+impl TeamCourseReport {
+    /// Whether the goal was reached safely: reached, nobody fell, no touchdown outside a safe
+    /// region, no obstacle touched.
+    pub fn reached_safely(&self) -> bool {
+        self.outcome == CourseOutcome::Reached
+            && self
+                .team
+                .robots
+                .iter()
+                .all(|r| !r.fell && r.touchdowns_outside_safe_regions == 0)
+            && self.clearance.min_m().is_none_or(|d| d >= 0.0)
+    }
+
+    /// The report as a JSON value (timings of the global MPC included, so it is not part of the
+    /// identity of two runs; compare the reports themselves for that).
+    pub fn to_json(&self) -> serde_json::Value {
+        let g = &self.global;
+        serde_json::json!({
+            "outcome": self.outcome.name(),
+            "reached_safely": self.reached_safely(),
+            "time_to_goal_s": self.time_to_goal_s,
+            "final_goal_distance_m": self.final_goal_distance_m,
+            "min_clearance_m": {
+                "payload": self.clearance.payload_m,
+                "rod": self.clearance.rod_m,
+                "robot_0": self.clearance.robots_m[0],
+                "robot_1": self.clearance.robots_m[1],
+                "all": self.clearance.min_m(),
+            },
+            "touchdowns_outside_safe_regions": self.team.robots.iter().map(|r| r.touchdowns_outside_safe_regions).sum::<usize>(),
+            "falls": self.team.robots.iter().filter(|r| r.fell).count(),
+            "payload_position_rms_error_m": self.payload_position_rms_error_m,
+            "payload_position_max_error_m": self.payload_position_max_error_m,
+            "payload_height_rms_error_m": self.payload_plan_height_rms_error_m,
+            "payload_height_max_error_m": self.payload_plan_height_max_error_m,
+            "adaptation": self.adaptation.iter().map(|a| serde_json::json!({
+                "alpha_hat": &a[..6], "beta_hat": &a[6..],
+            })).collect::<Vec<_>>(),
+            "global_mpc": {
+                "updates": g.updates,
+                "failures": g.failures,
+                "constraint_violations": g.constraint_violations,
+                "qp_iterations_mean": g.qp_iterations as f64 / g.updates.max(1) as f64,
+                "qp_iterations_max": g.qp_iterations_max,
+                "update_mean_us": g.update_mean_us,
+                "update_max_us": g.update_max_us,
+            },
+            "team": self.team.to_json(),
+        })
+    }
+}
+
+/// Where a course run is, for a progress display.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CourseProgress {
+    /// Simulated time, s.
+    pub t_s: f64,
+    /// The time limit, s.
+    pub limit_s: f64,
+    /// The rod midpoint's distance to the goal, m.
+    pub goal_distance_m: f64,
+    /// Simulated seconds per wall second so far.
+    pub sim_speed: f64,
+}
+
+/// Runs the team through a course (see [`TeamCourseConfig`]); `progress` is called about every
+/// simulated half second.
+pub fn run_team_course(
+    config: &TeamCourseConfig,
+    progress: Option<&mut dyn FnMut(&CourseProgress)>,
+) -> Result<(TeamCourseReport, StageTiming), WalkError> {
+    config.global.validate().map_err(WalkError::Course)?;
+    if !matches!(config.walk.terrain, WalkTerrain::Surfaces(_)) {
+        return Err(WalkError::Course(
+            "a course's terrain is its walkable surfaces",
+        ));
+    }
+    let models = team_models(&config.scenario, config.payload_assumed_kg)?;
+    let course = CourseRun {
+        planning: config.global.clone(),
+        progress,
     };
-    Ok((report, timing))
+    let (robots, timing, team) =
+        run_loop(&config.walk, config.scenario.clone(), models, Some(course))?;
+    let metrics = team
+        .course
+        .clone()
+        .ok_or(WalkError::Course("no course metrics"))?;
+    let report = team.report(robots);
+    let fell = report.robots.iter().any(|r| r.fell);
+    let n = metrics.samples.max(1) as f64;
+    Ok((
+        TeamCourseReport {
+            outcome: if fell {
+                CourseOutcome::Fell
+            } else if metrics.settled {
+                CourseOutcome::Reached
+            } else {
+                CourseOutcome::TimeLimit
+            },
+            time_to_goal_s: metrics.reached_s,
+            final_goal_distance_m: metrics.goal_distance_m,
+            clearance: metrics.clearance,
+            payload_position_rms_error_m: (metrics.position_sq / n).sqrt(),
+            payload_position_max_error_m: metrics.position_max,
+            payload_plan_height_rms_error_m: (metrics.height_sq / n).sqrt(),
+            payload_plan_height_max_error_m: metrics.height_max,
+            adaptation: metrics.adaptation,
+            global: metrics.stats,
+            team: report,
+        },
+        timing,
+    ))
 }
 
 /// The world's ground, sensors and seed from `config`.
@@ -687,12 +932,48 @@ fn apply_ground_and_sensors(scn: &mut Scenario, config: &WalkConfig) {
 }
 
 /// What a team run measures beyond each robot's report.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 struct TeamMetrics {
     rod_length_error_max_m: f64,
     payload_height_sq_sum: f64,
     payload_height_error_max_m: f64,
     payload_samples: u64,
+    /// A course run's own figures.
+    course: Option<CourseMetrics>,
+}
+
+impl TeamMetrics {
+    fn report(&self, robots: Vec<WalkReport>) -> TeamWalkReport {
+        let n = self.payload_samples.max(1) as f64;
+        TeamWalkReport {
+            robots,
+            rod_length_error_max_m: self.rod_length_error_max_m,
+            payload_height_rms_error_m: (self.payload_height_sq_sum / n).sqrt(),
+            payload_height_max_error_m: self.payload_height_error_max_m,
+        }
+    }
+}
+
+/// A course run's part of the loop: the global MPC and where the run reports progress.
+struct CourseRun<'p> {
+    planning: GlobalPlanning,
+    progress: Option<&'p mut dyn FnMut(&CourseProgress)>,
+}
+
+/// What a course run measures as it goes.
+#[derive(Clone, Debug, Default, PartialEq)]
+struct CourseMetrics {
+    reached_s: Option<f64>,
+    settled: bool,
+    goal_distance_m: f64,
+    clearance: Clearances,
+    position_sq: f64,
+    position_max: f64,
+    height_sq: f64,
+    height_max: f64,
+    samples: u64,
+    adaptation: [[f64; 12]; 2],
+    stats: GlobalStats,
 }
 
 /// One robot's part of the loop.
@@ -703,6 +984,8 @@ struct Rig {
     metrics: Metrics,
     outcomes: mpsc::Receiver<(PlanOutcome, std::time::Duration)>,
     pending: bool,
+    /// The team plan to send with the next request.
+    next_guide: Option<local_mpc::guide::TeamShare>,
 }
 
 /// The walking loop over every robot of `scn` (see the module docs), each robot's WBC, planner
@@ -712,6 +995,7 @@ fn run_loop(
     config: &WalkConfig,
     scn: Scenario,
     models: Vec<quad_model::Model>,
+    course: Option<CourseRun<'_>>,
 ) -> Result<(Vec<WalkReport>, StageTiming, TeamMetrics), WalkError> {
     let ground_height_m = WALKABLE_TOP_Z_M;
     let dt = scn.control_dt_s();
@@ -772,6 +1056,7 @@ fn run_loop(
                 metrics: Metrics::new(gait_period_ticks, i),
                 outcomes,
                 pending: false,
+                next_guide: None,
             },
             request_rx,
             outcome_tx,
@@ -779,13 +1064,35 @@ fn run_loop(
     }
     let run_start = std::time::Instant::now();
     let mut robots: Vec<Rig> = Vec::new();
+    let (planning, mut progress) = match course {
+        Some(c) => (Some(c.planning), c.progress),
+        None => (None, None),
+    };
+    if planning.is_some() && n_robots != global_mpc::N_ROBOTS {
+        return Err(WalkError::Course("a course is run by a team of two"));
+    }
+    let mut course_metrics = planning.as_ref().map(|_| CourseMetrics::default());
+    // Ticks run: all of them, unless a course run ended early.
+    let mut ticks_run = 0;
+    let walkable: std::sync::Arc<[TerrainBox]> = config.terrain.walkable().into();
     std::thread::scope(|scope| -> Result<(), WalkError> {
         let requests = requests;
+        let mut layer = match planning {
+            Some(p) => Some(
+                global::GlobalLayer::spawn(scope, p, walkable.clone())
+                    .map_err(WalkError::GlobalMpc)?,
+            ),
+            None => None,
+        };
+        let mut settled_ticks = 0u64;
         for ((rig, request_rx, outcome_tx), mut planner) in rigs.drain(..).zip(planners.drain(..)) {
             // Each robot's planner on a thread of its own.
             scope.spawn(move || {
                 while let Ok(request) = request_rx.recv() {
                     let start = std::time::Instant::now();
+                    if let Some(share) = request.guide {
+                        planner.set_guide(share);
+                    }
                     let outcome = match request.regions {
                         Some(regions) => planner
                             .set_moved_regions(regions)
@@ -802,6 +1109,23 @@ fn run_loop(
             robots.push(rig);
         }
         for k in 0..ticks {
+            ticks_run = k + 1;
+            if let Some(layer) = layer.as_mut()
+                && layer.due(k)
+            {
+                // The global plan from the state one global period ago is due now.
+                let waited = std::time::Instant::now();
+                let plan = layer.collect().map_err(|()| WalkError::PlannerStopped)?;
+                timing.waiting += waited.elapsed();
+                if let Some(plan) = plan {
+                    let geometry = layer.planning().geometry;
+                    for (i, rig) in robots.iter_mut().enumerate() {
+                        // Refused only if not finite, which an accepted plan is not.
+                        rig.next_guide =
+                            local_mpc::guide::TeamShare::new(plan.clone(), geometry, i).ok();
+                    }
+                }
+            }
             for (i, rig) in robots.iter_mut().enumerate() {
                 if k % period == 0 && rig.pending {
                     // The plan from the state one MPC period ago is due now.
@@ -844,6 +1168,7 @@ fn run_loop(
                         q: *q,
                         v: *v,
                         regions,
+                        guide: rig.next_guide.take(),
                     };
                     requests[i]
                         .send(request)
@@ -851,15 +1176,78 @@ fn run_loop(
                     rig.pending = true;
                 }
             }
+            if let Some(layer) = layer.as_mut()
+                && layer.due(k)
+            {
+                let estimates: Vec<_> = robots
+                    .iter()
+                    .filter_map(|rig| rig.controller.last_estimate())
+                    .map(|(t, q, v)| {
+                        (
+                            *t,
+                            Vector3::new(q[0], q[1], q[2]),
+                            base_velocity_world(q, v),
+                        )
+                    })
+                    .collect();
+                // No request without both estimates (the next due tick then collects nothing
+                // and the planners keep the plan they have).
+                if let [(t, p0, v0), (_, p1, v1)] = estimates[..] {
+                    layer
+                        .request(t, [(p0, v0), (p1, v1)])
+                        .map_err(|()| WalkError::PlannerStopped)?;
+                }
+            }
             let stepped = std::time::Instant::now();
             world.borrow_mut().step();
             timing.physics += stepped.elapsed();
-            let w = world.borrow();
-            let t = w.time_s();
-            for rig in robots.iter_mut() {
-                rig.metrics
-                    .record_tick(&w, &rig.route.at(t), config.fall_height_m);
+            let t = world.borrow().time_s();
+            let mut finished = false;
+            if let (Some(layer), Some(m)) = (layer.as_ref(), course_metrics.as_mut()) {
+                let plan = layer.plan();
+                let w = world.borrow();
+                for (i, rig) in robots.iter_mut().enumerate() {
+                    let target = match plan.and_then(|p| p.sample(t)) {
+                        Some(s) => local_mpc::robot_target(
+                            &layer.planning().geometry,
+                            &s,
+                            i,
+                            rig.route.start_yaw(),
+                        ),
+                        None => rig.route.at(t),
+                    };
+                    rig.metrics.record_tick(&w, &target, config.fall_height_m);
+                }
+                drop(w);
+                finished = record_course_tick(
+                    &mut world.borrow_mut(),
+                    k,
+                    layer,
+                    m,
+                    &mut settled_ticks,
+                    dt,
+                );
+                if robots.iter().any(|rig| rig.metrics.fall_time_s.is_some()) {
+                    finished = true;
+                }
+                if let Some(report) = progress.as_mut()
+                    && (k % (0.5 / dt).round().max(1.0) as u64 == 0 || finished)
+                {
+                    report(&CourseProgress {
+                        t_s: t,
+                        limit_s: config.duration_s,
+                        goal_distance_m: m.goal_distance_m,
+                        sim_speed: t / run_start.elapsed().as_secs_f64().max(1e-9),
+                    });
+                }
+            } else {
+                let w = world.borrow();
+                for rig in robots.iter_mut() {
+                    rig.metrics
+                        .record_tick(&w, &rig.route.at(t), config.fall_height_m);
+                }
             }
+            let w = world.borrow();
             if let Some(e) = w.rod_length_error_m() {
                 team.rod_length_error_max_m = team.rod_length_error_max_m.max(e);
             }
@@ -869,10 +1257,28 @@ fn run_loop(
                 team.payload_height_error_max_m = team.payload_height_error_max_m.max(e.abs());
                 team.payload_samples += 1;
             }
+            drop(w);
+            if finished {
+                break;
+            }
         }
         for rig in robots.iter_mut() {
             if rig.pending {
                 let _ = rig.outcomes.recv();
+            }
+        }
+        if let (Some(layer), Some(m)) = (layer.as_mut(), course_metrics.as_mut()) {
+            layer.drain();
+            m.stats = layer.stats().clone();
+            for (i, rig) in robots.iter().enumerate() {
+                let a = rig.controller.wbc().adaptation_state();
+                m.adaptation[i] = core::array::from_fn(|j| {
+                    if j < 6 {
+                        a.alpha_hat[j]
+                    } else {
+                        a.beta_hat[j - 6]
+                    }
+                });
             }
         }
         timing.wall = run_start.elapsed();
@@ -931,10 +1337,60 @@ fn run_loop(
         estimator_s: timing.estimator.as_secs_f64(),
         planner_s: timing.planner.as_secs_f64(),
         waiting_s: timing.waiting.as_secs_f64(),
-        ticks,
+        ticks: ticks_run,
         updates,
     };
+    team.course = course_metrics;
     Ok((reports, timing, team))
+}
+
+/// One tick of a course run's own metrics, after the physics step; true when the run is over
+/// (the team stood at the goal for the settle time).
+fn record_course_tick(
+    world: &mut World,
+    k: u64,
+    layer: &global::GlobalLayer,
+    m: &mut CourseMetrics,
+    settled_ticks: &mut u64,
+    dt_s: f64,
+) -> bool {
+    let t = world.time_s();
+    if layer.due(k) {
+        let [payload, rod, r0, r1] = world.clearances(CLEARANCE_SEARCH_M);
+        let c = &mut m.clearance;
+        let lower = |old: Option<f64>, new: Option<f64>| match (old, new) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+        c.payload_m = lower(c.payload_m, payload);
+        c.rod_m = lower(c.rod_m, rod);
+        c.robots_m = [lower(c.robots_m[0], r0), lower(c.robots_m[1], r1)];
+    }
+    let Some((a, b)) = world.rod_anchors() else {
+        return false;
+    };
+    let mid = (Vector3::from(a) + Vector3::from(b)) / 2.0;
+    if let Some(s) = layer.plan().and_then(|p| p.sample(t)) {
+        let e = mid - s.p;
+        m.position_sq += e.norm_squared();
+        m.position_max = m.position_max.max(e.norm());
+        m.height_sq += e.z * e.z;
+        m.height_max = m.height_max.max(e.z.abs());
+        m.samples += 1;
+    }
+    let planning = layer.planning();
+    let check = layer.goal_check(&mid);
+    m.goal_distance_m = check.distance_m;
+    if check.heading_for_goal && check.distance_m <= planning.goal_tolerance_m {
+        m.reached_s.get_or_insert(t);
+        *settled_ticks += 1;
+    } else {
+        *settled_ticks = 0;
+    }
+    if *settled_ticks as f64 * dt_s >= planning.settle_s {
+        m.settled = true;
+    }
+    m.settled
 }
 
 /// Running metrics of a run.

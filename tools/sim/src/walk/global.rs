@@ -1,0 +1,393 @@
+//! The global MPC on top of the walking team (paper §III-A over §III-B): at 100 Hz it plans the
+//! payload's trajectory from the payload state the robots' estimators give, and each robot's
+//! local MPC follows its share of that plan through the rod geometry ([`local_mpc::guide`]).
+//!
+//! Honest about time as the local MPCs are: the plan computed from the state at `t` (on a
+//! thread of its own) reaches the local planners with their first request at `t + 10 ms`, one
+//! global period later; until then they follow the previous plan. The loop waits for exactly
+//! the plan that is due, so the run does not depend on thread timing.
+//!
+//! Where the payload is: the global MPC models rod and payload as one rigid body whose origin is
+//! the rod's midpoint. Its state is taken from the two robots' estimated bases through the
+//! team geometry ([`payload_from_robots`]): the rod ends are the bases minus their offsets
+//! `c_i`, the midpoint is the position, the rod's direction gives yaw and roll (the rod's spin
+//! about its own axis is not observable from its ends and is taken as level), the mean base
+//! velocity the velocity and the ends' relative velocity the angular velocity across the rod.
+//!
+//! A plan whose update did not solve is not passed on: the local planners keep the last
+//! accepted plan, which ends at rest, so a team whose global MPC keeps failing walks to the
+//! last planned pose and stops.
+
+use std::sync::Arc;
+use std::sync::mpsc;
+
+use global_mpc::nalgebra::{UnitQuaternion, Vector2, Vector3};
+use global_mpc::{
+    GlobalMpc, GlobalMpcSettings, MpcStatus, Obstacle, PayloadInertia, PayloadState,
+    PayloadTrajectory, Target, TeamGeometry,
+};
+use terrain::TerrainBox;
+
+/// What the global MPC on top of a team's walk is built with, and where the team goes.
+#[derive(Clone, Debug)]
+pub struct GlobalPlanning {
+    /// The MPC's settings (its reference's nominal height is the payload's, the rod midpoint's,
+    /// above the walking surface).
+    pub settings: GlobalMpcSettings,
+    /// The rod and payload as the controllers believe them (the assumed mass).
+    pub inertia: PayloadInertia,
+    /// Rod length and each robot's base offset `c_i` from its rod end.
+    pub geometry: TeamGeometry,
+    /// The obstacles, as in the world.
+    pub obstacles: Vec<Obstacle>,
+    /// Rod-midpoint x-y points passed in order, the last one the goal, m.
+    pub route_xy_m: Vec<[f64; 2]>,
+    /// The team's heading at the goal, rad.
+    pub goal_yaw_rad: f64,
+    /// The goal is reached when the rod midpoint (MuJoCo's) is this close to it, m.
+    pub goal_tolerance_m: f64,
+    /// A waypoint is passed when the estimated rod midpoint is this close to it, m.
+    pub waypoint_radius_m: f64,
+    /// Global-MPC update period, in control ticks (8: 100 Hz at the 800 Hz control rate).
+    pub period_ticks: u64,
+    /// The run ends this long after the goal is reached, s (the team comes to rest there).
+    pub settle_s: f64,
+}
+
+impl GlobalPlanning {
+    /// Checks what the loop cannot run with.
+    pub(super) fn validate(&self) -> Result<(), &'static str> {
+        if self.route_xy_m.is_empty() {
+            return Err("the route has no goal");
+        }
+        let finite = self
+            .route_xy_m
+            .iter()
+            .flatten()
+            .chain([
+                &self.goal_yaw_rad,
+                &self.goal_tolerance_m,
+                &self.waypoint_radius_m,
+                &self.settle_s,
+            ])
+            .all(|v| v.is_finite());
+        if !finite
+            || self.goal_tolerance_m <= 0.0
+            || self.waypoint_radius_m <= 0.0
+            || self.settle_s < 0.0
+        {
+            return Err("route, goal tolerance, waypoint radius or settle time");
+        }
+        if self.period_ticks == 0 {
+            return Err("period_ticks");
+        }
+        Ok(())
+    }
+}
+
+/// The payload state (rod midpoint frame) from the two robots' estimated base positions and
+/// velocities (world), see the module docs.
+pub fn payload_from_robots(
+    geometry: &TeamGeometry,
+    bases: [(Vector3<f64>, Vector3<f64>); 2],
+) -> PayloadState {
+    let ends = [0, 1].map(|i| bases[i].0 - geometry.base_offset[i]);
+    let d = ends[0] - ends[1];
+    let yaw = (-d.x).atan2(d.y);
+    let roll = d.z.atan2(d.xy().norm());
+    let w = bases[0].1 - bases[1].1;
+    let d2 = d.norm_squared();
+    PayloadState {
+        p: (ends[0] + ends[1]) / 2.0,
+        q: UnitQuaternion::from_euler_angles(roll, 0.0, yaw),
+        v: (bases[0].1 + bases[1].1) / 2.0,
+        omega: if d2 > 1e-12 {
+            d.cross(&w) / d2
+        } else {
+            Vector3::zeros()
+        },
+    }
+}
+
+/// Height of the walking surface under `(x, y)`, m: the highest walkable top within
+/// [`WALKING_SURFACE_REACH_M`] (so a gap between stones reads its stones' height, not its
+/// floor's: the payload is carried over a gap at the height it is carried over the stones),
+/// else the highest top anywhere, else 0.
+pub fn walking_surface_height(surfaces: &[TerrainBox], x_m: f64, y_m: f64) -> f64 {
+    let r = WALKING_SURFACE_REACH_M;
+    let near = surfaces
+        .iter()
+        .filter(|b| {
+            let (x0, x1, y0, y1) = b.xy_bounds();
+            x_m >= x0 - r && x_m <= x1 + r && y_m >= y0 - r && y_m <= y1 + r
+        })
+        .map(|b| b.top())
+        .fold(f64::NEG_INFINITY, f64::max);
+    if near.is_finite() {
+        return near;
+    }
+    let any = surfaces
+        .iter()
+        .map(|b| b.top())
+        .fold(f64::NEG_INFINITY, f64::max);
+    if any.is_finite() { any } else { 0.0 }
+}
+
+/// How far around a point [`walking_surface_height`] looks for a walkable top, m: more than half
+/// of the widest gap a team steps over (0.2 m in the courses).
+pub const WALKING_SURFACE_REACH_M: f64 = 0.25;
+
+/// One update's request.
+struct Request {
+    t_s: f64,
+    state: PayloadState,
+    target: Target,
+}
+
+/// One update's result.
+struct Outcome {
+    status: MpcStatus,
+    qp_iterations: usize,
+    plan: Option<Arc<PayloadTrajectory>>,
+    elapsed: std::time::Duration,
+}
+
+/// The global MPC's figures over a run.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GlobalStats {
+    /// Updates run.
+    pub updates: u64,
+    /// Updates whose plan was not passed on (not `Solved`).
+    pub failures: u64,
+    /// Of them, updates that solved but whose plan violated a constraint.
+    pub constraint_violations: u64,
+    /// Interior-point iterations, summed over the updates.
+    pub qp_iterations: u64,
+    /// Largest interior-point iteration count of one update.
+    pub qp_iterations_max: u64,
+    /// Wall time per update, µs: mean and largest (not part of a run's identity).
+    pub update_mean_us: f64,
+    /// Largest wall time of one update, µs.
+    pub update_max_us: f64,
+    /// Index of the route point the team heads for at the end.
+    pub route_point: usize,
+}
+
+/// The loop's side of the global MPC thread.
+pub(super) struct GlobalLayer {
+    requests: mpsc::Sender<Request>,
+    outcomes: mpsc::Receiver<Outcome>,
+    pending: bool,
+    planning: GlobalPlanning,
+    /// The last accepted plan: what the local planners follow.
+    plan: Option<Arc<PayloadTrajectory>>,
+    stats: GlobalStats,
+    update_sum_us: f64,
+}
+
+/// Where the team is against the goal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct GoalCheck {
+    /// Rod midpoint's distance to the goal, m.
+    pub distance_m: f64,
+    /// Whether the last route point is the one headed for.
+    pub heading_for_goal: bool,
+}
+
+impl GlobalLayer {
+    /// Starts the MPC thread inside `scope`.
+    pub(super) fn spawn<'scope>(
+        scope: &'scope std::thread::Scope<'scope, '_>,
+        planning: GlobalPlanning,
+        surfaces: Arc<[TerrainBox]>,
+    ) -> Result<Self, global_mpc::GlobalMpcError> {
+        let mut mpc = GlobalMpc::new(
+            planning.settings.clone(),
+            planning.inertia,
+            planning.geometry,
+            &planning.obstacles,
+        )?;
+        let (request_tx, request_rx) = mpsc::channel::<Request>();
+        let (outcome_tx, outcomes) = mpsc::channel::<Outcome>();
+        scope.spawn(move || {
+            let heights = |x: f64, y: f64| walking_surface_height(&surfaces, x, y);
+            while let Ok(request) = request_rx.recv() {
+                let start = std::time::Instant::now();
+                mpc.set_target(request.target);
+                let report = mpc.update(request.t_s, &request.state, &heights);
+                let plan = (report.status == MpcStatus::Solved)
+                    .then(|| Arc::new(mpc.trajectory().clone()));
+                let outcome = Outcome {
+                    status: report.status,
+                    qp_iterations: report.qp_iterations,
+                    plan,
+                    elapsed: start.elapsed(),
+                };
+                if outcome_tx.send(outcome).is_err() {
+                    break;
+                }
+            }
+        });
+        Ok(Self {
+            requests: request_tx,
+            outcomes,
+            pending: false,
+            planning,
+            plan: None,
+            stats: GlobalStats::default(),
+            update_sum_us: 0.0,
+        })
+    }
+
+    /// Whether tick `k` is a global-MPC tick.
+    pub(super) fn due(&self, k: u64) -> bool {
+        k.is_multiple_of(self.planning.period_ticks)
+    }
+
+    /// Collects the plan due at this tick (requested one period ago); `Some` when a new plan
+    /// was accepted. `Err` when the thread stopped.
+    pub(super) fn collect(&mut self) -> Result<Option<Arc<PayloadTrajectory>>, ()> {
+        if !self.pending {
+            return Ok(None);
+        }
+        let outcome = self.outcomes.recv().map_err(|_| ())?;
+        self.pending = false;
+        let s = &mut self.stats;
+        s.updates += 1;
+        s.qp_iterations += outcome.qp_iterations as u64;
+        s.qp_iterations_max = s.qp_iterations_max.max(outcome.qp_iterations as u64);
+        let us = outcome.elapsed.as_secs_f64() * 1e6;
+        self.update_sum_us += us;
+        s.update_max_us = s.update_max_us.max(us);
+        s.update_mean_us = self.update_sum_us / s.updates as f64;
+        match outcome.plan {
+            Some(plan) => {
+                self.plan = Some(plan.clone());
+                Ok(Some(plan))
+            }
+            None => {
+                s.failures += 1;
+                if outcome.status == MpcStatus::ConstraintViolation {
+                    s.constraint_violations += 1;
+                }
+                Ok(None)
+            }
+        }
+    }
+
+    /// Requests the update from the robots' estimated bases at `t_s`; advances along the route
+    /// first when the estimated midpoint is near the point headed for.
+    pub(super) fn request(
+        &mut self,
+        t_s: f64,
+        bases: [(Vector3<f64>, Vector3<f64>); 2],
+    ) -> Result<(), ()> {
+        let state = payload_from_robots(&self.planning.geometry, bases);
+        let route = &self.planning.route_xy_m;
+        let i = &mut self.stats.route_point;
+        while *i + 1 < route.len()
+            && (state.p.xy() - Vector2::from(route[*i])).norm() < self.planning.waypoint_radius_m
+        {
+            *i += 1;
+        }
+        let point = Vector2::from(route[*i]);
+        let target = Target {
+            position_xy: point,
+            // Heading on between waypoints; the goal's heading at the goal.
+            yaw_rad: if *i + 1 == route.len() {
+                self.planning.goal_yaw_rad
+            } else {
+                global_mpc::reference::yaw_of(&state.q)
+            },
+        };
+        self.requests
+            .send(Request { t_s, state, target })
+            .map_err(|_| ())?;
+        self.pending = true;
+        Ok(())
+    }
+
+    /// Waits for an update still running (the end of a run).
+    pub(super) fn drain(&mut self) {
+        if self.pending {
+            let _ = self.outcomes.recv();
+            self.pending = false;
+        }
+    }
+
+    /// The rod midpoint `midpoint` (world, m) against the goal.
+    pub(super) fn goal_check(&self, midpoint: &Vector3<f64>) -> GoalCheck {
+        let route = &self.planning.route_xy_m;
+        let goal = Vector2::from(route[route.len() - 1]);
+        GoalCheck {
+            distance_m: (midpoint.xy() - goal).norm(),
+            heading_for_goal: self.stats.route_point + 1 == route.len(),
+        }
+    }
+
+    /// The plan the local planners follow.
+    pub(super) fn plan(&self) -> Option<&Arc<PayloadTrajectory>> {
+        self.plan.as_ref()
+    }
+
+    /// The settings.
+    pub(super) fn planning(&self) -> &GlobalPlanning {
+        &self.planning
+    }
+
+    /// The figures so far.
+    pub(super) fn stats(&self) -> &GlobalStats {
+        &self.stats
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_payload_state_from_two_bases_inverts_the_team_geometry() {
+        let geometry = TeamGeometry::symmetric(1.0, 0.12);
+        let truth = PayloadState {
+            p: Vector3::new(1.0, -0.4, 0.47),
+            q: UnitQuaternion::from_euler_angles(0.05, 0.0, 0.7),
+            v: Vector3::new(0.3, 0.1, -0.02),
+            omega: Vector3::new(0.0, 0.0, 0.2),
+        };
+        let bases = [0, 1].map(|i| {
+            let end = truth.q * geometry.rod_end_in_payload(i);
+            let omega_world = truth.q * truth.omega;
+            (
+                geometry.robot_position(&truth.p, &truth.q, i),
+                truth.v + omega_world.cross(&end),
+            )
+        });
+        let estimate = payload_from_robots(&geometry, bases);
+        assert!((estimate.p - truth.p).norm() < 1e-12);
+        assert!(estimate.q.angle_to(&truth.q) < 1e-9);
+        assert!((estimate.v - truth.v).norm() < 1e-12);
+        // The yaw rate is across the rod, so it is recovered whole.
+        assert!((estimate.omega - truth.q * truth.omega).norm() < 1e-9);
+    }
+
+    #[test]
+    fn a_gap_reads_the_height_of_the_stones_around_it() {
+        let stones = [
+            TerrainBox::from_bounds(0.0, 0.45, -1.0, 1.0, -0.6, 0.1),
+            TerrainBox::from_bounds(0.6, 1.05, -1.0, 1.0, -0.6, 0.1),
+        ];
+        let top = stones[0].top();
+        assert!((top - 0.1).abs() < 1e-12);
+        // Over the gap between the stones (not the pit's −0.6), and on a stone.
+        assert_eq!(walking_surface_height(&stones, 0.52, 0.0), top);
+        assert_eq!(walking_surface_height(&stones, 0.2, 0.5), top);
+        // Far from every stone: the highest top; no stones at all: 0.
+        let higher = [
+            stones[0],
+            TerrainBox::from_bounds(3.0, 4.0, 3.0, 4.0, -0.6, 0.3),
+        ];
+        assert_eq!(walking_surface_height(&higher, 0.2, 0.0), top);
+        assert_eq!(walking_surface_height(&higher, 9.0, 9.0), higher[1].top());
+        assert_eq!(walking_surface_height(&[], 0.0, 0.0), 0.0);
+    }
+}
