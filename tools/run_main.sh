@@ -1,8 +1,12 @@
 #!/usr/bin/env bash
-# The project's main job, until the closed-loop obstacle course exists: the model demo, then the
-# closed-loop team stand in MuJoCo (two Aliengos joined by a rod, 10 kg payload the MRA-WBCs
-# believe is 7 kg, ±15 N random force, 20 s, adaptation on vs off). Sets up what it needs (the
-# MuJoCo library from its Python wheel) by itself on a fresh machine.
+# The project's main job: the simulated obstacle course. Runs shipped course (a) — two Aliengos
+# joined by a 1 m rod carry a 10 kg payload their controllers believe is 7 kg, under a ±15 N
+# random force, over stepping-stone bars, past a block, under a low wall and around a standing
+# bar — in closed loop: global MPC (100 Hz) → local MPCs (200 Hz) → MRA-WBC (800 Hz) → MuJoCo.
+# Extra arguments go to the runner (another course file first, e.g.
+# tools/course/scenarios/c_flat_turn.toml; --out FILE; --no-adaptation; --quiet). Sets up what
+# it needs (the MuJoCo library from its Python wheel) by itself on a fresh machine. Its exit
+# status is the runner's: 0 only when the team reached the goal safely.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
@@ -11,7 +15,9 @@ MUJOCO_DYNAMIC_LINK_DIR=$(bash tools/setup/mujoco.sh)
 export MUJOCO_DYNAMIC_LINK_DIR
 export LD_LIBRARY_PATH="$MUJOCO_DYNAMIC_LINK_DIR${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 
-printf '==> robot models and dynamics\n'
-cargo run --quiet --release -p tools --bin demo
-printf '\n==> MuJoCo team stand with the MRA-WBC (adaptation on, then off)\n'
-cargo run --quiet --release -p sim --bin stand -- "$@"
+course=tools/course/scenarios/a_paper_obstacle_course.toml
+if [ $# -gt 0 ] && [ "${1#-}" = "$1" ]; then
+  course=$1
+  shift
+fi
+cargo run --quiet --release --bin course -- "$course" "$@"

@@ -1,0 +1,98 @@
+//! The shipped courses run in closed loop — global MPC → local MPCs → MRA-WBC → MuJoCo, every
+//! robot on its estimator — as the `course` binary runs them: each must reach its goal within
+//! its time limit, with no fall, no touchdown outside a safe region and no obstacle touched.
+//! Test names contain `walk`, with the other closed-loop walking tests.
+
+use course::Course;
+use sim::walk::{CourseOutcome, TeamCourseReport, run_team_course};
+use std::path::PathBuf;
+
+fn load(name: &str) -> Course {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(name);
+    course::load(path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn run(course: &Course, time_limit_s: Option<f64>) -> TeamCourseReport {
+    let mut config = course.team_run().unwrap_or_else(|e| panic!("{e}"));
+    if let Some(t) = time_limit_s {
+        config.walk.duration_s = t;
+    }
+    let (report, _) = run_team_course(&config, None).unwrap_or_else(|e| panic!("{e}"));
+    println!("{}", report.to_json());
+    report
+}
+
+/// Everything the issue asks of a shipped course.
+fn assert_reached_safely(name: &str, course: &Course, report: &TeamCourseReport) {
+    assert_eq!(report.outcome, CourseOutcome::Reached, "{name}");
+    let t = report.time_to_goal_s.unwrap();
+    assert!(t <= course.time_limit_s(), "{name}: {t} s");
+    assert!(
+        report.clearance.min_m().is_none_or(|d| d >= 0.0),
+        "{name}: {:?}",
+        report.clearance
+    );
+    for (i, r) in report.team.robots.iter().enumerate() {
+        assert!(!r.fell, "{name}: robot {i} fell at {:?}", r.fall_time_s);
+        assert_eq!(r.non_foot_contact_ticks, 0, "{name}: robot {i}");
+        assert_eq!(
+            r.touchdowns_outside_safe_regions, 0,
+            "{name}: robot {i}: first {:?}",
+            r.first_touchdown_outside
+        );
+        assert_eq!(r.mpc_failures, 0, "{name}: robot {i}");
+    }
+    assert_eq!(report.global.failures, 0, "{name}");
+    assert!(report.reached_safely(), "{name}");
+    assert!(report.team.rod_length_error_max_m < 5e-3, "{name}");
+}
+
+#[test]
+fn walk_course_c_flat_ground_with_a_turn_reaches_its_goal_safely() {
+    let course = load("c_flat_turn.toml");
+    let report = run(&course, None);
+    assert_reached_safely("c", &course, &report);
+    // It turned to the goal's heading on the way: the route is 6.4 m along x, then 4.8 m along
+    // y; the midpoint ends within the tolerance.
+    assert!(report.final_goal_distance_m <= 0.2);
+    assert!(report.global.route_point == 1);
+}
+
+#[test]
+fn walk_course_d_stepping_stones_reaches_its_goal_safely() {
+    let course = load("d_stepping_stones.toml");
+    let report = run(&course, None);
+    assert_reached_safely("d", &course, &report);
+}
+
+/// Wall times are the one thing two runs may not share.
+fn without_timings(mut report: TeamCourseReport) -> TeamCourseReport {
+    report.global.update_mean_us = 0.0;
+    report.global.update_max_us = 0.0;
+    report
+}
+
+#[test]
+fn walk_course_run_with_a_fixed_seed_gives_identical_metrics_twice() {
+    // The first 6 s of course (a): the team crosses the first bars under the random force.
+    let course = load("a_paper_obstacle_course.toml");
+    let first = without_timings(run(&course, Some(6.0)));
+    let second = without_timings(run(&course, Some(6.0)));
+    assert_eq!(first.outcome, CourseOutcome::TimeLimit);
+    assert!(first.global.updates > 500);
+    assert_eq!(first, second);
+    assert_eq!(
+        first.team.robots[0].state_hash,
+        second.team.robots[0].state_hash
+    );
+}
+
+#[test]
+fn a_course_the_walking_loop_cannot_walk_yet_is_refused_naming_the_field() {
+    // Course (e) has a slope: the walking loop's planners and estimator take level tops only.
+    let error = load("e_slope_and_stairs.toml").team_run().unwrap_err();
+    assert_eq!(error.field, "terrain.slopes", "{error}");
+    assert_eq!(error.kind, course::ErrorKind::Invalid);
+}
