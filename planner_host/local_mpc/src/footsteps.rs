@@ -13,6 +13,15 @@
 //! milliseconds before touchdown; the prediction model cannot follow that late and the foot
 //! lands over the gap. A landing chosen at lift-off is reachable because the whole swing is
 //! planned towards it.
+//!
+//! Fallback: a swing that is not yet locked and finds no foothold within reach, or whose path
+//! cannot clear the terrain, steps in place instead (it lands where it lifted off, projected
+//! onto the nearest safe region within [`STEP_IN_PLACE_REACH_M`]) and is counted
+//! ([`FootstepPlanner::fallbacks`]). Why: one such swing anywhere in the 3 s horizon (a
+//! foothold beyond the end of a floor, a swing beside a block) used to fail the whole contact
+//! plan, so the robot lost every plan until the obstacle was out of the horizon; stepping in
+//! place keeps the nearer, feasible steps and leaves it to the MPC and the global plan to stop
+//! or steer. A locked swing does not fall back: its landing must not move late.
 
 use nalgebra::Vector3;
 use quad_model::N_LEGS;
@@ -98,7 +107,12 @@ pub struct FootstepPlanner {
     phases: Vec<SwingPhase>,
     landing_lock_fraction: f64,
     locked: [Option<LockedLanding>; N_LEGS],
+    fallbacks: u64,
 }
+
+/// How far from its lift-off point a step in place may land (the distance to the nearest safe
+/// region), m: a foot stands at most the regions' margin outside them, plus slip.
+pub const STEP_IN_PLACE_REACH_M: f64 = 0.12;
 
 /// The frozen landing of a swing in progress.
 #[derive(Clone, Debug)]
@@ -125,6 +139,7 @@ impl FootstepPlanner {
             phases: Vec::new(),
             landing_lock_fraction: DEFAULT_LANDING_LOCK_FRACTION,
             locked: [const { None }; N_LEGS],
+            fallbacks: 0,
         })
     }
 
@@ -232,29 +247,36 @@ impl FootstepPlanner {
             let mut p_lift = self.last_stance[leg].unwrap_or(input.feet[leg]);
             let phases = core::mem::take(&mut self.phases);
             for phase in &phases {
-                let touchdown = match self.locked_landing(leg, phase, t0) {
-                    Some(locked) => locked,
+                let (touchdown, path) = match self.locked_landing(leg, phase, t0) {
+                    Some(locked) => {
+                        let path = self.swing(leg, p_lift, &locked, phase)?;
+                        (locked, path)
+                    }
                     None => {
-                        let touchdown = self.projected_landing(leg, phase)?;
+                        let planned = self
+                            .projected_landing(leg, phase)
+                            .and_then(|td| Ok((td.clone(), self.swing(leg, p_lift, &td, phase)?)));
+                        let (touchdown, path) = match planned {
+                            Ok(planned) => planned,
+                            Err(error) => {
+                                let fallback = self.step_in_place(p_lift).ok_or(error.clone())?;
+                                let path = self
+                                    .swing(leg, p_lift, &fallback, phase)
+                                    .map_err(|_| error)?;
+                                self.fallbacks += 1;
+                                (fallback, path)
+                            }
+                        };
                         if self.past_lock_point(phase, t0) {
                             self.locked[leg] = Some(LockedLanding {
                                 touchdown_s: phase.touchdown_s,
                                 touchdown: touchdown.clone(),
                             });
                         }
-                        touchdown
+                        (touchdown, path)
                     }
                 };
                 let p_proj = touchdown.p_proj;
-                let path = SwingTrajectory::plan(
-                    p_lift,
-                    p_proj,
-                    phase.liftoff_s,
-                    phase.touchdown_s,
-                    self.footholds.regions(),
-                    &self.swing_settings,
-                )
-                .map_err(|error| FootstepError::Swing { leg, error })?;
                 plan.swings[leg].push(Swing {
                     liftoff_s: phase.liftoff_s,
                     touchdown_s: phase.touchdown_s,
@@ -266,6 +288,46 @@ impl FootstepPlanner {
             self.phases = phases;
         }
         Ok(plan)
+    }
+
+    /// Swings that stepped in place instead (see the module docs), since construction.
+    pub fn fallbacks(&self) -> u64 {
+        self.fallbacks
+    }
+
+    /// The swing path of `leg` from `p_lift` to `touchdown` over `phase`.
+    fn swing(
+        &self,
+        leg: usize,
+        p_lift: Vector3<f64>,
+        touchdown: &Touchdown,
+        phase: &SwingPhase,
+    ) -> Result<SwingTrajectory, FootstepError> {
+        SwingTrajectory::plan(
+            p_lift,
+            touchdown.p_proj,
+            phase.liftoff_s,
+            phase.touchdown_s,
+            self.footholds.regions(),
+            &self.swing_settings,
+        )
+        .map_err(|error| FootstepError::Swing { leg, error })
+    }
+
+    /// A landing at `p_lift` projected onto the nearest safe region, if one is within
+    /// [`STEP_IN_PLACE_REACH_M`].
+    fn step_in_place(&self, p_lift: Vector3<f64>) -> Option<Touchdown> {
+        let regions = self.footholds.regions();
+        let (index, distance) = regions.nearest_region(&p_lift)?;
+        if distance > STEP_IN_PLACE_REACH_M {
+            return None;
+        }
+        let region = regions.region(index)?;
+        Some(Touchdown {
+            p_proj: region.lift(&region.closest_point(&p_lift.xy())),
+            region: index,
+            half_planes: region.half_planes.iter().map(|h| (h.a, h.b)).collect(),
+        })
     }
 
     /// The projected foothold this update planned for `leg`'s swing `phase`.

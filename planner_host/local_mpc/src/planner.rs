@@ -49,6 +49,9 @@ pub struct PlanOutcome {
     pub footsteps: Option<FootstepError>,
     /// Why a new map was refused (the update then planned nothing).
     pub terrain: Option<TerrainError>,
+    /// Swings that stepped in place for want of a foothold or a clear path, all updates so far
+    /// ([`FootstepPlanner::fallbacks`]; 0 when the map was refused).
+    pub footstep_fallbacks: u64,
 }
 
 impl PlanOutcome {
@@ -59,6 +62,7 @@ impl PlanOutcome {
             info: None,
             footsteps: None,
             terrain: Some(error),
+            footstep_fallbacks: 0,
         }
     }
 
@@ -248,6 +252,7 @@ impl RobotPlanner {
                     info: None,
                     footsteps: Some(e),
                     terrain: None,
+                    footstep_fallbacks: self.footsteps.fallbacks(),
                 };
             }
         };
@@ -266,6 +271,7 @@ impl RobotPlanner {
             info: Some(info),
             footsteps: None,
             terrain: None,
+            footstep_fallbacks: self.footsteps.fallbacks(),
         }
     }
 

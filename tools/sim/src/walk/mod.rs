@@ -396,6 +396,9 @@ pub struct WalkReport {
     pub shooting_gap_mean: f64,
     /// See `shooting_gap_mean`.
     pub shooting_gap_max: f64,
+    /// Swings that stepped in place for want of a foothold or a clear path
+    /// ([`local_mpc::footsteps`]' fallback).
+    pub footstep_fallbacks: u64,
     /// The controller's counters (degraded WBC ticks among them).
     pub controller: ControllerCounters,
     /// Commands the safety layer replaced by damping.
@@ -499,6 +502,7 @@ impl WalkReport {
             "mpc_failures": self.mpc_failures,
             "shooting_gap_mean": self.shooting_gap_mean,
             "shooting_gap_max": self.shooting_gap_max,
+            "footstep_fallbacks": self.footstep_fallbacks,
             "degraded_wbc_ticks": self.controller.degraded_wbc_ticks,
             "ticks_without_plan": self.controller.ticks_without_plan,
             "rejected_plans": self.controller.rejected_plans,
@@ -1315,6 +1319,7 @@ fn run_loop(
             mpc_failures: metrics.failures,
             shooting_gap_mean: metrics.gap_sum / metrics.gap_n.max(1) as f64,
             shooting_gap_max: metrics.gap_max,
+            footstep_fallbacks: metrics.footstep_fallbacks,
             controller: *controller.counters(),
             damped_commands: safety.counters().damped_commands,
             shaped_commands: safety.counters().shaped_commands,
@@ -1415,6 +1420,7 @@ struct Metrics {
     gap_sum: f64,
     gap_n: u64,
     gap_max: f64,
+    footstep_fallbacks: u64,
     est_v_sq: f64,
     est_n: u64,
     est_h_max: f64,
@@ -1447,6 +1453,7 @@ impl Metrics {
             gap_sum: 0.0,
             gap_n: 0,
             gap_max: 0.0,
+            footstep_fallbacks: 0,
             est_v_sq: 0.0,
             est_n: 0,
             est_h_max: 0.0,
@@ -1475,6 +1482,7 @@ impl Metrics {
 
     fn record_update(&mut self, outcome: &PlanOutcome, t_s: f64) {
         self.updates += 1;
+        self.footstep_fallbacks = self.footstep_fallbacks.max(outcome.footstep_fallbacks);
         if outcome.failed() {
             self.failures += 1;
             self.first_failure_s.get_or_insert(t_s);
