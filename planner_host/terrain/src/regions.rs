@@ -32,6 +32,46 @@ use crate::geometry::{ConvexRegion, convex_hull};
 use crate::{HeightMap, TerrainBox, TerrainError};
 use nalgebra::{Matrix3, Vector2, Vector3};
 
+/// What a walking robot can step between ([`SafeRegions::retain_reachable`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepLimits {
+    /// Widest horizontal gap between two regions' borders (m, regions as shrunk by their
+    /// margin: a gap in the ground plus both margins).
+    pub max_gap_m: f64,
+    /// Largest height difference across that gap (m).
+    pub max_step_m: f64,
+}
+
+impl StepLimits {
+    /// A Unitree robot's: gaps up to 0.45 m between shrunk regions (a 0.2 m gap plus 0.08 m
+    /// margins on both sides, with room to spare), steps up or down to 0.2 m.
+    pub const UNITREE: StepLimits = StepLimits {
+        max_gap_m: 0.45,
+        max_step_m: 0.2,
+    };
+}
+
+/// Whether a foot can step from region `a` to region `b`: their borders are within
+/// `limits.max_gap_m` of each other and the surfaces' heights where they come closest differ by
+/// at most `limits.max_step_m`. Convex polygons that do not overlap come closest at a vertex of
+/// one of them, so the vertices of both are the candidates.
+fn step_between(a: &ConvexRegion, b: &ConvexRegion, limits: &StepLimits) -> bool {
+    let mut best: Option<(f64, f64)> = None;
+    let candidates = a
+        .boundary
+        .iter()
+        .map(|v| (a, b, v))
+        .chain(b.boundary.iter().map(|v| (b, a, v)));
+    for (from, to, v) in candidates {
+        let gap = to.signed_distance(v).max(0.0);
+        let rise = (to.lift(&to.closest_point(v)).z - from.lift(v).z).abs();
+        if best.is_none_or(|(g, r)| gap < g || (gap == g && rise < r)) {
+            best = Some((gap, rise));
+        }
+    }
+    best.is_some_and(|(gap, rise)| gap <= limits.max_gap_m && rise <= limits.max_step_m)
+}
+
 /// Tunables of [`SafeRegions::from_height_map`]. Defaults suit a 0.05 m map of stepping stones.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SegmentationSettings {
@@ -206,6 +246,39 @@ impl SafeRegions {
             regions,
             source: Source::Polygons(surfaces),
         })
+    }
+
+    /// Keeps only the regions a robot standing at `start` (world, m: a foot or the point under
+    /// its base) can walk to, stepping from region to region across gaps of at most
+    /// `limits.max_gap_m` and heights of at most `limits.max_step_m`; returns how many were
+    /// dropped. The start's region is the one nearest to it; with no region within
+    /// `limits.max_gap_m` of it, every region is dropped (nothing is reachable).
+    ///
+    /// Why: a segmented map also holds surfaces no foot should be planned on — the floor of a
+    /// gap 0.6 m below the stones, the top of a block — and the foothold projection takes the
+    /// nearest region, whichever it is. Reachability from where the robot stands is what tells
+    /// a walking surface from the rest, whatever the map's absolute heights.
+    pub fn retain_reachable(&mut self, start: &Vector3<f64>, limits: &StepLimits) -> usize {
+        let n = self.regions.len();
+        let mut reached = vec![false; n];
+        let mut frontier = Vec::new();
+        if let Some((first, d)) = self.nearest_region(start)
+            && d <= limits.max_gap_m
+        {
+            reached[first] = true;
+            frontier.push(first);
+        }
+        while let Some(i) = frontier.pop() {
+            for j in 0..n {
+                if !reached[j] && step_between(&self.regions[i], &self.regions[j], limits) {
+                    reached[j] = true;
+                    frontier.push(j);
+                }
+            }
+        }
+        let mut keep = reached.iter();
+        self.regions.retain(|_| *keep.next().unwrap_or(&false));
+        n - self.regions.len()
     }
 
     /// All regions (index = region id used by [`crate::Foothold::region`]).

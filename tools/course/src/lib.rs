@@ -351,11 +351,16 @@ impl Course {
     /// The walkable terrain the planners segment: no pits, no ground plane, so every gap is no
     /// region.
     pub fn planner_terrain(&self) -> PlannerTerrain {
-        PlannerTerrain {
+        let [x, y] = self.spec.team.start_xy_m;
+        let mut terrain = PlannerTerrain {
             boxes: self.walkable_boxes(),
             slopes: self.ramps().iter().filter_map(slope_surface).collect(),
             height_map: self.height_map(),
-        }
+            start_m: Vector3::new(x, y, 0.0),
+        };
+        // Where the team stands: the surface under the rod midpoint.
+        terrain.start_m.z = terrain.height_at([x, y]).unwrap_or(0.0);
+        terrain
     }
 
     /// Height of the highest walkable surface over `xy` (m), `None` over a gap or off the map.
@@ -526,18 +531,26 @@ pub struct PlannerTerrain {
     pub slopes: Vec<ConvexRegion>,
     /// A height grid (then `boxes` and `slopes` are empty).
     pub height_map: Option<HeightMap>,
+    /// Where the team starts, on the surface under the rod midpoint (m): a height map's regions
+    /// are those reachable from here.
+    pub start_m: Vector3<f64>,
 }
 
 impl PlannerTerrain {
     /// The safe regions, every surface shrunk by `margin_m`: a height map is segmented with the
-    /// default settings at that margin; boxes give their uncovered top faces; slopes their faces.
+    /// default settings at that margin and only the regions a Unitree robot can walk to from the
+    /// start are kept (a map also holds gap floors and obstacle tops,
+    /// [`SafeRegions::retain_reachable`]); boxes give their uncovered top faces (the file names
+    /// its walkable surfaces, pits and obstacles are none of them); slopes their faces.
     pub fn safe_regions(&self, margin_m: f64) -> Result<SafeRegions, TerrainError> {
         if let Some(map) = &self.height_map {
             let settings = SegmentationSettings {
                 margin_m,
                 ..SegmentationSettings::default()
             };
-            return SafeRegions::from_height_map(map, &settings);
+            let mut regions = SafeRegions::from_height_map(map, &settings)?;
+            regions.retain_reachable(&self.start_m, &terrain::StepLimits::UNITREE);
+            return Ok(regions);
         }
         if self.slopes.is_empty() {
             return SafeRegions::from_boxes(&self.boxes, margin_m);
