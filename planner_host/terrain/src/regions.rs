@@ -269,9 +269,10 @@ impl SafeRegions {
             frontier.push(first);
         }
         while let Some(i) = frontier.pop() {
-            for j in 0..n {
-                if !reached[j] && step_between(&self.regions[i], &self.regions[j], limits) {
-                    reached[j] = true;
+            let from = &self.regions[i];
+            for (j, (to, seen)) in self.regions.iter().zip(reached.iter_mut()).enumerate() {
+                if !*seen && step_between(from, to, limits) {
+                    *seen = true;
                     frontier.push(j);
                 }
             }
