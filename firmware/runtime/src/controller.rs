@@ -12,6 +12,7 @@
 use hal::safety::{SafetyConfig, SafetyConfigError, SafetyLayer};
 use hal::{Hal, RobotCommand, RobotState};
 use mra_wbc::{MraWbc, WbcError, WbcOutput, WbcReference, WbcSettings, WbcStatus};
+use nalgebra::Vector3;
 use quad_model::{ConfigVector, Model, N_LEGS, TangentVector};
 use robot_plan::PlanMessage;
 
@@ -20,12 +21,15 @@ use robot_plan::PlanMessage;
 /// (`sim::walk::GroundTruth`).
 pub trait StateSource {
     /// The state `(q, v)` (Pinocchio convention, see the README) at the time of `sample`, given
-    /// the plan's contact flags at that time and the tick length `dt_s`; `None` when no usable
-    /// estimate exists (the tick then sends nothing and is counted).
+    /// the plan's contact flags and each leg's projected foothold at that time (world, foot-sphere
+    /// centre over the terrain: the landing of the leg's current or next swing) and the tick
+    /// length `dt_s`; `None` when no usable estimate exists (the tick then sends nothing and is
+    /// counted).
     fn estimate(
         &mut self,
         sample: &RobotState,
         contact: &[bool; N_LEGS],
+        footholds: &[Vector3<f64>; N_LEGS],
         dt_s: f64,
     ) -> Option<(ConfigVector, TangentVector)>;
 }
@@ -295,10 +299,13 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
             })),
             Tracking::FirstPose | Tracking::Damping { .. } => self.hold,
         };
-        let contact = reference.map_or([true; N_LEGS], |r| r.contact);
+        let (contact, footholds) = reference
+            .map_or(([true; N_LEGS], [Vector3::zeros(); N_LEGS]), |r| {
+                (r.contact, r.p_proj)
+            });
         let estimate = self
             .state_source
-            .estimate(&self.sample, &contact, self.dt_s);
+            .estimate(&self.sample, &contact, &footholds, self.dt_s);
         self.stages.estimate_ns = lap(&mut since);
         if let Tracking::Damping { kd } = self.tracking {
             if let Some((q, v)) = estimate {

@@ -6,9 +6,14 @@
 //! with: each leg's trust is the stance ramp of [`state_estimator::scheduled_trust`] at the
 //! sample's own time (the sample's timestamp, not the tick it is used at: with latency on they
 //! differ by a few milliseconds, which is a fifth of a stance ramp). A leg the current plan
-//! swings has trust 0 whatever the schedule says. The terrain under the feet is flat ground at
-//! one known height (the walking tests' floor); stepping stones will need a height-map lookup
-//! at the estimated feet.
+//! swings has trust 0 whatever the schedule says.
+//!
+//! The terrain under each stance foot is where the plan landed it: while a leg swings, the
+//! height of its projected foothold (the planner's, on its terrain map) is remembered, and from
+//! its touchdown on it is the height under that foot, until its next touchdown. Before a leg's
+//! first swing it stands at the start's ground height. So on slopes and stairs each foot's
+//! height row reads its own surface, from the map the planner chose the foothold on, as the
+//! robot's terrain receiver would give it.
 //!
 //! Why the plan's schedule and not the foot force sensors: the reference design does the same
 //! (a Unitree foot sensor is slow and needs a per-robot threshold), and it keeps the estimator
@@ -28,16 +33,20 @@ use crate::controller::StateSource;
 pub struct EstimatedState {
     estimator: StateEstimator,
     gait: GaitSchedule,
-    ground_height_m: f64,
+    /// Terrain height under each foot's current or last stance, m (world).
+    terrain_z_m: [f64; N_LEGS],
+    /// Terrain height under the landing of each swing in progress, m.
+    landing_z_m: [Option<f64>; N_LEGS],
+    foot_radius_m: f64,
     stances: Vec<StancePhase>,
     last_status: Option<EstimatorStatus>,
 }
 
 impl EstimatedState {
-    /// An estimator for `model` with `settings`, its contact trust from `gait`, on flat ground at
-    /// `ground_height_m` (world z, m), starting at `start_position_m` (world, m: the start pose in
-    /// the map; x and y are unobservable from proprioception, the height is then taken from the
-    /// feet).
+    /// An estimator for `model` with `settings`, its contact trust from `gait`, every foot
+    /// standing on ground at `ground_height_m` (world z, m) until its first touchdown, starting at
+    /// `start_position_m` (world, m: the start pose in the map; x and y are unobservable from
+    /// proprioception, the height is then taken from the feet).
     pub fn new(
         model: &Model,
         settings: EstimatorSettings,
@@ -50,7 +59,9 @@ impl EstimatedState {
         Ok(Self {
             estimator,
             gait,
-            ground_height_m,
+            terrain_z_m: [ground_height_m; N_LEGS],
+            landing_z_m: [None; N_LEGS],
+            foot_radius_m: model.foot_radius(),
             // One stance per leg overlaps an instant; room for a few so the buffer never grows.
             stances: Vec::with_capacity(4),
             last_status: None,
@@ -77,6 +88,26 @@ impl EstimatedState {
         })
     }
 
+    /// Follows each leg's terrain through its swings (module docs): `footholds` are the plan's
+    /// projected footholds (foot-sphere centre over the terrain) at this tick.
+    fn track_terrain(&mut self, contact: &[bool; N_LEGS], footholds: &[Vector3<f64>; N_LEGS]) {
+        for leg in 0..N_LEGS {
+            if !contact[leg] {
+                let z = footholds[leg].z - self.foot_radius_m;
+                if z.is_finite() {
+                    self.landing_z_m[leg] = Some(z);
+                }
+            } else if let Some(z) = self.landing_z_m[leg].take() {
+                self.terrain_z_m[leg] = z;
+            }
+        }
+    }
+
+    /// Terrain height under each foot's current or last stance, m (world).
+    pub fn terrain_under_feet_m(&self) -> &[f64; N_LEGS] {
+        &self.terrain_z_m
+    }
+
     /// The estimator (its state, covariance and foot positions).
     pub fn estimator(&self) -> &StateEstimator {
         &self.estimator
@@ -93,13 +124,15 @@ impl StateSource for EstimatedState {
         &mut self,
         sample: &RobotState,
         contact: &[bool; N_LEGS],
+        footholds: &[Vector3<f64>; N_LEGS],
         dt_s: f64,
     ) -> Option<(ConfigVector, TangentVector)> {
         let t_s = sample.timestamp_ns as f64 * 1e-9;
+        self.track_terrain(contact, footholds);
         let trust = self.contact_trust(t_s, contact);
-        let status =
-            self.estimator
-                .update(sample, trust, [Some(self.ground_height_m); N_LEGS], dt_s);
+        let status = self
+            .estimator
+            .update(sample, trust, self.terrain_z_m.map(Some), dt_s);
         self.last_status = Some(status);
         status
             .is_ok()
@@ -151,5 +184,33 @@ mod tests {
         // A stand never ends a stance: every foot fully trusted at any time.
         let mut s = source(GaitParams::stand(0.5));
         assert_eq!(s.contact_trust(0.37, &all), [1.0; N_LEGS]);
+    }
+
+    #[test]
+    fn a_foot_stands_on_the_terrain_its_swing_landed_on() {
+        let mut s = source(GaitParams::trot(0.5, 0.6));
+        let r = Model::go1().foot_radius();
+        let all = [true; N_LEGS];
+        let zeros = [Vector3::zeros(); N_LEGS];
+        s.track_terrain(&all, &zeros);
+        assert_eq!(s.terrain_under_feet_m(), &[0.0; N_LEGS]);
+        // FR swings towards a step 0.15 m up (its foothold is the sphere centre over it): while
+        // it swings it still stood on the floor; from its touchdown on it stands on the step.
+        let mut footholds = zeros;
+        footholds[0].z = 0.15 + r;
+        let swing_fr = [false, true, true, true];
+        s.track_terrain(&swing_fr, &footholds);
+        assert_eq!(s.terrain_under_feet_m()[0], 0.0);
+        // The foothold a stance leg's next swing will land on changes nothing now.
+        footholds[1].z = 0.3 + r;
+        s.track_terrain(&all, &footholds);
+        assert!((s.terrain_under_feet_m()[0] - 0.15).abs() < 1e-12);
+        assert_eq!(s.terrain_under_feet_m()[1], 0.0);
+        // On flat ground the height is exactly the floor's, as before terrain was tracked.
+        let mut flat = source(GaitParams::trot(0.5, 0.6));
+        let over_floor = [Vector3::new(0.3, 0.1, r); N_LEGS];
+        flat.track_terrain(&[false; N_LEGS], &over_floor);
+        flat.track_terrain(&all, &over_floor);
+        assert_eq!(flat.terrain_under_feet_m(), &[0.0; N_LEGS]);
     }
 }

@@ -106,6 +106,7 @@ impl StateSource for GroundTruth {
         &mut self,
         _sample: &RobotState,
         _contact: &[bool; N_LEGS],
+        _footholds: &[Vector3<f64>; N_LEGS],
         _dt_s: f64,
     ) -> Option<(ConfigVector, TangentVector)> {
         Some(self.world.borrow().robot_q_v(self.robot))
@@ -140,11 +141,12 @@ impl StateSource for RunStateSource {
         &mut self,
         sample: &RobotState,
         contact: &[bool; N_LEGS],
+        footholds: &[Vector3<f64>; N_LEGS],
         dt_s: f64,
     ) -> Option<(ConfigVector, TangentVector)> {
         match self {
-            RunStateSource::Estimated(e) => e.estimate(sample, contact, dt_s),
-            RunStateSource::Truth(g) => g.estimate(sample, contact, dt_s),
+            RunStateSource::Estimated(e) => e.estimate(sample, contact, footholds, dt_s),
+            RunStateSource::Truth(g) => g.estimate(sample, contact, footholds, dt_s),
         }
     }
 }
