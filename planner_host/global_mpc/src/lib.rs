@@ -47,14 +47,16 @@ pub mod mpc;
 pub mod obstacles;
 pub mod qp;
 pub mod reference;
+pub mod route;
 pub mod team;
 
 pub use dynamics::PayloadInertia;
 pub use mpc::{
     BarrierForm, ConstraintId, GlobalMpc, GlobalMpcError, GlobalMpcSettings, MAX_T_NOW_S,
-    MpcStatus, RobotSphere, UpdateReport, Violation,
+    MpcStatus, PlanRejection, RobotSphere, UpdateReport, Violation,
 };
 pub use obstacles::{Body, CollisionSphere, Obstacle};
 pub use qp::{QpBackend, QpStatus};
 pub use reference::{FlatGround, ReferenceSettings, Target, TerrainHeight};
+pub use route::{RouteSettings, RouteStatus};
 pub use team::{N_ROBOTS, PayloadState, PayloadTrajectory, TeamGeometry};

@@ -38,7 +38,7 @@ mod report;
 mod settings;
 mod sqp;
 
-pub use report::{ConstraintId, GlobalMpcError, MpcStatus, UpdateReport, Violation};
+pub use report::{ConstraintId, GlobalMpcError, MpcStatus, PlanRejection, UpdateReport, Violation};
 pub use settings::{BarrierForm, GlobalMpcSettings, RobotSphere};
 
 use heights::N_HEIGHT_ROWS;
@@ -73,6 +73,9 @@ pub struct GlobalMpc {
     x_ref: Vec<PayloadState>,
     plan: PayloadTrajectory,
     has_plan: bool,
+    /// The last plan that passed the acceptance check (what a rejected update falls back to).
+    accepted: PayloadTrajectory,
+    has_accepted: bool,
     ws: QpWorkspace,
     /// Time of node 0 of the QP whose multipliers `ws` keeps for the warm start, s.
     qp_t0_s: f64,
@@ -145,6 +148,8 @@ impl GlobalMpc {
             x_ref: vec![rest; n + 1],
             plan: PayloadTrajectory::constant(0.0, settings.dt_s, n, rest),
             has_plan: false,
+            accepted: PayloadTrajectory::constant(0.0, settings.dt_s, n, rest),
+            has_accepted: false,
             ws: QpWorkspace::new(&stage_dims(n, NX, NU, N_HEIGHT_ROWS), settings.backend)
                 .map_err(|_| GlobalMpcError::InvalidSetting("backend (QP solver settings)"))?,
             qp_t0_s: 0.0,
@@ -214,9 +219,26 @@ impl GlobalMpc {
         &self.spheres
     }
 
-    /// The current plan `x_b^des[t, t+T]` with its inputs.
+    /// The current plan `x_b^des[t, t+T]` with its inputs: what the robots follow.
+    ///
+    /// After an accepted update ([`UpdateReport::plan_accepted`]) it is that update's plan. After
+    /// a rejected one it is the **last accepted plan**, on its own node times, unchanged up to
+    /// `T_b = fallback_brake_time_s` before its last node but one (`t_stop = t_N − dt`); over
+    /// `[t_stop − T_b, t_stop]` it is re-timed along the same path so the team slows uniformly
+    /// (speed factor `1 − u/T_b`) to rest at the accepted plan's pose of time `t_stop − T_b/2`,
+    /// and holds that pose at rest (zero velocity, zero net force) from `t_stop` on, also when
+    /// sampled after the plan's end. Why: the caller
+    /// keeps following the plan it already had, whose every node passed the nonlinear check, and
+    /// if no update is accepted for a whole horizon the team stops on that checked path instead
+    /// of running off its end with the last node's velocity. Before any accepted plan, a
+    /// rejected update publishes the measured state held at rest (the team stops where it is).
     pub fn trajectory(&self) -> &PayloadTrajectory {
         &self.plan
+    }
+
+    /// The last plan that passed the acceptance check, as it was published (`None` before one).
+    pub fn last_accepted_plan(&self) -> Option<&PayloadTrajectory> {
+        self.has_accepted.then_some(&self.accepted)
     }
 
     /// The reference used by the last update, node by node.
@@ -232,6 +254,7 @@ impl GlobalMpc {
     /// Forgets the plan; the next update starts from rest at the measured state.
     pub fn reset(&mut self) {
         self.has_plan = false;
+        self.has_accepted = false;
         self.ws.forget_duals();
     }
 

@@ -60,17 +60,50 @@ pub enum MpcStatus {
     /// still the best available.
     ConstraintViolation,
     /// The measured start is inside an obstacle's barrier (listed at node 0). With
-    /// [`BarrierForm::Hard`] no QP is attempted and the previous plan (shifted) is kept; with
-    /// [`BarrierForm::DiscreteCbf`] the plan is computed and climbs out.
+    /// [`BarrierForm::Hard`] no QP is attempted and the last accepted plan is kept (the update is
+    /// rejected); with [`BarrierForm::DiscreteCbf`] the plan is computed and climbs out.
     InfeasibleStart,
-    /// A QP failed (infeasible linearization, iteration limit, numerics); the plan is the previous
-    /// one, shifted, or the last successful SQP iterate of this update.
+    /// A QP failed (infeasible linearization, numerics); the update's plan is rejected and
+    /// [`GlobalMpc::trajectory`] keeps the last accepted plan (see [`UpdateReport::plan_accepted`]).
     QpFailed(QpStatus),
     /// The time, the measured state or the target is not finite, the time is beyond
     /// [`MAX_T_NOW_S`](super::MAX_T_NOW_S) (a clock in ns passed as s), or it is earlier than the
     /// current plan's start (time went backwards; [`GlobalMpc::reset`] to restart time); the
     /// string says which. Nothing changed.
     InvalidInput(&'static str),
+}
+
+/// Why an update's plan was not published (see [`UpdateReport::plan_accepted`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PlanRejection {
+    /// The time, state or target was not finite or out of range: nothing was planned.
+    InvalidInput,
+    /// The measured start is inside a barrier and the barrier is [`BarrierForm::Hard`]: nothing
+    /// was planned.
+    InfeasibleStart,
+    /// A QP of this update failed (every SQP iterate of the update is dropped with it).
+    QpFailed(QpStatus),
+    /// The plan holds a non-finite number.
+    NonFinite,
+    /// The plan does not follow the dynamics: the worst multiple-shooting defect, at `node`, is
+    /// above [`GlobalMpcSettings::reject_defect_max`](super::GlobalMpcSettings::reject_defect_max).
+    DynamicsDefect {
+        /// Interval `node → node + 1`.
+        node: usize,
+        /// Worst error-state component of the defect.
+        defect: f64,
+    },
+    /// Input `index` at `node` is outside its bounds by more than
+    /// [`GlobalMpcSettings::reject_input_excess`](super::GlobalMpcSettings::reject_input_excess)
+    /// of the bound range.
+    InputBounds {
+        /// Node of the input.
+        node: usize,
+        /// Component 0..6.
+        index: usize,
+        /// How far outside, N or N·m.
+        excess: f64,
+    },
 }
 
 /// What an update did.
@@ -88,6 +121,22 @@ pub struct UpdateReport {
     pub step_norm: f64,
     /// Every violated constraint of the resulting plan (and of the start), none hidden.
     pub violations: Vec<Violation>,
+    /// True when this update's plan passed the nonlinear acceptance check and is now
+    /// [`GlobalMpc::trajectory`]. False: the plan was rejected (`rejection` says why) and
+    /// [`GlobalMpc::trajectory`] is the last accepted plan, braked to rest at its end
+    /// (see [`GlobalMpc::trajectory`]), or, before any accepted plan, the measured
+    /// state held at rest.
+    pub plan_accepted: bool,
+    /// Why the plan was rejected; `None` when `plan_accepted`.
+    pub rejection: Option<PlanRejection>,
+    /// The route the reference followed (see [`RouteStatus`](crate::route::RouteStatus)).
+    pub route: crate::route::RouteStatus,
+    /// No progress along the route: less than
+    /// [`RouteSettings::stall_progress_m`](crate::route::RouteSettings::stall_progress_m) in
+    /// [`RouteSettings::stall_window_s`](crate::route::RouteSettings::stall_window_s) while the
+    /// target is farther than
+    /// [`RouteSettings::goal_tolerance_m`](crate::route::RouteSettings::goal_tolerance_m).
+    pub stalled: bool,
 }
 
 /// Errors of construction.

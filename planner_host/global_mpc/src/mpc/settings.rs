@@ -78,6 +78,25 @@ pub struct GlobalMpcSettings {
     pub violation_tolerance: f64,
     /// QP solver.
     pub backend: QpBackend,
+    /// An update whose plan has a multiple-shooting defect above this (worst error-state
+    /// component: m, rad, m/s or rad/s) is rejected. Default 0.25: a real-time iteration leaves
+    /// defects of about 1e-2 at most in the scenarios; a failed QP's iterate leaves 1e3 and more.
+    pub reject_defect_max: f64,
+    /// An update whose plan has an input outside `[u_min, u_max]` by more than this fraction of
+    /// `u_max − u_min` is rejected. Default 0.1 (the QP keeps inputs inside their bounds, so any
+    /// excess means a broken step).
+    pub reject_input_excess: f64,
+    /// Time over which a kept plan is braked to rest at its end, s (default 1.0; clamped to the
+    /// horizon): see [`GlobalMpc::trajectory`](super::GlobalMpc::trajectory). Longer brakes
+    /// more gently and stops earlier along the plan.
+    pub fallback_brake_time_s: f64,
+    /// Model the rod from rod end 0 to rod end 1 as a collision capsule ([`Body::Rod`]
+    /// (crate::Body::Rod)), default true.
+    pub rod_collision: bool,
+    /// Radius of the rod's capsule, m (default 0.02).
+    pub rod_radius_m: f64,
+    /// The route the reference follows around obstacles.
+    pub route: crate::route::RouteSettings,
 }
 
 impl Default for GlobalMpcSettings {
@@ -115,6 +134,12 @@ impl Default for GlobalMpcSettings {
             reference: ReferenceSettings::default(),
             violation_tolerance: 1e-3,
             backend: QpBackend::default(),
+            reject_defect_max: 0.25,
+            reject_input_excess: 0.1,
+            fallback_brake_time_s: 1.0,
+            rod_collision: true,
+            rod_radius_m: 0.02,
+            route: crate::route::RouteSettings::default(),
         }
     }
 }
@@ -176,6 +201,20 @@ impl GlobalMpcSettings {
             return Err(E(
                 "activation_distance_m / sqp_iterations / violation_tolerance",
             ));
+        }
+        if !(self.reject_defect_max > 0.0)
+            || !(self.reject_input_excess >= 0.0)
+            || !(self.fallback_brake_time_s > 0.0 && self.fallback_brake_time_s.is_finite())
+        {
+            return Err(E(
+                "reject_defect_max / reject_input_excess / fallback_brake_time_s",
+            ));
+        }
+        if !(self.rod_radius_m >= 0.0 && self.rod_radius_m.is_finite()) {
+            return Err(E("rod_radius_m"));
+        }
+        if !self.route.is_valid() {
+            return Err(E("route"));
         }
         let r = &self.reference;
         if !(r.max_speed_mps >= 0.0

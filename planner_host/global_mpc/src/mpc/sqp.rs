@@ -2,7 +2,10 @@
 //! error-state QP and applies its step, `sqp_iterations` times; and the QP's rows that every stage
 //! has whatever the obstacles: the tracking cost, the linearized dynamics and the input bounds.
 
-use super::{BarrierForm, GlobalMpc, MAX_T_NOW_S, MpcStatus, UpdateReport};
+use super::{
+    BarrierForm, ConstraintId, GlobalMpc, MAX_T_NOW_S, MpcStatus, PlanRejection, UpdateReport,
+    Violation,
+};
 use crate::dynamics::{self, ErrorState, NU, difference, retract};
 use crate::qp::{INF, QpStatus};
 use crate::reference::{TerrainHeight, build_reference};
@@ -24,6 +27,10 @@ impl GlobalMpc {
             qp_max_iterations: 0,
             step_norm: 0.0,
             violations: Vec::new(),
+            plan_accepted: false,
+            rejection: None,
+            route: crate::route::RouteStatus::Direct,
+            stalled: false,
         };
         // A non-finite target would turn the whole reference (which `reference()` exposes) into
         // NaN and only surface later as a numerical QP failure.
@@ -44,6 +51,7 @@ impl GlobalMpc {
         };
         if let Some(why) = invalid {
             report.status = MpcStatus::InvalidInput(why);
+            report.rejection = Some(PlanRejection::InvalidInput);
             return report;
         }
         let n = self.settings.horizon_nodes;
@@ -70,7 +78,8 @@ impl GlobalMpc {
             report.violations.extend(start_violations);
             if self.settings.barrier == BarrierForm::Hard {
                 report.status = MpcStatus::InfeasibleStart;
-                self.publish(t_s);
+                report.rejection = Some(PlanRejection::InfeasibleStart);
+                self.publish_fallback(t_s, x0);
                 return report;
             }
         }
@@ -133,8 +142,14 @@ impl GlobalMpc {
         }
         // Node 0 is the measurement (the QP keeps δx_0 = 0, this removes round-off).
         self.x_bar[0] = *x0;
-        self.publish(t_s);
-        if let MpcStatus::QpFailed(_) = report.status {
+        if let MpcStatus::QpFailed(status) = report.status {
+            self.reject(t_s, x0, PlanRejection::QpFailed(status), &mut report);
+            return report;
+        }
+        let finite = self.x_bar.iter().all(PayloadState::is_finite)
+            && self.u_bar.iter().all(|u| u.iter().all(|v| v.is_finite()));
+        if !finite {
+            self.reject(t_s, x0, PlanRejection::NonFinite, &mut report);
             return report;
         }
         let found = self.check_plan(terrain);
@@ -144,7 +159,55 @@ impl GlobalMpc {
             report.status = MpcStatus::ConstraintViolation;
         }
         report.violations.extend(found);
+        match self.gross_violation(&report.violations) {
+            Some(why) => self.reject(t_s, x0, why, &mut report),
+            None => {
+                self.publish_accepted(t_s);
+                report.plan_accepted = true;
+            }
+        }
         report
+    }
+
+    /// The first violation that makes a plan meaningless: a dynamics defect above
+    /// `reject_defect_max` or an input outside its bounds by more than `reject_input_excess` of
+    /// its range. Barrier and height violations are reported, not rejected: the QP's hard rows
+    /// keep them at linearization-error size, and the last plan would be no safer.
+    fn gross_violation(&self, violations: &[Violation]) -> Option<PlanRejection> {
+        let s = &self.settings;
+        violations.iter().find_map(|v| match v.constraint {
+            ConstraintId::Dynamics if -v.value > s.reject_defect_max => {
+                Some(PlanRejection::DynamicsDefect {
+                    node: v.node,
+                    defect: -v.value,
+                })
+            }
+            ConstraintId::Input { index }
+                if -v.value > s.reject_input_excess * (s.u_max[index] - s.u_min[index]) =>
+            {
+                Some(PlanRejection::InputBounds {
+                    node: v.node,
+                    index,
+                    excess: -v.value,
+                })
+            }
+            _ => None,
+        })
+    }
+
+    /// Drops this update's plan: the fallback is published and the failed QP's multipliers are
+    /// forgotten (they belong to a problem whose step was thrown away).
+    fn reject(
+        &mut self,
+        t_s: f64,
+        x0: &PayloadState,
+        why: PlanRejection,
+        report: &mut UpdateReport,
+    ) {
+        report.plan_accepted = false;
+        report.rejection = Some(why);
+        self.ws.forget_duals();
+        self.publish_fallback(t_s, x0);
     }
 
     /// Dynamics Jacobians and multiple-shooting defects on every interval, then the obstacle
