@@ -6,7 +6,7 @@
 //! * [`dynamics`]: the payload's rigid-body model, its unit-quaternion-preserving discretization
 //!   and the 12-dimensional error-state Jacobians.
 //! * [`obstacles`]: spheres (the paper), boxes and bars as signed distances; the team's
-//!   collision spheres.
+//!   collision bodies (payload and robot spheres, the rod's capsule).
 //! * [`reference`](mod@reference): the reference from the user's target and the terrain height
 //!   (flat ground, any `Fn(x, y)`, or `terrain::HeightMap`, the planner's one height-map type).
 //! * [`mpc`]: the SQP with real-time iteration, hard barriers, and the report of every violation.

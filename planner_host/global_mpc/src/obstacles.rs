@@ -5,6 +5,13 @@
 //! far too conservative (a wall's bounding sphere reaches the ground), so boxes and bars enter the
 //! same barrier through their signed distance `d(p)`; the barrier is `d(p) − r ≥ 0` with `r` the
 //! clearance radius of the team's point, and a sphere's signed distance gives back the paper's form.
+//!
+//! The team's bodies: the payload's sphere, each robot's spheres (one by default, or a cover of
+//! its body box, [`RobotSphere::covering_box`](crate::RobotSphere::covering_box)) and the rod, a
+//! capsule from rod end to rod end. The rod is an exact segment distance
+//! ([`Obstacle::segment_distance`]) rather than a chain of spheres: one barrier row per obstacle
+//! instead of one per sphere, no over-approximation between spheres, and the same convexity in
+//! translation that makes a point's linearized barrier conservative.
 
 use nalgebra::Vector3;
 
@@ -107,6 +114,55 @@ impl Obstacle {
 }
 
 impl Obstacle {
+    /// Signed distance from the segment `a`–`b` to the obstacle (the least signed distance of
+    /// any of its points), m; the parameter `t ∈ [0, 1]` of the closest point `a + t(b − a)`;
+    /// and the gradient of the distance with respect to a translation of the segment, which is
+    /// the signed distance's gradient at the closest point (envelope theorem).
+    ///
+    /// Every obstacle is convex, so its signed distance is a convex function of the point and,
+    /// along the segment, of `t`: a golden-section search finds the minimum (to `1e-9` of the
+    /// segment's length; on a plateau, e.g. a segment parallel to a box face, any of its points).
+    /// As a function of the segment's translation the distance is the signed distance of a
+    /// convex set (the obstacle swept by the reversed segment), so it is convex too and its
+    /// linearization under-estimates it, as for a point.
+    pub fn segment_distance(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> (f64, f64, Vector3<f64>) {
+        let f = |t: f64| self.signed_distance(&(a + t * (b - a))).0;
+        let (mut lo, mut hi) = (0.0f64, 1.0f64);
+        if (b - a).norm_squared() > 0.0 {
+            const INV_PHI: f64 = 0.618_033_988_749_894_9;
+            let mut x1 = hi - INV_PHI * (hi - lo);
+            let mut x2 = lo + INV_PHI * (hi - lo);
+            let (mut f1, mut f2) = (f(x1), f(x2));
+            while hi - lo > 1e-9 {
+                if f1 <= f2 {
+                    hi = x2;
+                    x2 = x1;
+                    f2 = f1;
+                    x1 = hi - INV_PHI * (hi - lo);
+                    f1 = f(x1);
+                } else {
+                    lo = x1;
+                    x1 = x2;
+                    f1 = f2;
+                    x2 = lo + INV_PHI * (hi - lo);
+                    f2 = f(x2);
+                }
+            }
+        }
+        // The ends too: the minimum of a convex function on [0, 1] may sit at one of them.
+        let mut best = 0.5 * (lo + hi);
+        let mut d_best = f(best);
+        for t in [0.0, 1.0] {
+            let d = f(t);
+            if d < d_best {
+                best = t;
+                d_best = d;
+            }
+        }
+        let (d, g) = self.signed_distance(&(a + best * (b - a)));
+        (d, best, g)
+    }
+
     /// For a box, when `p` lies inside it inflated by `radius_m`: how far `p` has to move to leave
     /// through each face, indexed `2·axis + side` (side 0: the −axis face, 1: the +axis face; so
     /// 4 is the bottom, 5 the top). `None` outside, and for spheres and bars.
@@ -206,10 +262,13 @@ pub enum Body {
     Payload,
     /// Robot 0 or 1.
     Robot(usize),
+    /// The rod from rod end 0 to rod end 1, through the payload (a capsule).
+    Rod,
 }
 
-/// A sphere on the team that keeps clear of every obstacle: its centre is
-/// `p_b + R(q_b)·a + c` with `a` in the payload frame and `c` world-aligned.
+/// A sphere (or a capsule) on the team that keeps clear of every obstacle: its centre is
+/// `p_b + R(q_b)·a + c` with `a` in the payload frame and `c` world-aligned. A capsule sweeps the
+/// sphere along `a ± h` (`h = half_axis_payload`, payload frame), e.g. the rod.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CollisionSphere {
     /// The body it belongs to (for reports).
@@ -220,6 +279,15 @@ pub struct CollisionSphere {
     pub offset_world: Vector3<f64>,
     /// Clearance radius `R_j,b` / `R_j,r,i`, m (the part's size around the centre).
     pub radius_m: f64,
+    /// Half axis `h` of a capsule in the payload frame, m (zero for a sphere).
+    pub half_axis_payload: Vector3<f64>,
+}
+
+impl CollisionSphere {
+    /// True for a capsule (non-zero half axis).
+    pub fn is_capsule(&self) -> bool {
+        self.half_axis_payload != Vector3::zeros()
+    }
 }
 
 #[cfg(test)]
@@ -318,5 +386,66 @@ mod tests {
             }
             .is_valid()
         );
+    }
+
+    /// The segment distance against a brute-force minimum over 20 001 points of the segment, and
+    /// its translation gradient (outside, where it is smooth) against central differences, for
+    /// each obstacle kind and a segment passing beside, crossing and lying parallel to a face.
+    #[test]
+    fn segment_distance_is_the_least_distance_of_its_points() {
+        let obstacles = [
+            Obstacle::Sphere {
+                center: Vector3::new(1.0, 0.2, 0.4),
+                radius_m: 0.3,
+            },
+            Obstacle::box_from_corners(Vector3::new(0.8, -0.3, 0.0), Vector3::new(1.2, 0.3, 1.0)),
+            Obstacle::Bar {
+                a: Vector3::new(1.0, 0.0, 0.0),
+                b: Vector3::new(1.0, 0.0, 1.0),
+                radius_m: 0.05,
+            },
+            Obstacle::Bar {
+                a: Vector3::new(1.0, 0.17, 0.35),
+                b: Vector3::new(1.0, 0.33, 0.35),
+                radius_m: 0.02,
+            },
+        ];
+        let segments = [
+            (Vector3::new(0.5, -0.5, 0.35), Vector3::new(0.5, 0.5, 0.35)),
+            (
+                Vector3::new(1.05, -0.5, 0.35),
+                Vector3::new(1.05, 0.5, 0.35),
+            ),
+            (Vector3::new(0.3, -0.5, 0.8), Vector3::new(1.6, 0.4, 1.3)),
+            (Vector3::new(0.6, -0.5, 1.2), Vector3::new(0.6, 0.5, 1.2)),
+        ];
+        for o in &obstacles {
+            for (a, b) in &segments {
+                let (d, t, g) = o.segment_distance(a, b);
+                let brute = (0..=20_000)
+                    .map(|i| o.signed_distance(&(a + (i as f64 / 20_000.0) * (b - a))).0)
+                    .fold(f64::INFINITY, f64::min);
+                assert!(d <= brute + 1e-9, "{o:?} {a} {b}: {d} vs {brute}");
+                assert!(d >= brute - 1e-4, "{o:?} {a} {b}: {d} vs {brute}");
+                assert!((0.0..=1.0).contains(&t));
+                if d <= 0.0 {
+                    // Inside, the least distance sits on a kink (two faces equally near).
+                    continue;
+                }
+                let h = 1e-6;
+                for i in 0..3 {
+                    let mut e = Vector3::zeros();
+                    e[i] = h;
+                    let fd = (o.segment_distance(&(a + e), &(b + e)).0
+                        - o.segment_distance(&(a - e), &(b - e)).0)
+                        / (2.0 * h);
+                    assert!(
+                        (fd - g[i]).abs() < 1e-4,
+                        "{o:?} {a} {b}: d/dp{i} {fd} vs {}",
+                        g[i]
+                    );
+                }
+            }
+        }
     }
 }

@@ -27,7 +27,7 @@ impl GlobalMpc {
                 let mut worst = [f64::NEG_INFINITY; 6];
                 let mut inside = false;
                 for k in 0..=n {
-                    let c_ref = self.sphere_center(s, &self.x_ref[k]);
+                    let (c_ref, _) = self.body_point(s, o, &self.x_ref[k]);
                     if let Some(depths) = o.face_depths(&c_ref, r) {
                         inside = true;
                         for f in 0..6 {
@@ -43,7 +43,7 @@ impl GlobalMpc {
                     // Plus how far the measured start is on the wrong side of the face: a team
                     // already under a box must not be told to leave it through the back face
                     // within one node.
-                    let c0 = self.sphere_center(s, &self.x_bar[0]);
+                    let (c0, _) = self.body_point(s, o, &self.x_bar[0]);
                     for (f, &worst_depth) in worst.iter().enumerate() {
                         if (f == 4 && !bottom_ok) || (f == 5 && !top_ok) {
                             continue;
@@ -70,12 +70,10 @@ impl GlobalMpc {
             let x = self.x_bar[k];
             let rot = x.q.to_rotation_matrix().into_inner();
             for s in 0..ns {
-                let c = self.sphere_center(s, &x);
-                // ∂c/∂δθ = −R[a]× (right perturbation q = q̄ Exp(δθ)).
-                let dc_dtheta = -rot * skew(&self.spheres[s].offset_payload);
-                let c_ref = self.sphere_center(s, &self.x_ref[k]);
                 let r = self.spheres[s].radius_m;
                 for (j, o) in self.obstacles.iter().enumerate() {
+                    let (c, a) = self.body_point(s, o, &x);
+                    let (c_ref, _) = self.body_point(s, o, &self.x_ref[k]);
                     // The chosen face only where the plan can reach its side by then: a node
                     // whose point is still on the wrong side by more than `face_switch_speed ·
                     // t_k` keeps the signed distance at its own point (the face it faces now).
@@ -85,6 +83,24 @@ impl GlobalMpc {
                             && o.face_depths(&c, r).is_none()
                             && -o.face_barrier(f, &c, r).0 <= reach
                     });
+                    // A capsule's face barrier is linear along its axis: least at an end.
+                    let (c, a) = match face {
+                        Some(f) if self.spheres[s].is_capsule() => {
+                            let sp = &self.spheres[s];
+                            let w = x.p + sp.offset_world;
+                            let a0 = sp.offset_payload - sp.half_axis_payload;
+                            let a1 = sp.offset_payload + sp.half_axis_payload;
+                            let (c0, c1) = (w + x.q * a0, w + x.q * a1);
+                            if o.face_barrier(f, &c0, r).0 <= o.face_barrier(f, &c1, r).0 {
+                                (c0, a0)
+                            } else {
+                                (c1, a1)
+                            }
+                        }
+                        _ => (c, a),
+                    };
+                    // ∂c/∂δθ = −R[a]× (right perturbation q = q̄ Exp(δθ)).
+                    let dc_dtheta = -rot * skew(&a);
                     let (h, g) = match face {
                         Some(f) => o.face_barrier(f, &c, r),
                         None => {
@@ -147,9 +163,8 @@ impl GlobalMpc {
         let mut out = Vec::new();
         let tol = self.settings.violation_tolerance;
         for s in 0..self.spheres.len() {
-            let c = self.sphere_center(s, x);
             for (j, o) in self.obstacles.iter().enumerate() {
-                let h = o.signed_distance(&c).0 - self.spheres[s].radius_m;
+                let h = self.barrier_value(s, o, x);
                 if h < -tol {
                     out.push(Violation {
                         node,
@@ -172,9 +187,8 @@ impl GlobalMpc {
         let mut m = f64::INFINITY;
         for x in &self.x_bar[1..] {
             for s in 0..self.spheres.len() {
-                let c = self.sphere_center(s, x);
                 for o in &self.obstacles {
-                    m = m.min(o.signed_distance(&c).0 - self.spheres[s].radius_m);
+                    m = m.min(self.barrier_value(s, o, x));
                 }
             }
         }

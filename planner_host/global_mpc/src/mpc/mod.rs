@@ -16,7 +16,9 @@
 //! centre `c_s = p + R(q)a + w`: `∂c/∂δθ = −R[a]×`. Because a convex obstacle's signed distance is
 //! convex, its linearization under-estimates it, so a step that satisfies the linearized barrier of
 //! a point that moves by translation also satisfies the true barrier; only the rotation part is
-//! approximate. With [`BarrierForm::DiscreteCbf`] the rows become `B_{k+1} ≥ (1 − γ)B_k`, written on
+//! approximate. The rod is a capsule: its barrier is the segment's distance, linearized at the
+//! segment's point closest to the obstacle (the envelope theorem gives the gradient), which is
+//! convex in translation too. With [`BarrierForm::DiscreteCbf`] the rows become `B_{k+1} ≥ (1 − γ)B_k`, written on
 //! stage k through the linearized dynamics `δx_{k+1} = Aδx_k + Bδu_k + b` (so a general stagewise
 //! solver can take them). Rows of an obstacle farther than `activation_distance_m` from a point are
 //! left unbounded, so the solver drops them.
@@ -123,6 +125,7 @@ impl GlobalMpc {
             offset_payload: Vector3::zeros(),
             offset_world: Vector3::zeros(),
             radius_m: settings.payload_radius_m,
+            half_axis_payload: Vector3::zeros(),
         }];
         for robot in 0..N_ROBOTS {
             for s in &settings.robot_spheres {
@@ -131,8 +134,19 @@ impl GlobalMpc {
                     offset_payload: geometry.rod_end_in_payload(robot) + s.offset_m,
                     offset_world: geometry.base_offset[robot],
                     radius_m: s.radius_m,
+                    half_axis_payload: Vector3::zeros(),
                 });
             }
+        }
+        if settings.rod_collision && geometry.rod_length_m > 0.0 {
+            // From rod end 1 (−l/2) to rod end 0 (+l/2) through the payload frame's origin.
+            spheres.push(CollisionSphere {
+                body: Body::Rod,
+                offset_payload: Vector3::zeros(),
+                offset_world: Vector3::zeros(),
+                radius_m: settings.rod_radius_m,
+                half_axis_payload: geometry.rod_end_in_payload(0),
+            });
         }
         let n = settings.horizon_nodes;
         let rest = PayloadState::at_rest(Vector3::zeros(), nalgebra::UnitQuaternion::identity());
@@ -214,7 +228,8 @@ impl GlobalMpc {
         &self.obstacles
     }
 
-    /// The collision spheres (index 0: payload; then robot 0's, then robot 1's).
+    /// The collision bodies (index 0: payload; then robot 0's spheres, then robot 1's; then the
+    /// rod's capsule when [`GlobalMpcSettings::rod_collision`]).
     pub fn collision_spheres(&self) -> &[CollisionSphere] {
         &self.spheres
     }
@@ -258,9 +273,46 @@ impl GlobalMpc {
         self.ws.forget_duals();
     }
 
-    /// Centre of collision sphere `s` for the payload state `x`.
+    /// Centre of collision sphere `s` for the payload state `x` (a capsule's middle).
     pub fn sphere_center(&self, s: usize, x: &PayloadState) -> Vector3<f64> {
         let sp = &self.spheres[s];
         x.p + x.q * sp.offset_payload + sp.offset_world
+    }
+
+    /// The point of body `s` nearest to obstacle `o` at state `x` (the centre of a sphere; the
+    /// closest point of a capsule's axis) in the world, and its offset `a` in the payload frame,
+    /// so that the point is `p_b + R(q_b)·a + c`.
+    pub fn body_point(
+        &self,
+        s: usize,
+        o: &Obstacle,
+        x: &PayloadState,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let sp = &self.spheres[s];
+        if !sp.is_capsule() {
+            return (self.sphere_center(s, x), sp.offset_payload);
+        }
+        let (a0, a1) = (
+            sp.offset_payload - sp.half_axis_payload,
+            sp.offset_payload + sp.half_axis_payload,
+        );
+        let w = x.p + sp.offset_world;
+        let (_, t, _) = o.segment_distance(&(w + x.q * a0), &(w + x.q * a1));
+        let a = a0 + t * (a1 - a0);
+        (w + x.q * a, a)
+    }
+
+    /// The barrier `d_j(body) − r_s` of body `s` against obstacle `o` at state `x`, m: the
+    /// nonlinear value the check and [`Self::min_barrier`] use (exact for a capsule).
+    pub fn barrier_value(&self, s: usize, o: &Obstacle, x: &PayloadState) -> f64 {
+        let sp = &self.spheres[s];
+        if sp.is_capsule() {
+            let w = x.p + sp.offset_world;
+            let a0 = w + x.q * (sp.offset_payload - sp.half_axis_payload);
+            let a1 = w + x.q * (sp.offset_payload + sp.half_axis_payload);
+            o.segment_distance(&a0, &a1).0 - sp.radius_m
+        } else {
+            o.signed_distance(&self.sphere_center(s, x)).0 - sp.radius_m
+        }
     }
 }

@@ -32,6 +32,54 @@ pub struct RobotSphere {
     pub radius_m: f64,
 }
 
+impl RobotSphere {
+    /// Spheres whose union contains a robot's body box, `length_m` along the robot's x (forward,
+    /// the payload's x), `width_m` along y, `height_m` along z, centred on the base, each sphere
+    /// grown by `margin_m`.
+    ///
+    /// The box is cut into `count` equal slices along its length; each slice lies in the ball of
+    /// its half-diagonal `½√((L/n)² + W² + H²)` around its centre, so the union of the `n` balls
+    /// (plus the margin) contains the box. More slices hug a long body closer (the radius tends
+    /// to `½√(W² + H²)`) and cost one barrier row per obstacle and node each. `count` 0 is
+    /// taken as 1.
+    pub fn covering_box_with(
+        length_m: f64,
+        width_m: f64,
+        height_m: f64,
+        margin_m: f64,
+        count: usize,
+    ) -> Vec<RobotSphere> {
+        let n = count.max(1);
+        let slice = length_m / n as f64;
+        let radius_m =
+            0.5 * (slice * slice + width_m * width_m + height_m * height_m).sqrt() + margin_m;
+        (0..n)
+            .map(|i| RobotSphere {
+                offset_m: Vector3::new(-0.5 * length_m + (i as f64 + 0.5) * slice, 0.0, 0.0),
+                radius_m,
+            })
+            .collect()
+    }
+
+    /// [`Self::covering_box_with`] with as many slices as the body is longer than it is wide or
+    /// high (`⌈L / max(W, H)⌉`, 1 to 3): an Aliengo trunk (0.60 × 0.30 m) or an A1/Go1 trunk
+    /// (0.38 × 0.22–0.28 m) gets 2 spheres.
+    pub fn covering_box(
+        length_m: f64,
+        width_m: f64,
+        height_m: f64,
+        margin_m: f64,
+    ) -> Vec<RobotSphere> {
+        let across = width_m.max(height_m);
+        let count = if across > 0.0 {
+            (length_m / across).ceil().clamp(1.0, 3.0) as usize
+        } else {
+            3
+        };
+        Self::covering_box_with(length_m, width_m, height_m, margin_m, count)
+    }
+}
+
 /// Settings of the global MPC.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GlobalMpcSettings {
@@ -55,7 +103,8 @@ pub struct GlobalMpcSettings {
     pub robot_height_max_m: f64,
     /// Clearance radius of the payload around `p_b`, m (`R_j,b` minus the obstacle's own size).
     pub payload_radius_m: f64,
-    /// Collision spheres of each robot (same for both), around its base.
+    /// Collision spheres of each robot (same for both), around its base. Default: one sphere of
+    /// 0.10 m at the base; [`RobotSphere::covering_box`] builds them from the robot's body box.
     pub robot_spheres: Vec<RobotSphere>,
     /// How barriers enter the QP.
     pub barrier: BarrierForm,
@@ -90,10 +139,11 @@ pub struct GlobalMpcSettings {
     /// horizon): see [`GlobalMpc::trajectory`](super::GlobalMpc::trajectory). Longer brakes
     /// more gently and stops earlier along the plan.
     pub fallback_brake_time_s: f64,
-    /// Model the rod from rod end 0 to rod end 1 as a collision capsule ([`Body::Rod`]
-    /// (crate::Body::Rod)), default true.
+    /// Model the rod from rod end 0 to rod end 1 as a collision capsule
+    /// ([`Body::Rod`](crate::Body::Rod)), default true. Off: only the payload's and the robots'
+    /// spheres keep clear, and an obstacle between them at rod height goes through the rod.
     pub rod_collision: bool,
-    /// Radius of the rod's capsule, m (default 0.02).
+    /// Radius of the rod's capsule, m (default 0.02: a 4 cm tube; add any clearance wanted).
     pub rod_radius_m: f64,
     /// The route the reference follows around obstacles.
     pub route: crate::route::RouteSettings,
@@ -224,5 +274,53 @@ impl GlobalMpcSettings {
             return Err(E("reference"));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every point of the box (a 9 × 9 × 9 grid with its faces, edges and corners) lies in some
+    /// sphere; without the margin the spheres are as small as the construction allows (a slice's
+    /// corner lies on its sphere).
+    #[test]
+    fn covering_spheres_contain_the_body_box() {
+        for (l, w, h, count) in [
+            (0.60, 0.30, 0.15, 2),
+            (0.60, 0.30, 0.15, 3),
+            (0.38, 0.25, 0.12, 2),
+            (0.38, 0.22, 0.12, 1),
+        ] {
+            let spheres = RobotSphere::covering_box_with(l, w, h, 0.0, count);
+            assert_eq!(spheres.len(), count);
+            for i in 0..=8 {
+                for j in 0..=8 {
+                    for k in 0..=8 {
+                        let p = Vector3::new(
+                            l * (i as f64 / 8.0 - 0.5),
+                            w * (j as f64 / 8.0 - 0.5),
+                            h * (k as f64 / 8.0 - 0.5),
+                        );
+                        assert!(
+                            spheres
+                                .iter()
+                                .any(|s| (p - s.offset_m).norm() <= s.radius_m + 1e-12),
+                            "{l}×{w}×{h} in {count}: {p} is outside"
+                        );
+                    }
+                }
+            }
+            let corner = Vector3::new(-0.5 * l, 0.5 * w, 0.5 * h);
+            assert!(((corner - spheres[0].offset_m).norm() - spheres[0].radius_m).abs() < 1e-12);
+        }
+        // The default slice count of an Aliengo and a Go1 trunk, and the margin.
+        assert_eq!(RobotSphere::covering_box(0.60, 0.30, 0.15, 0.0).len(), 2);
+        let go1 = RobotSphere::covering_box(0.38, 0.28, 0.12, 0.02);
+        assert_eq!(go1.len(), 2);
+        let bare = RobotSphere::covering_box_with(0.38, 0.28, 0.12, 0.0, 2);
+        assert!((go1[0].radius_m - bare[0].radius_m - 0.02).abs() < 1e-12);
+        // The Go1's half-width (0.14 m) is inside the spheres, unlike the default 0.10 m sphere.
+        assert!(go1[0].radius_m > 0.14);
     }
 }
