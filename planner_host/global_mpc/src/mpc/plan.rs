@@ -11,11 +11,12 @@ use crate::team::{PayloadState, PayloadTrajectory};
 
 impl GlobalMpc {
     /// Shifts the previous plan to `t_s` by resampling it (any elapsed time, not just whole nodes),
-    /// or starts from rest at `x0` when there is none.
+    /// or starts from rest at `x0` when there is none or it has ended (its last node, held over
+    /// the whole horizon with its velocity, would be a linearization far from any motion).
     pub(super) fn warm_start(&mut self, t_s: f64, x0: &PayloadState) {
         let n = self.settings.horizon_nodes;
         let dt = self.settings.dt_s;
-        if self.has_plan && t_s >= self.plan.t0_s {
+        if self.has_plan && t_s >= self.plan.t0_s && t_s < self.plan.end_time_s() {
             for k in 0..=n {
                 let t = t_s + k as f64 * dt;
                 if let Some(s) = self.plan.sample(t) {
