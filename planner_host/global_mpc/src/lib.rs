@@ -9,6 +9,9 @@
 //!   collision bodies (payload and robot spheres, the rod's capsule).
 //! * [`reference`](mod@reference): the reference from the user's target and the terrain height
 //!   (flat ground, any `Fn(x, y)`, or `terrain::HeightMap`, the planner's one height-map type).
+//! * [`route`]: the A* route around what the team can neither pass under nor over, which the
+//!   reference follows instead of the straight line (no barrier local minimum in front of an
+//!   obstacle), with `Unreachable` and stall reports.
 //! * [`mpc`]: the SQP with real-time iteration, hard barriers, and the report of every violation.
 //! * [`qp`]: the QP backend (`ocp_qp`'s Riccati interior point; Clarabel as an option).
 //!

@@ -3,8 +3,10 @@
 //! height above the highest terrain under the payload and both robots, the yaw turning to the
 //! target's yaw at a limited rate, roll and pitch level.
 //!
-//! The line ignores obstacles on purpose: going around, under or over them is the MPC's job, and a
-//! reference that already bends would hide whether the barriers work.
+//! The line goes through the corners of the route ([`crate::route`]) when obstacles the team can
+//! neither pass under nor over stand in the way: a straight line into such an obstacle left the
+//! barriers a local minimum in front of it (the plan stopped there, every update solved). Going
+//! under or over an obstacle, and the clearance itself, stay the MPC's job.
 
 use nalgebra::{UnitQuaternion, Vector2, Vector3};
 use terrain::HeightMap;
@@ -81,7 +83,7 @@ impl Default for ReferenceSettings {
 }
 
 /// Wraps an angle to `(−π, π]`.
-fn wrap_angle(a: f64) -> f64 {
+pub(crate) fn wrap_angle(a: f64) -> f64 {
     let two_pi = std::f64::consts::TAU;
     let w = (a + std::f64::consts::PI).rem_euclid(two_pi) - std::f64::consts::PI;
     if w <= -std::f64::consts::PI {
@@ -114,13 +116,45 @@ pub fn build_reference(
     dt_s: f64,
     out: &mut [PayloadState],
 ) {
+    build_reference_along(start, &[], target, terrain, geometry, settings, dt_s, out);
+}
+
+/// [`build_reference`] along the polyline from `start` through the points `via` to `target`
+/// instead of the straight line (the route around obstacles, [`crate::route`]): the same speed
+/// limit along the polyline's arc length, the same yaw, heights and velocities.
+#[allow(clippy::too_many_arguments)]
+pub fn build_reference_along(
+    start: &PayloadState,
+    via: &[Vector2<f64>],
+    target: &Target,
+    terrain: &dyn TerrainHeight,
+    geometry: &TeamGeometry,
+    settings: &ReferenceSettings,
+    dt_s: f64,
+    out: &mut [PayloadState],
+) {
     let start_xy = start.p.xy();
-    let delta = target.position_xy - start_xy;
-    let distance = delta.norm();
-    let direction = if distance > 1e-9 {
-        delta / distance
-    } else {
-        Vector2::zeros()
+    // Corner i of the polyline: the start, the points via, the target.
+    let corner = |i: usize| match i {
+        0 => start_xy,
+        i if i <= via.len() => via[i - 1],
+        _ => target.position_xy,
+    };
+    let corners = via.len() + 2;
+    let distance: f64 = (1..corners)
+        .map(|i| (corner(i) - corner(i - 1)).norm())
+        .sum();
+    let at = |s: f64| {
+        let mut left = s;
+        for i in 1..corners {
+            let (a, b) = (corner(i - 1), corner(i));
+            let len = (b - a).norm();
+            if left <= len && len > 1e-12 {
+                return a + (b - a) * (left / len);
+            }
+            left -= len;
+        }
+        target.position_xy
     };
     let yaw0 = yaw_of(&start.q);
     let yaw_error = wrap_angle(target.yaw_rad - yaw0);
@@ -128,7 +162,11 @@ pub fn build_reference(
     for (k, node) in out.iter_mut().enumerate() {
         let t = k as f64 * dt_s;
         let travelled = (settings.max_speed_mps * t).min(distance);
-        let xy = start_xy + direction * travelled;
+        let xy = if travelled >= distance {
+            target.position_xy
+        } else {
+            at(travelled)
+        };
         let turned = (settings.max_yaw_rate_radps * t).min(yaw_error.abs()) * yaw_error.signum();
         let q = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw0 + turned);
         // The team stands on the terrain under all three: the payload and both robots.

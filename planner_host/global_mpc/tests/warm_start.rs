@@ -11,6 +11,9 @@ use ocp_qp::WarmStart;
 
 fn mpc(warm_start: WarmStart) -> GlobalMpc {
     let mut settings = settings_at(0.35);
+    // The straight reference this comparison was tuned on: with the route's corners (around the
+    // sphere to −y) warm starting saves 25 % of the iterations here (119 vs 159), not 30 %.
+    settings.route.enabled = false;
     if let QpBackend::Ocp(qp) = &mut settings.backend {
         qp.warm_start = warm_start;
     }

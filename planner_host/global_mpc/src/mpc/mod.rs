@@ -27,7 +27,12 @@
 //! types (`report.rs`), construction and accessors (here), the SQP with real-time iteration
 //! and the QP's cost and dynamics rows (`sqp.rs`), the obstacle barriers' face choice,
 //! linearization and rows (`barriers.rs`), the robot-height rows (`heights.rs`), the plan kept
-//! between updates (`plan.rs`) and the nonlinear check of a plan (`check.rs`).
+//! between updates and the fallback after a rejected update (`plan.rs`), the nonlinear check of
+//! a plan (`check.rs`) and the route's re-planning and stall watch (`routing.rs`).
+//!
+//! An update's plan is published only if it passes the acceptance check (no QP failure, finite,
+//! defects and input excess within `reject_defect_max` / `reject_input_excess`); otherwise the
+//! last accepted plan stays, braked to rest at its end ([`GlobalMpc::trajectory`]).
 #![allow(non_snake_case)]
 // `!(a <= b)` is deliberate in the checks: it also rejects NaN, which `a > b` would pass.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::nonminimal_bool)]
@@ -37,6 +42,7 @@ mod check;
 mod heights;
 mod plan;
 mod report;
+mod routing;
 mod settings;
 mod sqp;
 
@@ -89,6 +95,9 @@ pub struct GlobalMpc {
     h_grad: Vec<Vec<SMatrix<f64, 1, NX>>>,
     /// Box face chosen per `obstacle·spheres + sphere` (see `choose_faces`).
     face_choice: Vec<Option<usize>>,
+    /// The route planner and the route between updates.
+    router: crate::route::RoutePlanner,
+    route: routing::RouteState,
 }
 
 impl GlobalMpc {
@@ -173,6 +182,8 @@ impl GlobalMpc {
             h_val: Vec::new(),
             h_grad: Vec::new(),
             face_choice: Vec::new(),
+            router: crate::route::RoutePlanner::new(settings.route),
+            route: routing::RouteState::new(),
             settings,
         };
         mpc.set_obstacles(obstacles)?;
@@ -199,11 +210,15 @@ impl GlobalMpc {
         self.ws.forget_duals();
         self.obstacles.clear();
         self.obstacles.extend_from_slice(obstacles);
+        self.route.valid = false;
         Ok(())
     }
 
     /// Sets the user's target (the reference heads there).
     pub fn set_target(&mut self, target: Target) {
+        if self.target != Some(target) {
+            self.route.restart();
+        }
         self.target = Some(target);
     }
 
@@ -270,6 +285,7 @@ impl GlobalMpc {
     pub fn reset(&mut self) {
         self.has_plan = false;
         self.has_accepted = false;
+        self.route.restart();
         self.ws.forget_duals();
     }
 

@@ -8,7 +8,7 @@ use super::{
 };
 use crate::dynamics::{self, ErrorState, NU, difference, retract};
 use crate::qp::{INF, QpStatus};
-use crate::reference::{TerrainHeight, build_reference};
+use crate::reference::{TerrainHeight, build_reference_along};
 use crate::team::PayloadState;
 
 impl GlobalMpc {
@@ -61,8 +61,14 @@ impl GlobalMpc {
             position_xy: x0.p.xy(),
             yaw_rad: crate::reference::yaw_of(&x0.q),
         });
-        build_reference(
+        // The reference follows the route around what the team can neither pass under nor
+        // over (or holds the pose when there is no way), not the straight line into it.
+        let (target, stalled) = self.update_route(t_s, x0, &target, terrain);
+        report.route = self.route.status;
+        report.stalled = stalled;
+        build_reference_along(
             x0,
+            &self.route.via,
             &target,
             terrain,
             &self.geometry,
