@@ -255,6 +255,8 @@ pub struct RoutePlanner {
     /// Per obstacle: `(under, over)` bounds on h of the bodies meeting it (scratch).
     bounds: Vec<(f64, f64)>,
     h_range: (f64, f64),
+    /// How far any body reaches from the payload on the ground, m.
+    reach_m: f64,
     ground_default: f64,
     origin: Vector2<f64>,
     cell_m: f64,
@@ -264,7 +266,7 @@ pub struct RoutePlanner {
     cost: Vec<f64>,
     parent: Vec<u32>,
     closed: Vec<bool>,
-    heap: BinaryHeap<Reverse<(u64, u32)>>,
+    heap: BinaryHeap<Reverse<(u64, u64, u32)>>,
     cells: Vec<u32>,
     path: Vec<Vector2<f64>>,
 }
@@ -290,6 +292,7 @@ impl RoutePlanner {
             obstacles: Vec::new(),
             bounds: Vec::new(),
             h_range: (0.0, 0.0),
+            reach_m: 0.0,
             ground_default: 0.0,
             origin: Vector2::zeros(),
             cell_m: settings.cell_m,
@@ -372,6 +375,12 @@ impl RoutePlanner {
             radius_m: b.radius_m,
             dz_m: b.offset_payload.z + b.offset_world.z - team.base_offset_z_m,
         }));
+        // How far from the payload any body reaches on the ground, m.
+        self.reach_m = self
+            .bodies
+            .iter()
+            .map(|b| (b.offset_xy + b.world_xy).norm() + b.half_axis_xy.norm() + b.radius_m)
+            .fold(0.0, f64::max);
         self.obstacles.clear();
         self.obstacles.extend(obstacles.iter().map(footprint_of));
         self.bounds.clear();
@@ -465,6 +474,11 @@ impl RoutePlanner {
             let mut any = false;
             for (j, o) in self.obstacles.iter().enumerate() {
                 let (mut under, mut over) = (f64::INFINITY, f64::NEG_INFINITY);
+                // Most cells are far from every obstacle: one distance rules all bodies out.
+                if segment_shape(xy, xy, &o.shape) >= self.reach_m + margin {
+                    self.bounds[j] = (under, over);
+                    continue;
+                }
                 for b in &self.bodies {
                     let c = xy + rot * b.offset_xy + b.world_xy;
                     let h = rot * b.half_axis_xy;
@@ -518,9 +532,9 @@ impl RoutePlanner {
         };
         self.cost[start] = 0.0;
         self.heap
-            .push(Reverse((h(start_xy).to_bits(), start as u32)));
+            .push(Reverse((h(start_xy).to_bits(), u64::MAX, start as u32)));
         let (nx, ny) = (self.nx as isize, self.ny as isize);
-        while let Some(Reverse((_, c))) = self.heap.pop() {
+        while let Some(Reverse((_, _, c))) = self.heap.pop() {
             let c = c as usize;
             if self.closed[c] {
                 continue;
@@ -571,7 +585,13 @@ impl RoutePlanner {
                 if g < self.cost[nb] {
                     self.cost[nb] = g;
                     self.parent[nb] = c as u32;
-                    self.heap.push(Reverse(((g + h(p)).to_bits(), nb as u32)));
+                    // Ties in f go to the deeper cell (larger g): far fewer expansions on open
+                    // ground, where many cells share the same f.
+                    self.heap.push(Reverse((
+                        (g + h(p)).to_bits(),
+                        u64::MAX - g.to_bits(),
+                        nb as u32,
+                    )));
                 }
             }
         }
