@@ -387,15 +387,16 @@ impl RoutePlanner {
         self.bounds.resize(obstacles.len(), (0.0, 0.0));
         self.h_range = team.height_range_m;
         self.yaws.clear();
+        self.yaws.reserve(32);
         let turn = crate::reference::wrap_angle(target_yaw - start_yaw);
-        let steps = (turn.abs() / 0.2).ceil().max(0.0) as usize;
-        for i in 0..=steps {
-            let f = if steps == 0 {
-                0.0
-            } else {
-                i as f64 / steps as f64
-            };
-            self.yaws.push(start_yaw + f * turn);
+        // Under 0.02 rad (1 cm at the rod's end) the footprints are the same: the target's yaw.
+        if turn.abs() < 0.02 {
+            self.yaws.push(target_yaw);
+        } else {
+            let steps = (turn.abs() / 0.2).ceil() as usize;
+            for i in 0..=steps {
+                self.yaws.push(start_yaw + i as f64 / steps as f64 * turn);
+            }
         }
         let g = terrain.height_at(start_xy.x, start_xy.y);
         self.ground_default = if g.is_finite() { g } else { 0.0 };
@@ -417,15 +418,28 @@ impl RoutePlanner {
         self.ny = ny;
         self.origin = lo;
         let n = nx * ny;
+        // Capacity for a grid 1 m larger on every side, so that the re-plans of a team that
+        // moves off the first grid's box (sideways round an obstacle) do not allocate
+        // (reserve is a no-op when there is room).
+        let pad = (2.0 / cell).ceil() as usize;
+        let cap = ((nx + pad) * (ny + pad)).min(MAX_ROUTE_CELLS);
         self.occupancy.clear();
+        self.occupancy.reserve(cap);
         self.occupancy.resize(n, UNKNOWN);
         self.cost.clear();
+        self.cost.reserve(cap);
         self.cost.resize(n, f64::INFINITY);
         self.parent.clear();
+        self.parent.reserve(cap);
         self.parent.resize(n, u32::MAX);
         self.closed.clear();
+        self.closed.reserve(cap);
         self.closed.resize(n, false);
         self.heap.clear();
+        self.heap.reserve(cap);
+        self.cells.clear();
+        self.cells.reserve(4 * (nx + ny + pad));
+        self.path.reserve(64);
     }
 
     fn cell_of(&self, xy: &Vector2<f64>) -> usize {

@@ -36,7 +36,7 @@ impl RouteState {
             valid: false,
             age: 0,
             segment: 0,
-            via: Vec::new(),
+            via: Vec::with_capacity(64),
             last_remaining: None,
             progress: 0.0,
             anchor: None,
