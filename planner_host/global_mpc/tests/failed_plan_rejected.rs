@@ -1,7 +1,7 @@
 //! A failed update must not publish its plan (bug B: infeasible QPs published a plan with
 //! dynamics defects of 1.6e6 and torques far outside their bounds, and the caller took it).
 //! The update is rejected, the report says so, and `trajectory()` is the last accepted plan,
-//! braked to rest at its end.
+//! braked to rest at its end or before its first node that now collides.
 
 mod common;
 
@@ -73,23 +73,43 @@ fn infeasible_update_keeps_the_last_accepted_plan_within_bounds() {
         .expect("20 accepted updates")
         .clone();
     let plan = mpc.trajectory();
-    // The published plan is the last accepted one, node for node, up to the braking stretch.
-    let brake = mpc.settings().fallback_brake_time_s;
+    // The published plan is the last accepted one, on its node times, up to now; the accepted
+    // plan runs into the wall from its next node on, so the team stops where it is now (the
+    // last pose of the accepted plan that clears the wall) and stays there at rest.
     assert_eq!(plan.times_s, accepted.times_s);
     assert!(
         accepted.t0_s < t,
         "the accepted plan is the previous update's"
     );
+    let tol = mpc.settings().violation_tolerance;
+    let bodies = mpc.collision_spheres().len();
+    let clears = |x: &PayloadState| {
+        (0..bodies).all(|b| {
+            mpc.obstacles()
+                .iter()
+                .all(|o| mpc.barrier_value(b, o, x) >= -tol)
+        })
+    };
+    assert!(
+        !accepted.states.iter().all(clears),
+        "the accepted plan runs into the wall"
+    );
+    let now = accepted.sample(t).unwrap();
     for (k, (a, b)) in plan.states.iter().zip(&accepted.states).enumerate() {
-        let t_brake = accepted.end_time_s() - 0.1 - brake;
-        if plan.times_s[k] <= t_brake {
+        if plan.times_s[k] <= t {
             assert_eq!(a, b, "node {k}");
-        }
-        if plan.times_s.get(k + 1).is_some_and(|&t1| t1 <= t_brake) {
-            assert_eq!(plan.inputs[k], accepted.inputs[k], "input {k}");
+        } else {
+            assert!(clears(a), "node {k} at {} is in the wall", a.p);
+            assert!(
+                (a.p - now.p).norm() < 1e-9,
+                "node {k}: stopped at {}",
+                now.p
+            );
+            assert_eq!(a.v, Vector3::zeros(), "node {k}");
         }
     }
-    // Every input within bounds, every state finite, the dynamics followed.
+    // Every input within bounds (braking from 0.3 m/s within one node takes 21 N of 30), every
+    // state finite, the positions following the velocities.
     let s = mpc.settings();
     for (k, u) in plan.inputs.iter().enumerate() {
         for (i, &ui) in u.iter().enumerate() {
@@ -105,15 +125,11 @@ fn infeasible_update_keeps_the_last_accepted_plan_within_bounds() {
         .windows(2)
         .map(|w| (w[1].p - w[0].p - 0.05 * (w[0].v + w[1].v)).amax())
         .fold(0.0, f64::max);
-    assert!(worst < 1e-2, "positions follow the velocities: {worst}");
-    // At the end the team is at rest at a pose of the accepted plan, and stays there.
+    assert!(worst < 2e-2, "positions follow the velocities: {worst}");
     let end = plan.sample(plan.end_time_s() + 10.0).unwrap();
-    assert!(end.v.norm() < 1e-12 && end.omega.norm() < 1e-12, "at rest");
-    let stop = accepted
-        .sample(accepted.end_time_s() - 0.1 - 0.5 * brake)
-        .unwrap();
-    assert!((end.p - stop.p).norm() < 1e-9, "{} vs {}", end.p, stop.p);
+    assert!(end.v.norm() < 1e-12 && (end.p - now.p).norm() < 1e-9);
     assert_eq!(plan.inputs.last().unwrap(), &[0.0; 6]);
+    assert_eq!(plan.sample_input(plan.end_time_s() + 10.0), Some([0.0; 6]));
 }
 
 #[test]

@@ -84,6 +84,12 @@ pub struct GlobalMpc {
     /// The last plan that passed the acceptance check (what a rejected update falls back to).
     accepted: PayloadTrajectory,
     has_accepted: bool,
+    /// The plan the fallback is computed from (scratch).
+    fallback_src: PayloadTrajectory,
+    /// The obstacles' version the published fallback was braked for (`None`: no fallback).
+    fallback_for: Option<u64>,
+    /// Counts [`Self::set_obstacles`] calls.
+    obstacles_version: u64,
     ws: QpWorkspace,
     /// Time of node 0 of the QP whose multipliers `ws` keeps for the warm start, s.
     qp_t0_s: f64,
@@ -173,6 +179,9 @@ impl GlobalMpc {
             has_plan: false,
             accepted: PayloadTrajectory::constant(0.0, settings.dt_s, n, rest),
             has_accepted: false,
+            fallback_src: PayloadTrajectory::constant(0.0, settings.dt_s, n, rest),
+            fallback_for: None,
+            obstacles_version: 0,
             ws: QpWorkspace::new(&stage_dims(n, NX, NU, N_HEIGHT_ROWS), settings.backend)
                 .map_err(|_| GlobalMpcError::InvalidSetting("backend (QP solver settings)"))?,
             qp_t0_s: 0.0,
@@ -211,6 +220,7 @@ impl GlobalMpc {
         self.obstacles.clear();
         self.obstacles.extend_from_slice(obstacles);
         self.route.valid = false;
+        self.obstacles_version += 1;
         Ok(())
     }
 
@@ -253,14 +263,23 @@ impl GlobalMpc {
     ///
     /// After an accepted update ([`UpdateReport::plan_accepted`]) it is that update's plan. After
     /// a rejected one it is the **last accepted plan**, on its own node times, unchanged up to
-    /// `T_b = fallback_brake_time_s` before its last node but one (`t_stop = t_N − dt`); over
-    /// `[t_stop − T_b, t_stop]` it is re-timed along the same path so the team slows uniformly
-    /// (speed factor `1 − u/T_b`) to rest at the accepted plan's pose of time `t_stop − T_b/2`,
-    /// and holds that pose at rest (zero velocity, zero net force) from `t_stop` on, also when
-    /// sampled after the plan's end. Why: the caller
-    /// keeps following the plan it already had, whose every node passed the nonlinear check, and
-    /// if no update is accepted for a whole horizon the team stops on that checked path instead
-    /// of running off its end with the last node's velocity. Before any accepted plan, a
+    /// the rejection's time `t_s` and then braked to rest along its own path:
+    ///
+    /// * it stops at its pose of time `t_stop − T_b/2` (`T_b = fallback_brake_time_s`,
+    ///   `t_stop = t_N − dt` its last node but one), or, if one of its nodes from `t_s` on now
+    ///   collides with an obstacle (they may have changed), at its last node before that one
+    ///   that does not (at the pose of `t_s` if even the next node collides);
+    /// * it is re-timed over `[t_b, t_b + 2(t_pose − t_b)]`, `t_b = max(t_s, t_pose − T_b/2)`,
+    ///   with speed factor `1 − u/(2(t_pose − t_b))`: the team slows uniformly along the path to
+    ///   rest at that pose, and holds it (zero velocity, zero net force) from then on, also
+    ///   when sampled after the plan's end.
+    ///
+    /// So with no collision ahead the plan is unchanged up to `T_b` before `t_stop`, which a
+    /// streak of rejected updates shorter than the horizon never reaches. Why: the caller keeps
+    /// following the plan it already had, whose nodes passed the nonlinear check, and if no
+    /// update is accepted for a whole horizon the team stops on that checked path instead of
+    /// running off its end with the last node's velocity. A streak of rejections keeps one
+    /// fallback (braked again only when the obstacles change). Before any accepted plan, a
     /// rejected update publishes the measured state held at rest (the team stops where it is).
     pub fn trajectory(&self) -> &PayloadTrajectory {
         &self.plan
@@ -285,6 +304,7 @@ impl GlobalMpc {
     pub fn reset(&mut self) {
         self.has_plan = false;
         self.has_accepted = false;
+        self.fallback_for = None;
         self.route.restart();
         self.ws.forget_duals();
     }

@@ -135,9 +135,9 @@ pub struct GlobalMpcSettings {
     /// `u_max − u_min` is rejected. Default 0.1 (the QP keeps inputs inside their bounds, so any
     /// excess means a broken step).
     pub reject_input_excess: f64,
-    /// Time over which a kept plan is braked to rest at its end, s (default 1.0; clamped to the
-    /// horizon): see [`GlobalMpc::trajectory`](super::GlobalMpc::trajectory). Longer brakes
-    /// more gently and stops earlier along the plan.
+    /// Time over which a kept plan is braked to rest at its end, s (default 1.0): see
+    /// [`GlobalMpc::trajectory`](super::GlobalMpc::trajectory). Longer brakes more gently and
+    /// stops earlier along the plan.
     pub fallback_brake_time_s: f64,
     /// Model the rod from rod end 0 to rod end 1 as a collision capsule
     /// ([`Body::Rod`](crate::Body::Rod)), default true. Off: only the payload's and the robots'
