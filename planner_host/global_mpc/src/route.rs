@@ -28,7 +28,10 @@ pub struct RouteSettings {
     pub margin_m: f64,
     /// The grid covers the box around the payload and the target grown by this, m (default 2.5).
     pub grid_margin_m: f64,
-    /// Re-plan at least every this many updates (default 50: 0.5 s at 100 Hz).
+    /// Re-plan at least every this many updates (default 50: 0.5 s at 100 Hz; a re-plan of the
+    /// 14 m paper course takes about 4 ms). Not while the target is unreachable: that is
+    /// searched again when the obstacles or the target change or the team moves by
+    /// `replan_deviation_m` (a failing search explores the whole grid, about 25 ms there).
     pub replan_every_updates: usize,
     /// Re-plan when the payload is farther than this from the route, m (default 0.3).
     pub replan_deviation_m: f64,

@@ -181,6 +181,14 @@ fn a_wall_across_the_whole_corridor_is_unreachable_and_the_team_stops() {
     assert!(end.v.norm() < 1e-2, "stopped: {}", end.v);
     assert!(end.p.x < 1.0 - 0.1, "in front of the wall: {}", end.p);
     assert!(mpc.route().is_empty());
+    // Searched once: nothing changed that could open a way (a failing search explores the
+    // whole grid).
+    assert_eq!(mpc.route_searches(), 1);
+    // The wall is taken away: searched again, the way is free.
+    mpc.set_obstacles(&[]).unwrap();
+    let r = mpc.update(7.5, &end, &FlatGround(0.0));
+    assert_eq!(r.route, RouteStatus::Direct);
+    assert!(mpc.reference()[10].p.x > end.p.x + 0.2, "walking again");
 }
 
 #[test]

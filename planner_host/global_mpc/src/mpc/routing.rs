@@ -16,6 +16,10 @@ pub(super) struct RouteState {
     pub(super) valid: bool,
     /// Updates since the last plan.
     pub(super) age: usize,
+    /// Where the payload was when the route was last planned.
+    pub(super) planned_from: Vector2<f64>,
+    /// Route searches since construction.
+    pub(super) searches: usize,
     /// Segment of the path the payload was last nearest to (the search looks ahead of it only).
     pub(super) segment: usize,
     /// Corners the reference goes through: the nearest point of the path, then its remaining
@@ -35,6 +39,8 @@ impl RouteState {
             status: RouteStatus::Direct,
             valid: false,
             age: 0,
+            planned_from: Vector2::zeros(),
+            searches: 0,
             segment: 0,
             via: Vec::with_capacity(64),
             last_remaining: None,
@@ -69,11 +75,19 @@ impl GlobalMpc {
         let routed = rs.enabled && self.target.is_some() && !self.obstacles.is_empty();
         let mut remaining = (target.position_xy - here).norm();
         if routed {
-            let deviated = self.route.status != RouteStatus::Unreachable
-                && !self.router.path().is_empty()
-                && nearest_on_polyline(&self.router.path()[self.route.segment..], &here).2
-                    > rs.replan_deviation_m;
-            if !self.route.valid || self.route.age >= rs.replan_every_updates || deviated {
+            let unreachable = self.route.status == RouteStatus::Unreachable;
+            // Off the route, or (unreachable: no route) moved away from where it was planned.
+            let deviated = if unreachable || self.router.path().is_empty() {
+                (here - self.route.planned_from).norm() > rs.replan_deviation_m
+            } else {
+                nearest_on_polyline(&self.router.path()[self.route.segment..], &here).2
+                    > rs.replan_deviation_m
+            };
+            // An unreachable target is searched again only when something changed (obstacles,
+            // target, the team's place): a search that fails explores the whole grid, tens of
+            // milliseconds on a course, and would fail the same way.
+            let due = !unreachable && self.route.age >= rs.replan_every_updates;
+            if !self.route.valid || due || deviated {
                 let z =
                     self.geometry.base_offset.iter().map(|c| c.z).sum::<f64>() / N_ROBOTS as f64;
                 let team = TeamShape {
@@ -94,6 +108,8 @@ impl GlobalMpc {
                     terrain,
                 );
                 self.route.valid = true;
+                self.route.searches += 1;
+                self.route.planned_from = here;
                 self.route.age = 0;
                 self.route.segment = 0;
                 self.route.last_remaining = None;
@@ -155,5 +171,13 @@ impl GlobalMpc {
     /// The route's status at the last update.
     pub fn route_status(&self) -> RouteStatus {
         self.route.status
+    }
+
+    /// How many route searches the updates have run since construction (a diagnostic: each
+    /// costs milliseconds, see [`RouteSettings::replan_every_updates`]).
+    ///
+    /// [`RouteSettings::replan_every_updates`]: crate::route::RouteSettings::replan_every_updates
+    pub fn route_searches(&self) -> usize {
+        self.route.searches
     }
 }
