@@ -6,9 +6,12 @@
 //! * [`dynamics`]: the payload's rigid-body model, its unit-quaternion-preserving discretization
 //!   and the 12-dimensional error-state Jacobians.
 //! * [`obstacles`]: spheres (the paper), boxes and bars as signed distances; the team's
-//!   collision spheres.
+//!   collision bodies (payload and robot spheres, the rod's capsule).
 //! * [`reference`](mod@reference): the reference from the user's target and the terrain height
 //!   (flat ground, any `Fn(x, y)`, or `terrain::HeightMap`, the planner's one height-map type).
+//! * [`route`]: the A* route around what the team can neither pass under nor over, which the
+//!   reference follows instead of the straight line (no barrier local minimum in front of an
+//!   obstacle), with `Unreachable` and stall reports.
 //! * [`mpc`]: the SQP with real-time iteration, hard barriers, and the report of every violation.
 //! * [`qp`]: the QP backend (`ocp_qp`'s Riccati interior point; Clarabel as an option).
 //!
@@ -47,14 +50,16 @@ pub mod mpc;
 pub mod obstacles;
 pub mod qp;
 pub mod reference;
+pub mod route;
 pub mod team;
 
 pub use dynamics::PayloadInertia;
 pub use mpc::{
     BarrierForm, ConstraintId, GlobalMpc, GlobalMpcError, GlobalMpcSettings, MAX_T_NOW_S,
-    MpcStatus, RobotSphere, UpdateReport, Violation,
+    MpcStatus, PlanRejection, RobotSphere, UpdateReport, Violation,
 };
 pub use obstacles::{Body, CollisionSphere, Obstacle};
 pub use qp::{QpBackend, QpStatus};
 pub use reference::{FlatGround, ReferenceSettings, Target, TerrainHeight};
+pub use route::{RouteSettings, RouteStatus};
 pub use team::{N_ROBOTS, PayloadState, PayloadTrajectory, TeamGeometry};

@@ -16,7 +16,9 @@
 //! centre `c_s = p + R(q)a + w`: `∂c/∂δθ = −R[a]×`. Because a convex obstacle's signed distance is
 //! convex, its linearization under-estimates it, so a step that satisfies the linearized barrier of
 //! a point that moves by translation also satisfies the true barrier; only the rotation part is
-//! approximate. With [`BarrierForm::DiscreteCbf`] the rows become `B_{k+1} ≥ (1 − γ)B_k`, written on
+//! approximate. The rod is a capsule: its barrier is the segment's distance, linearized at the
+//! segment's point closest to the obstacle (the envelope theorem gives the gradient), which is
+//! convex in translation too. With [`BarrierForm::DiscreteCbf`] the rows become `B_{k+1} ≥ (1 − γ)B_k`, written on
 //! stage k through the linearized dynamics `δx_{k+1} = Aδx_k + Bδu_k + b` (so a general stagewise
 //! solver can take them). Rows of an obstacle farther than `activation_distance_m` from a point are
 //! left unbounded, so the solver drops them.
@@ -25,7 +27,12 @@
 //! types (`report.rs`), construction and accessors (here), the SQP with real-time iteration
 //! and the QP's cost and dynamics rows (`sqp.rs`), the obstacle barriers' face choice,
 //! linearization and rows (`barriers.rs`), the robot-height rows (`heights.rs`), the plan kept
-//! between updates (`plan.rs`) and the nonlinear check of a plan (`check.rs`).
+//! between updates and the fallback after a rejected update (`plan.rs`), the nonlinear check of
+//! a plan (`check.rs`) and the route's re-planning and stall watch (`routing.rs`).
+//!
+//! An update's plan is published only if it passes the acceptance check (no QP failure, finite,
+//! defects and input excess within `reject_defect_max` / `reject_input_excess`); otherwise the
+//! last accepted plan stays, braked to rest at its end ([`GlobalMpc::trajectory`]).
 #![allow(non_snake_case)]
 // `!(a <= b)` is deliberate in the checks: it also rejects NaN, which `a > b` would pass.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::nonminimal_bool)]
@@ -35,10 +42,11 @@ mod check;
 mod heights;
 mod plan;
 mod report;
+mod routing;
 mod settings;
 mod sqp;
 
-pub use report::{ConstraintId, GlobalMpcError, MpcStatus, UpdateReport, Violation};
+pub use report::{ConstraintId, GlobalMpcError, MpcStatus, PlanRejection, UpdateReport, Violation};
 pub use settings::{BarrierForm, GlobalMpcSettings, RobotSphere};
 
 use heights::N_HEIGHT_ROWS;
@@ -73,6 +81,15 @@ pub struct GlobalMpc {
     x_ref: Vec<PayloadState>,
     plan: PayloadTrajectory,
     has_plan: bool,
+    /// The last plan that passed the acceptance check (what a rejected update falls back to).
+    accepted: PayloadTrajectory,
+    has_accepted: bool,
+    /// The plan the fallback is computed from (scratch).
+    fallback_src: PayloadTrajectory,
+    /// The obstacles' version the published fallback was braked for (`None`: no fallback).
+    fallback_for: Option<u64>,
+    /// Counts [`Self::set_obstacles`] calls.
+    obstacles_version: u64,
     ws: QpWorkspace,
     /// Time of node 0 of the QP whose multipliers `ws` keeps for the warm start, s.
     qp_t0_s: f64,
@@ -84,6 +101,9 @@ pub struct GlobalMpc {
     h_grad: Vec<Vec<SMatrix<f64, 1, NX>>>,
     /// Box face chosen per `obstacle·spheres + sphere` (see `choose_faces`).
     face_choice: Vec<Option<usize>>,
+    /// The route planner and the route between updates.
+    router: crate::route::RoutePlanner,
+    route: routing::RouteState,
 }
 
 impl GlobalMpc {
@@ -120,6 +140,7 @@ impl GlobalMpc {
             offset_payload: Vector3::zeros(),
             offset_world: Vector3::zeros(),
             radius_m: settings.payload_radius_m,
+            half_axis_payload: Vector3::zeros(),
         }];
         for robot in 0..N_ROBOTS {
             for s in &settings.robot_spheres {
@@ -128,8 +149,19 @@ impl GlobalMpc {
                     offset_payload: geometry.rod_end_in_payload(robot) + s.offset_m,
                     offset_world: geometry.base_offset[robot],
                     radius_m: s.radius_m,
+                    half_axis_payload: Vector3::zeros(),
                 });
             }
+        }
+        if settings.rod_collision && geometry.rod_length_m > 0.0 {
+            // From rod end 1 (−l/2) to rod end 0 (+l/2) through the payload frame's origin.
+            spheres.push(CollisionSphere {
+                body: Body::Rod,
+                offset_payload: Vector3::zeros(),
+                offset_world: Vector3::zeros(),
+                radius_m: settings.rod_radius_m,
+                half_axis_payload: geometry.rod_end_in_payload(0),
+            });
         }
         let n = settings.horizon_nodes;
         let rest = PayloadState::at_rest(Vector3::zeros(), nalgebra::UnitQuaternion::identity());
@@ -145,6 +177,11 @@ impl GlobalMpc {
             x_ref: vec![rest; n + 1],
             plan: PayloadTrajectory::constant(0.0, settings.dt_s, n, rest),
             has_plan: false,
+            accepted: PayloadTrajectory::constant(0.0, settings.dt_s, n, rest),
+            has_accepted: false,
+            fallback_src: PayloadTrajectory::constant(0.0, settings.dt_s, n, rest),
+            fallback_for: None,
+            obstacles_version: 0,
             ws: QpWorkspace::new(&stage_dims(n, NX, NU, N_HEIGHT_ROWS), settings.backend)
                 .map_err(|_| GlobalMpcError::InvalidSetting("backend (QP solver settings)"))?,
             qp_t0_s: 0.0,
@@ -154,6 +191,8 @@ impl GlobalMpc {
             h_val: Vec::new(),
             h_grad: Vec::new(),
             face_choice: Vec::new(),
+            router: crate::route::RoutePlanner::new(settings.route),
+            route: routing::RouteState::new(),
             settings,
         };
         mpc.set_obstacles(obstacles)?;
@@ -180,11 +219,16 @@ impl GlobalMpc {
         self.ws.forget_duals();
         self.obstacles.clear();
         self.obstacles.extend_from_slice(obstacles);
+        self.route.valid = false;
+        self.obstacles_version += 1;
         Ok(())
     }
 
     /// Sets the user's target (the reference heads there).
     pub fn set_target(&mut self, target: Target) {
+        if self.target != Some(target) {
+            self.route.restart();
+        }
         self.target = Some(target);
     }
 
@@ -209,14 +253,41 @@ impl GlobalMpc {
         &self.obstacles
     }
 
-    /// The collision spheres (index 0: payload; then robot 0's, then robot 1's).
+    /// The collision bodies (index 0: payload; then robot 0's spheres, then robot 1's; then the
+    /// rod's capsule when [`GlobalMpcSettings::rod_collision`]).
     pub fn collision_spheres(&self) -> &[CollisionSphere] {
         &self.spheres
     }
 
-    /// The current plan `x_b^des[t, t+T]` with its inputs.
+    /// The current plan `x_b^des[t, t+T]` with its inputs: what the robots follow.
+    ///
+    /// After an accepted update ([`UpdateReport::plan_accepted`]) it is that update's plan. After
+    /// a rejected one it is the **last accepted plan**, on its own node times, unchanged up to
+    /// the rejection's time `t_s` and then braked to rest along its own path:
+    ///
+    /// * it stops at its pose of time `t_stop − T_b/2` (`T_b = fallback_brake_time_s`,
+    ///   `t_stop = t_N − dt` its last node but one), or, if one of its nodes from `t_s` on now
+    ///   collides with an obstacle (they may have changed), at its last node before that one
+    ///   that does not (at the pose of `t_s` if even the next node collides);
+    /// * it is re-timed over `[t_b, t_b + 2(t_pose − t_b)]`, `t_b = max(t_s, t_pose − T_b/2)`,
+    ///   with speed factor `1 − u/(2(t_pose − t_b))`: the team slows uniformly along the path to
+    ///   rest at that pose, and holds it (zero velocity, zero net force) from then on, also
+    ///   when sampled after the plan's end.
+    ///
+    /// So with no collision ahead the plan is unchanged up to `T_b` before `t_stop`, which a
+    /// streak of rejected updates shorter than the horizon never reaches. Why: the caller keeps
+    /// following the plan it already had, whose nodes passed the nonlinear check, and if no
+    /// update is accepted for a whole horizon the team stops on that checked path instead of
+    /// running off its end with the last node's velocity. A streak of rejections keeps one
+    /// fallback (braked again only when the obstacles change). Before any accepted plan, a
+    /// rejected update publishes the measured state held at rest (the team stops where it is).
     pub fn trajectory(&self) -> &PayloadTrajectory {
         &self.plan
+    }
+
+    /// The last plan that passed the acceptance check, as it was published (`None` before one).
+    pub fn last_accepted_plan(&self) -> Option<&PayloadTrajectory> {
+        self.has_accepted.then_some(&self.accepted)
     }
 
     /// The reference used by the last update, node by node.
@@ -232,12 +303,52 @@ impl GlobalMpc {
     /// Forgets the plan; the next update starts from rest at the measured state.
     pub fn reset(&mut self) {
         self.has_plan = false;
+        self.has_accepted = false;
+        self.fallback_for = None;
+        self.route.restart();
         self.ws.forget_duals();
     }
 
-    /// Centre of collision sphere `s` for the payload state `x`.
+    /// Centre of collision sphere `s` for the payload state `x` (a capsule's middle).
     pub fn sphere_center(&self, s: usize, x: &PayloadState) -> Vector3<f64> {
         let sp = &self.spheres[s];
         x.p + x.q * sp.offset_payload + sp.offset_world
+    }
+
+    /// The point of body `s` nearest to obstacle `o` at state `x` (the centre of a sphere; the
+    /// closest point of a capsule's axis) in the world, and its offset `a` in the payload frame,
+    /// so that the point is `p_b + R(q_b)·a + c`.
+    pub fn body_point(
+        &self,
+        s: usize,
+        o: &Obstacle,
+        x: &PayloadState,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let sp = &self.spheres[s];
+        if !sp.is_capsule() {
+            return (self.sphere_center(s, x), sp.offset_payload);
+        }
+        let (a0, a1) = (
+            sp.offset_payload - sp.half_axis_payload,
+            sp.offset_payload + sp.half_axis_payload,
+        );
+        let w = x.p + sp.offset_world;
+        let (_, t, _) = o.segment_distance(&(w + x.q * a0), &(w + x.q * a1));
+        let a = a0 + t * (a1 - a0);
+        (w + x.q * a, a)
+    }
+
+    /// The barrier `d_j(body) − r_s` of body `s` against obstacle `o` at state `x`, m: the
+    /// nonlinear value the check and [`Self::min_barrier`] use (exact for a capsule).
+    pub fn barrier_value(&self, s: usize, o: &Obstacle, x: &PayloadState) -> f64 {
+        let sp = &self.spheres[s];
+        if sp.is_capsule() {
+            let w = x.p + sp.offset_world;
+            let a0 = w + x.q * (sp.offset_payload - sp.half_axis_payload);
+            let a1 = w + x.q * (sp.offset_payload + sp.half_axis_payload);
+            o.segment_distance(&a0, &a1).0 - sp.radius_m
+        } else {
+            o.signed_distance(&self.sphere_center(s, x)).0 - sp.radius_m
+        }
     }
 }
