@@ -55,8 +55,8 @@ pub mod team;
 
 pub use dynamics::PayloadInertia;
 pub use mpc::{
-    BarrierForm, ConstraintId, GlobalMpc, GlobalMpcError, GlobalMpcSettings, MAX_T_NOW_S,
-    MpcStatus, PlanRejection, RobotSphere, UpdateReport, Violation,
+    BarrierForm, BodySphere, ConstraintId, GlobalMpc, GlobalMpcError, GlobalMpcSettings,
+    MAX_T_NOW_S, MpcStatus, PlanRejection, UpdateReport, Violation,
 };
 pub use obstacles::{Body, CollisionSphere, Obstacle};
 pub use qp::{QpBackend, QpStatus};

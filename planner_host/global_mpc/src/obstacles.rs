@@ -7,7 +7,7 @@
 //! clearance radius of the team's point, and a sphere's signed distance gives back the paper's form.
 //!
 //! The team's bodies: the payload's sphere, each robot's spheres (one by default, or a cover of
-//! its body box, [`RobotSphere::covering_box`](crate::RobotSphere::covering_box)) and the rod, a
+//! its body box, [`BodySphere::covering_box`](crate::BodySphere::covering_box)) and the rod, a
 //! capsule from rod end to rod end. The rod is an exact segment distance
 //! ([`Obstacle::segment_distance`]) rather than a chain of spheres: one barrier row per obstacle
 //! instead of one per sphere, no over-approximation between spheres, and the same convexity in

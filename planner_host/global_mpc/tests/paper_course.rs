@@ -7,7 +7,7 @@
 mod common;
 
 use common::{print_violations, settings_at, start, target, team_mpc};
-use global_mpc::{FlatGround, MpcStatus, Obstacle, RobotSphere, RouteStatus};
+use global_mpc::{BodySphere, FlatGround, MpcStatus, Obstacle, RouteStatus};
 use nalgebra::Vector3;
 
 fn course() -> [Obstacle; 3] {
@@ -31,7 +31,7 @@ fn the_paper_course_is_driven_through_with_every_update_solved() {
         ("default spheres", None),
         (
             "Aliengo trunk",
-            Some(RobotSphere::covering_box(0.60, 0.30, 0.15, 0.0)),
+            Some(BodySphere::covering_box(0.60, 0.30, 0.15, 0.0)),
         ),
     ] {
         let mut settings = settings_at(0.35);

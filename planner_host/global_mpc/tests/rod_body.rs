@@ -4,7 +4,7 @@
 mod common;
 
 use common::{closed_loop, settings_at, start, target, team_mpc};
-use global_mpc::{Body, FlatGround, GlobalMpc, Obstacle, PayloadState, RobotSphere};
+use global_mpc::{Body, BodySphere, FlatGround, GlobalMpc, Obstacle, PayloadState};
 use nalgebra::Vector3;
 
 /// A short horizontal bar across the path at the rod's height (0.35 m, the robots' base height
@@ -90,7 +90,7 @@ fn the_rod_keeps_clear_of_a_bar_between_the_payload_and_a_robot() {
 #[test]
 fn the_rod_body_is_a_capsule_from_rod_end_to_rod_end_and_robots_can_be_boxes() {
     let mut settings = settings_at(0.35);
-    settings.robot_spheres = RobotSphere::covering_box(0.38, 0.28, 0.12, 0.02);
+    settings.robot_spheres = BodySphere::covering_box(0.38, 0.28, 0.12, 0.02);
     let mpc = team_mpc(settings, &[], target(1.0, 0.0));
     let bodies = mpc.collision_spheres();
     assert_eq!(bodies.len(), 1 + 2 * 2 + 1);

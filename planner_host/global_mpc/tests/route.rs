@@ -215,8 +215,8 @@ fn a_low_wall_the_team_passes_under_at_its_nominal_height_does_not_block() {
     // robot spheres 0.05 m: bottom 0.22 m).
     let mut s = settings_at(0.30);
     s.robot_height_min_m = 0.15;
-    s.payload_radius_m = 0.03;
-    s.robot_spheres = vec![global_mpc::RobotSphere {
+    s.payload_spheres[0].radius_m = 0.03;
+    s.robot_spheres = vec![global_mpc::BodySphere {
         offset_m: Vector3::zeros(),
         radius_m: 0.05,
     }];

@@ -141,8 +141,8 @@ fn hanging_box_lowers_the_team_under_it_and_recovers() {
     let mut settings = settings_at(0.30);
     settings.robot_height_min_m = 0.15;
     settings.robot_height_max_m = 0.40;
-    settings.payload_radius_m = 0.03;
-    settings.robot_spheres = vec![global_mpc::RobotSphere {
+    settings.payload_spheres[0].radius_m = 0.03;
+    settings.robot_spheres = vec![global_mpc::BodySphere {
         offset_m: Vector3::zeros(),
         radius_m: 0.05,
     }];

@@ -494,6 +494,12 @@ impl Course {
         // The payload frame is the rod's midpoint, `−c_i` above the bases.
         settings.reference.nominal_height_m = self.base_height_m() - geometry.base_offset[0].z;
         settings.reference.max_speed_mps = self.walking_speed_mps();
+        // How low the team may crouch under an obstacle: 60 % of its walking height (a Go1 at
+        // 0.17 m, an Aliengo at 0.21 m), where its legs still reach footholds at a trot.
+        settings.robot_height_min_m = ROBOT_HEIGHT_MIN_FRACTION * self.base_height_m();
+        settings.robot_spheres = self.robot_collision_spheres();
+        settings.payload_spheres = self.payload_collision_spheres();
+        settings.rod_radius_m = self.rod_radius_m();
         let target = &self.spec.target;
         Ok(sim::walk::TeamCourseConfig {
             walk,
@@ -514,6 +520,52 @@ impl Course {
         })
     }
 }
+
+impl Course {
+    /// Each robot's collision spheres for the global MPC: a grid of cells of at most
+    /// [`ROBOT_SPHERE_CELL_M`] over the body box of the larger of the two robots (trunk and
+    /// standing feet, [`sim::robot::body_box`]), each cell in the sphere of its half-diagonal.
+    /// The union holds the box exactly; the barrier's own margin keeps it clear.
+    ///
+    /// Why a grid rather than a few spheres along the body: a sphere is as tall as it is wide, so
+    /// two spheres over an A1 reach 0.19 m above its base where the trunk reaches 0.06 m; under
+    /// a box hanging 0.30 m up the team would have to crouch to 0.11 m. In 0.13 m cells it
+    /// reaches 0.09 m.
+    pub fn robot_collision_spheres(&self) -> Vec<global_mpc::BodySphere> {
+        let h = self.base_height_m();
+        let size = self
+            .robot_kinds()
+            .map(|k| sim::robot::body_box(k, h))
+            .into_iter()
+            .reduce(|a, b| core::array::from_fn(|i| a[i].max(b[i])))
+            .unwrap_or([0.0; 3]);
+        let counts = size.map(|s| (s / ROBOT_SPHERE_CELL_M).ceil().max(1.0) as usize);
+        global_mpc::BodySphere::covering_box_grid(size, 0.0, [counts[0], counts[1], 1])
+    }
+
+    /// The payload's collision spheres for the global MPC: a grid of cells of at most
+    /// [`PAYLOAD_SPHERE_CELL_M`] over its box, which hangs its drop below the rod's midpoint (the
+    /// payload frame's origin), as in the world.
+    pub fn payload_collision_spheres(&self) -> Vec<global_mpc::BodySphere> {
+        let payload = self.payload();
+        let size = payload.half_extents.map(|h| 2.0 * h);
+        let counts = size.map(|s| (s / PAYLOAD_SPHERE_CELL_M).ceil().max(1.0) as usize);
+        let mut spheres = global_mpc::BodySphere::covering_box_grid(size, 0.0, counts);
+        for s in &mut spheres {
+            s.offset_m.z -= payload.drop_m;
+        }
+        spheres
+    }
+}
+
+/// Largest cell of the grid of a robot's collision spheres, along its length and width (m).
+pub const ROBOT_SPHERE_CELL_M: f64 = 0.13;
+
+/// Largest cell of the grid of the payload's collision spheres (m).
+pub const PAYLOAD_SPHERE_CELL_M: f64 = 0.1;
+
+/// The global MPC's lowest robot base height, as a fraction of the walking height.
+pub const ROBOT_HEIGHT_MIN_FRACTION: f64 = 0.6;
 
 /// A waypoint counts as passed within this distance of the rod midpoint (m).
 const WAYPOINT_RADIUS_M: f64 = 0.3;

@@ -47,7 +47,7 @@ mod settings;
 mod sqp;
 
 pub use report::{ConstraintId, GlobalMpcError, MpcStatus, PlanRejection, UpdateReport, Violation};
-pub use settings::{BarrierForm, GlobalMpcSettings, RobotSphere};
+pub use settings::{BarrierForm, BodySphere, GlobalMpcSettings};
 
 use heights::N_HEIGHT_ROWS;
 
@@ -135,13 +135,17 @@ impl GlobalMpc {
         {
             return Err(GlobalMpcError::InvalidSetting("geometry"));
         }
-        let mut spheres = vec![CollisionSphere {
-            body: Body::Payload,
-            offset_payload: Vector3::zeros(),
-            offset_world: Vector3::zeros(),
-            radius_m: settings.payload_radius_m,
-            half_axis_payload: Vector3::zeros(),
-        }];
+        let mut spheres: Vec<CollisionSphere> = settings
+            .payload_spheres
+            .iter()
+            .map(|s| CollisionSphere {
+                body: Body::Payload,
+                offset_payload: s.offset_m,
+                offset_world: Vector3::zeros(),
+                radius_m: s.radius_m,
+                half_axis_payload: Vector3::zeros(),
+            })
+            .collect();
         for robot in 0..N_ROBOTS {
             for s in &settings.robot_spheres {
                 spheres.push(CollisionSphere {

@@ -22,17 +22,19 @@ pub enum BarrierForm {
     },
 }
 
-/// A sphere on a robot, in the robot's frame taken as the payload frame (the robots walk with the
-/// payload's heading; the rod's small roll/pitch tilts these offsets, conservatively).
+/// A collision sphere on a body: on a robot, offset from its base in the robot's frame taken as
+/// the payload frame (the robots walk with the payload's heading; the rod's small roll/pitch
+/// tilts these offsets, conservatively); on the payload, offset from the payload frame's origin
+/// (the rod's midpoint) in that frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RobotSphere {
-    /// Offset from the robot's base, m.
+pub struct BodySphere {
+    /// Offset from the body's origin (a robot's base, the payload frame's origin), m.
     pub offset_m: Vector3<f64>,
     /// Clearance radius, m.
     pub radius_m: f64,
 }
 
-impl RobotSphere {
+impl BodySphere {
     /// Spheres whose union contains a robot's body box, `length_m` along the robot's x (forward,
     /// the payload's x), `width_m` along y, `height_m` along z, centred on the base, each sphere
     /// grown by `margin_m`.
@@ -48,17 +50,38 @@ impl RobotSphere {
         height_m: f64,
         margin_m: f64,
         count: usize,
-    ) -> Vec<RobotSphere> {
-        let n = count.max(1);
-        let slice = length_m / n as f64;
+    ) -> Vec<BodySphere> {
+        Self::covering_box_grid([length_m, width_m, height_m], margin_m, [count, 1, 1])
+    }
+
+    /// Spheres whose union contains the box `size_m` (`[length, width, height]`, centred on the
+    /// base), the box cut into `counts[a]` equal slices along each axis `a` (0 taken as 1): each
+    /// cell lies in the ball of its half-diagonal around its centre, grown by `margin_m`. A grid
+    /// hugs a flat body far closer than slices along its length alone: an A1's trunk and stance
+    /// (0.40 × 0.30 × 0.11 m) in 4 × 3 × 1 cells reaches 0.09 m above its base, in 2 slices 0.19 m,
+    /// which is what decides how low a team must crouch under a hanging obstacle.
+    pub fn covering_box_grid(
+        size_m: [f64; 3],
+        margin_m: f64,
+        counts: [usize; 3],
+    ) -> Vec<BodySphere> {
+        let n = counts.map(|c| c.max(1));
+        let cell: [f64; 3] = core::array::from_fn(|a| size_m[a] / n[a] as f64);
         let radius_m =
-            0.5 * (slice * slice + width_m * width_m + height_m * height_m).sqrt() + margin_m;
-        (0..n)
-            .map(|i| RobotSphere {
-                offset_m: Vector3::new(-0.5 * length_m + (i as f64 + 0.5) * slice, 0.0, 0.0),
-                radius_m,
-            })
-            .collect()
+            0.5 * (cell[0] * cell[0] + cell[1] * cell[1] + cell[2] * cell[2]).sqrt() + margin_m;
+        let centre = |a: usize, i: usize| -0.5 * size_m[a] + (i as f64 + 0.5) * cell[a];
+        let mut out = Vec::with_capacity(n[0] * n[1] * n[2]);
+        for i in 0..n[0] {
+            for j in 0..n[1] {
+                for k in 0..n[2] {
+                    out.push(BodySphere {
+                        offset_m: Vector3::new(centre(0, i), centre(1, j), centre(2, k)),
+                        radius_m,
+                    });
+                }
+            }
+        }
+        out
     }
 
     /// [`Self::covering_box_with`] with as many slices as the body is longer than it is wide or
@@ -69,7 +92,7 @@ impl RobotSphere {
         width_m: f64,
         height_m: f64,
         margin_m: f64,
-    ) -> Vec<RobotSphere> {
+    ) -> Vec<BodySphere> {
         let across = width_m.max(height_m);
         let count = if across > 0.0 {
             (length_m / across).ceil().clamp(1.0, 3.0) as usize
@@ -101,11 +124,13 @@ pub struct GlobalMpcSettings {
     pub robot_height_min_m: f64,
     /// Highest robot base height above the terrain under it, m.
     pub robot_height_max_m: f64,
-    /// Clearance radius of the payload around `p_b`, m (`R_j,b` minus the obstacle's own size).
-    pub payload_radius_m: f64,
+    /// Collision spheres of the payload (`R_j,b` minus the obstacle's own size), offsets in the
+    /// payload frame. Default: one sphere of 0.10 m around `p_b`; a payload hanging below the
+    /// rod is covered with [`BodySphere::covering_box_grid`] moved down by its drop.
+    pub payload_spheres: Vec<BodySphere>,
     /// Collision spheres of each robot (same for both), around its base. Default: one sphere of
-    /// 0.10 m at the base; [`RobotSphere::covering_box`] builds them from the robot's body box.
-    pub robot_spheres: Vec<RobotSphere>,
+    /// 0.10 m at the base; [`BodySphere::covering_box`] builds them from the robot's body box.
+    pub robot_spheres: Vec<BodySphere>,
     /// How barriers enter the QP.
     pub barrier: BarrierForm,
     /// Back-off added to every linearized barrier row, m: absorbs the linearization error of
@@ -170,8 +195,11 @@ impl Default for GlobalMpcSettings {
             u_max: [30.0, 30.0, 40.0, 5.0, 5.0, 5.0],
             robot_height_min_m: 0.15,
             robot_height_max_m: 0.60,
-            payload_radius_m: 0.10,
-            robot_spheres: vec![RobotSphere {
+            payload_spheres: vec![BodySphere {
+                offset_m: Vector3::zeros(),
+                radius_m: 0.10,
+            }],
+            robot_spheres: vec![BodySphere {
                 offset_m: Vector3::zeros(),
                 radius_m: 0.10,
             }],
@@ -228,11 +256,11 @@ impl GlobalMpcSettings {
         if !(self.robot_height_min_m < self.robot_height_max_m) {
             return Err(E("robot_height_min_m / robot_height_max_m"));
         }
-        if !(self.payload_radius_m >= 0.0)
-            || self
-                .robot_spheres
-                .iter()
-                .any(|s| !(s.radius_m >= 0.0) || !finite(s.offset_m.as_slice()))
+        if self
+            .robot_spheres
+            .iter()
+            .chain(&self.payload_spheres)
+            .any(|s| !(s.radius_m >= 0.0) || !finite(s.offset_m.as_slice()))
         {
             return Err(E("collision radii"));
         }
@@ -292,7 +320,7 @@ mod tests {
             (0.38, 0.25, 0.12, 2),
             (0.38, 0.22, 0.12, 1),
         ] {
-            let spheres = RobotSphere::covering_box_with(l, w, h, 0.0, count);
+            let spheres = BodySphere::covering_box_with(l, w, h, 0.0, count);
             assert_eq!(spheres.len(), count);
             for i in 0..=8 {
                 for j in 0..=8 {
@@ -315,12 +343,49 @@ mod tests {
             assert!(((corner - spheres[0].offset_m).norm() - spheres[0].radius_m).abs() < 1e-12);
         }
         // The default slice count of an Aliengo and a Go1 trunk, and the margin.
-        assert_eq!(RobotSphere::covering_box(0.60, 0.30, 0.15, 0.0).len(), 2);
-        let go1 = RobotSphere::covering_box(0.38, 0.28, 0.12, 0.02);
+        assert_eq!(BodySphere::covering_box(0.60, 0.30, 0.15, 0.0).len(), 2);
+        let go1 = BodySphere::covering_box(0.38, 0.28, 0.12, 0.02);
         assert_eq!(go1.len(), 2);
-        let bare = RobotSphere::covering_box_with(0.38, 0.28, 0.12, 0.0, 2);
+        let bare = BodySphere::covering_box_with(0.38, 0.28, 0.12, 0.0, 2);
         assert!((go1[0].radius_m - bare[0].radius_m - 0.02).abs() < 1e-12);
         // The Go1's half-width (0.14 m) is inside the spheres, unlike the default 0.10 m sphere.
         assert!(go1[0].radius_m > 0.14);
+    }
+
+    /// A grid of cells covers the box as the slices do, and reaches far less above it.
+    #[test]
+    fn a_grid_of_spheres_contains_the_body_box_and_hugs_its_top() {
+        let (l, w, h) = (0.40, 0.30, 0.114);
+        let grid = BodySphere::covering_box_grid([l, w, h], 0.0, [4, 3, 1]);
+        assert_eq!(grid.len(), 12);
+        for i in 0..=8 {
+            for j in 0..=8 {
+                for k in 0..=8 {
+                    let p = Vector3::new(
+                        l * (i as f64 / 8.0 - 0.5),
+                        w * (j as f64 / 8.0 - 0.5),
+                        h * (k as f64 / 8.0 - 0.5),
+                    );
+                    assert!(
+                        grid.iter()
+                            .any(|s| (p - s.offset_m).norm() <= s.radius_m + 1e-12),
+                        "{p} is outside"
+                    );
+                }
+            }
+        }
+        let top = |s: &[BodySphere]| {
+            s.iter()
+                .map(|s| s.offset_m.z + s.radius_m)
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
+        let slices = BodySphere::covering_box_with(l, w, h, 0.0, 2);
+        assert!(top(&grid) < 0.095, "{}", top(&grid));
+        assert!(top(&slices) > 0.185, "{}", top(&slices));
+        // Slices along the length are the grid with one cell across.
+        assert_eq!(
+            BodySphere::covering_box_with(l, w, h, 0.01, 3),
+            BodySphere::covering_box_grid([l, w, h], 0.01, [3, 1, 1])
+        );
     }
 }

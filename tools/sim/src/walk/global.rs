@@ -14,9 +14,11 @@
 //! about its own axis is not observable from its ends and is taken as level), the mean base
 //! velocity the velocity and the ends' relative velocity the angular velocity across the rod.
 //!
-//! A plan whose update did not solve is not passed on: the local planners keep the last
-//! accepted plan, which ends at rest, so a team whose global MPC keeps failing walks to the
-//! last planned pose and stops.
+//! Every update's plan is passed on: an accepted one, or after a rejected update the MPC's own
+//! fallback (the last accepted plan braked to rest before anything it would now hit,
+//! [`GlobalMpc::trajectory`]), so a team whose global MPC keeps failing slows and stops. The
+//! route status and the stall flag of the last update are the run's, and a team stalled or
+//! facing an unreachable goal for [`GIVE_UP_S`] ends the run with that status.
 
 use std::sync::Arc;
 use std::sync::mpsc;
@@ -24,7 +26,7 @@ use std::sync::mpsc;
 use global_mpc::nalgebra::{UnitQuaternion, Vector2, Vector3};
 use global_mpc::{
     GlobalMpc, GlobalMpcSettings, MpcStatus, Obstacle, PayloadInertia, PayloadState,
-    PayloadTrajectory, Target, TeamGeometry,
+    PayloadTrajectory, RouteStatus, Target, TeamGeometry,
 };
 use terrain::TerrainBox;
 
@@ -147,20 +149,38 @@ struct Request {
 /// One update's result.
 struct Outcome {
     status: MpcStatus,
+    accepted: bool,
+    route: RouteStatus,
+    stalled: bool,
     qp_iterations: usize,
-    plan: Option<Arc<PayloadTrajectory>>,
+    plan: Arc<PayloadTrajectory>,
     elapsed: std::time::Duration,
 }
+
+/// How long a run goes on while the team is stalled or its goal unreachable, s.
+pub const GIVE_UP_S: f64 = 3.0;
 
 /// The global MPC's figures over a run.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct GlobalStats {
     /// Updates run.
     pub updates: u64,
-    /// Updates whose plan was not passed on (not `Solved`).
+    /// Updates whose plan was rejected (the team followed the braked fallback instead).
     pub failures: u64,
-    /// Of them, updates that solved but whose plan violated a constraint.
+    /// Updates whose accepted plan had a reported constraint violation.
     pub constraint_violations: u64,
+    /// Updates that followed a route around obstacles.
+    pub routed_updates: u64,
+    /// Updates that found the goal unreachable.
+    pub unreachable_updates: u64,
+    /// Updates flagged stalled (no progress along the route).
+    pub stalled_updates: u64,
+    /// How long the team had been stalled or facing an unreachable goal at the end, s.
+    pub stuck_s: f64,
+    /// Whether the last update found the goal unreachable.
+    pub unreachable: bool,
+    /// Whether the last update was flagged stalled.
+    pub stalled: bool,
     /// Interior-point iterations, summed over the updates.
     pub qp_iterations: u64,
     /// Largest interior-point iteration count of one update.
@@ -183,6 +203,7 @@ pub(super) struct GlobalLayer {
     plan: Option<Arc<PayloadTrajectory>>,
     stats: GlobalStats,
     update_sum_us: f64,
+    control_dt_s: f64,
 }
 
 /// Where the team is against the goal.
@@ -200,6 +221,7 @@ impl GlobalLayer {
         scope: &'scope std::thread::Scope<'scope, '_>,
         planning: GlobalPlanning,
         surfaces: Arc<[TerrainBox]>,
+        control_dt_s: f64,
     ) -> Result<Self, global_mpc::GlobalMpcError> {
         let mut mpc = GlobalMpc::new(
             planning.settings.clone(),
@@ -215,12 +237,13 @@ impl GlobalLayer {
                 let start = std::time::Instant::now();
                 mpc.set_target(request.target);
                 let report = mpc.update(request.t_s, &request.state, &heights);
-                let plan = (report.status == MpcStatus::Solved)
-                    .then(|| Arc::new(mpc.trajectory().clone()));
                 let outcome = Outcome {
                     status: report.status,
+                    accepted: report.plan_accepted,
+                    route: report.route,
+                    stalled: report.stalled,
                     qp_iterations: report.qp_iterations,
-                    plan,
+                    plan: Arc::new(mpc.trajectory().clone()),
                     elapsed: start.elapsed(),
                 };
                 if outcome_tx.send(outcome).is_err() {
@@ -236,6 +259,7 @@ impl GlobalLayer {
             plan: None,
             stats: GlobalStats::default(),
             update_sum_us: 0.0,
+            control_dt_s,
         })
     }
 
@@ -244,8 +268,9 @@ impl GlobalLayer {
         k.is_multiple_of(self.planning.period_ticks)
     }
 
-    /// Collects the plan due at this tick (requested one period ago); `Some` when a new plan
-    /// was accepted. `Err` when the thread stopped.
+    /// Collects the plan due at this tick (requested one period ago): the accepted plan or the
+    /// fallback (module docs); `None` when nothing was requested. `Err` when the thread
+    /// stopped.
     pub(super) fn collect(&mut self) -> Result<Option<Arc<PayloadTrajectory>>, ()> {
         if !self.pending {
             return Ok(None);
@@ -260,19 +285,24 @@ impl GlobalLayer {
         self.update_sum_us += us;
         s.update_max_us = s.update_max_us.max(us);
         s.update_mean_us = self.update_sum_us / s.updates as f64;
-        match outcome.plan {
-            Some(plan) => {
-                self.plan = Some(plan.clone());
-                Ok(Some(plan))
-            }
-            None => {
-                s.failures += 1;
-                if outcome.status == MpcStatus::ConstraintViolation {
-                    s.constraint_violations += 1;
-                }
-                Ok(None)
-            }
+        if !outcome.accepted {
+            s.failures += 1;
+        } else if outcome.status == MpcStatus::ConstraintViolation {
+            s.constraint_violations += 1;
         }
+        s.unreachable = outcome.route == RouteStatus::Unreachable;
+        s.stalled = outcome.stalled;
+        s.routed_updates += u64::from(outcome.route == RouteStatus::Path);
+        s.unreachable_updates += u64::from(s.unreachable);
+        s.stalled_updates += u64::from(s.stalled);
+        let period_s = self.planning.period_ticks as f64 * self.control_dt_s;
+        s.stuck_s = if s.unreachable || s.stalled {
+            s.stuck_s + period_s
+        } else {
+            0.0
+        };
+        self.plan = Some(outcome.plan.clone());
+        Ok(Some(outcome.plan))
     }
 
     /// Requests the update from the robots' estimated bases at `t_s`; advances along the route

@@ -743,6 +743,10 @@ pub enum CourseOutcome {
     Fell,
     /// The time limit passed first.
     TimeLimit,
+    /// The global MPC found no route to the goal for [`global::GIVE_UP_S`]; the team stopped.
+    Unreachable,
+    /// The team made no progress along its route for [`global::GIVE_UP_S`]; it stopped.
+    Stalled,
 }
 
 impl CourseOutcome {
@@ -752,6 +756,8 @@ impl CourseOutcome {
             CourseOutcome::Reached => "reached",
             CourseOutcome::Fell => "fell",
             CourseOutcome::TimeLimit => "time_limit",
+            CourseOutcome::Unreachable => "unreachable",
+            CourseOutcome::Stalled => "stalled",
         }
     }
 }
@@ -856,6 +862,9 @@ impl TeamCourseReport {
                 "updates": g.updates,
                 "failures": g.failures,
                 "constraint_violations": g.constraint_violations,
+                "routed_updates": g.routed_updates,
+                "unreachable_updates": g.unreachable_updates,
+                "stalled_updates": g.stalled_updates,
                 "qp_iterations_mean": g.qp_iterations as f64 / g.updates.max(1) as f64,
                 "qp_iterations_max": g.qp_iterations_max,
                 "update_mean_us": g.update_mean_us,
@@ -911,6 +920,10 @@ pub fn run_team_course(
                 CourseOutcome::Fell
             } else if metrics.settled {
                 CourseOutcome::Reached
+            } else if metrics.stats.unreachable && metrics.stats.stuck_s >= global::GIVE_UP_S {
+                CourseOutcome::Unreachable
+            } else if metrics.stats.stuck_s >= global::GIVE_UP_S {
+                CourseOutcome::Stalled
             } else {
                 CourseOutcome::TimeLimit
             },
@@ -1085,7 +1098,7 @@ fn run_loop(
         let requests = requests;
         let mut layer = match planning {
             Some(p) => Some(
-                global::GlobalLayer::spawn(scope, p, walkable.clone())
+                global::GlobalLayer::spawn(scope, p, walkable.clone(), dt)
                     .map_err(WalkError::GlobalMpc)?,
             ),
             None => None,
@@ -1397,7 +1410,7 @@ fn record_course_tick(
     if *settled_ticks as f64 * dt_s >= planning.settle_s {
         m.settled = true;
     }
-    m.settled
+    m.settled || layer.stats().stuck_s >= global::GIVE_UP_S
 }
 
 /// Running metrics of a run.
