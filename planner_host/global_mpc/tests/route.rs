@@ -62,8 +62,12 @@ fn settings(route: bool) -> GlobalMpcSettings {
 
 #[test]
 fn a_bar_standing_on_the_straight_line_is_walked_around() {
-    // Without the route: the known stall, now flagged.
-    let mut mpc = team_mpc(settings(false), &[standing_bar()], target(3.0, 0.0));
+    // Without the route, and with the reference restarted at the team every update: the known
+    // stall, now flagged. (A reference anchored in time, the default, pulls this team past the
+    // bar's side at x = 1.53, y = -0.33: it escapes this minimum, but by luck, not by a route.)
+    let mut no_route = settings(false);
+    no_route.reference_lead_m = 0.0;
+    let mut mpc = team_mpc(no_route, &[standing_bar()], target(3.0, 0.0));
     let (visited, reports) = closed_loop(&mut mpc, start(0.35), &FlatGround(0.0), 150, 0.1);
     let end = visited.last().unwrap();
     eprintln!(

@@ -79,6 +79,8 @@ pub struct GlobalMpc {
     x_bar: Vec<PayloadState>,
     u_bar: Vec<Input>,
     x_ref: Vec<PayloadState>,
+    /// Time of `x_ref[0]`, s (`None` before the first reference).
+    x_ref_t0_s: Option<f64>,
     plan: PayloadTrajectory,
     has_plan: bool,
     /// The last plan that passed the acceptance check (what a rejected update falls back to).
@@ -179,6 +181,7 @@ impl GlobalMpc {
             x_bar: vec![rest; n + 1],
             u_bar: vec![Input::zeros(); n],
             x_ref: vec![rest; n + 1],
+            x_ref_t0_s: None,
             plan: PayloadTrajectory::constant(0.0, settings.dt_s, n, rest),
             has_plan: false,
             accepted: PayloadTrajectory::constant(0.0, settings.dt_s, n, rest),
@@ -310,6 +313,7 @@ impl GlobalMpc {
         self.has_accepted = false;
         self.fallback_for = None;
         self.route.restart();
+        self.x_ref_t0_s = None;
         self.ws.forget_duals();
     }
 

@@ -172,6 +172,10 @@ pub struct GlobalMpcSettings {
     pub rod_radius_m: f64,
     /// The route the reference follows around obstacles.
     pub route: crate::route::RouteSettings,
+    /// How far from the measured payload the reference may start, m: it starts where the
+    /// previous one was due now, within this of the team (default 0.1; 0 restarts it at the
+    /// measured position every update). See `GlobalMpc::update`'s reference anchoring.
+    pub reference_lead_m: f64,
 }
 
 impl Default for GlobalMpcSettings {
@@ -218,6 +222,7 @@ impl Default for GlobalMpcSettings {
             rod_collision: true,
             rod_radius_m: 0.02,
             route: crate::route::RouteSettings::default(),
+            reference_lead_m: 0.1,
         }
     }
 }
@@ -290,6 +295,9 @@ impl GlobalMpcSettings {
         }
         if !(self.rod_radius_m >= 0.0 && self.rod_radius_m.is_finite()) {
             return Err(E("rod_radius_m"));
+        }
+        if !(self.reference_lead_m >= 0.0 && self.reference_lead_m.is_finite()) {
+            return Err(E("reference_lead_m"));
         }
         if !self.route.is_valid() {
             return Err(E("route"));

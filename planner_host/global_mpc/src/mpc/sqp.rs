@@ -66,8 +66,14 @@ impl GlobalMpc {
         let (target, stalled) = self.update_route(t_s, x0, &target, terrain);
         report.route = self.route.status;
         report.stalled = stalled;
+        // A team with no way to its goal stops where it is: no pull towards where it was due.
+        let anchored = if self.route.status == crate::route::RouteStatus::Unreachable {
+            *x0
+        } else {
+            self.reference_start(t_s, x0)
+        };
         build_reference_along(
-            x0,
+            &anchored,
             &self.route.via,
             &target,
             terrain,
@@ -76,6 +82,7 @@ impl GlobalMpc {
             dt,
             &mut self.x_ref,
         );
+        self.x_ref_t0_s = Some(t_s);
 
         // The start itself: a measured state inside a barrier cannot be planned away by hard rows.
         let start_violations = self.barrier_violations_at(0, x0);
@@ -179,6 +186,44 @@ impl GlobalMpc {
     /// `reject_defect_max` or an input outside its bounds by more than `reject_input_excess` of
     /// its range. Barrier and height violations are reported, not rejected: the QP's hard rows
     /// keep them at linearization-error size, and the last plan would be no safer.
+    /// Where this update's reference starts: the measured state, its x-y moved to where the
+    /// previous reference was due now, if that is within [`GlobalMpcSettings::reference_lead_m`]
+    /// of the measured x-y (else that far towards it).
+    ///
+    /// Why: a reference restarted at the measured position every update has no memory of where
+    /// the team should be by now, so only the weak velocity cost holds the team to the speed
+    /// limit. In closed loop the local planners walk a few centimetres per second faster than the
+    /// velocity they are given; with every update forgiving the position they gained, a team
+    /// asked for 0.2 m/s walked 0.28 m/s. Anchored in time, a team that runs ahead has the
+    /// reference behind it and is pulled back; the lead bounds how far a team that is held up
+    /// (at an obstacle, on a stall) is pulled on.
+    ///
+    /// [`GlobalMpcSettings::reference_lead_m`]: super::GlobalMpcSettings::reference_lead_m
+    pub(super) fn reference_start(&self, t_s: f64, x0: &PayloadState) -> PayloadState {
+        let lead = self.settings.reference_lead_m;
+        let Some(t0) = self.x_ref_t0_s.filter(|_| lead > 0.0) else {
+            return *x0;
+        };
+        let dt = self.settings.dt_s;
+        let s = ((t_s - t0) / dt).max(0.0);
+        let k = (s.floor() as usize).min(self.x_ref.len().saturating_sub(2));
+        let alpha = (s - k as f64).clamp(0.0, 1.0);
+        let Some(next) = self.x_ref.get(k + 1) else {
+            return *x0;
+        };
+        let due = self.x_ref[k].p.xy().lerp(&next.p.xy(), alpha);
+        let gap = due - x0.p.xy();
+        let gap = if gap.norm() > lead {
+            gap * (lead / gap.norm())
+        } else {
+            gap
+        };
+        let mut start = *x0;
+        start.p.x += gap.x;
+        start.p.y += gap.y;
+        start
+    }
+
     fn gross_violation(&self, violations: &[Violation]) -> Option<PlanRejection> {
         let s = &self.settings;
         violations.iter().find_map(|v| match v.constraint {
