@@ -21,8 +21,12 @@ pub fn diagnostics_service(robot: u32) -> String {
     format!("mra/robot/{robot}/diagnostics")
 }
 
-/// Service name of the team plan (global MPC → local planners).
-pub const TEAM_PLAN_SERVICE: &str = "mra/team/plan";
+/// Service name of the plan of the team whose robot 0 is robot `first_robot` (global MPC →
+/// local planners and observers). Keyed by a robot index, as the robots' own services are, so
+/// that two teams (or two test runs) on one machine never share a plan.
+pub fn team_plan_service(first_robot: u32) -> String {
+    format!("mra/team/{first_robot}/plan")
+}
 
 /// `CLOCK_MONOTONIC` now, ns: the clock of every [`Header::stamp_ns`] (one clock for all the
 /// processes of a machine, never stepped by NTP). 0 if the clock cannot be read (it always can

@@ -12,8 +12,8 @@ use iceoryx2::service::ipc;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 
 use crate::{
-    DiagnosticsMsg, RobotPlanMsg, RobotStateMsg, TEAM_PLAN_SERVICE, TeamPlanMsg,
-    diagnostics_service, plan_service, state_service,
+    DiagnosticsMsg, RobotPlanMsg, RobotStateMsg, TeamPlanMsg, diagnostics_service, plan_service,
+    state_service, team_plan_service,
 };
 
 /// The iceoryx2 service flavour of every link: inter-process shared memory.
@@ -97,9 +97,12 @@ pub fn diagnostics_port(
     open(node, &diagnostics_service(robot), 1)
 }
 
-/// The team plan service.
-pub fn team_plan_port(node: &Node<Ipc>) -> Result<PortFactory<Ipc, TeamPlanMsg, ()>, LinkError> {
-    open(node, TEAM_PLAN_SERVICE, 1)
+/// The plan service of the team whose robot 0 is `first_robot` ([`team_plan_service`]).
+pub fn team_plan_port(
+    node: &Node<Ipc>,
+    first_robot: u32,
+) -> Result<PortFactory<Ipc, TeamPlanMsg, ()>, LinkError> {
+    open(node, &team_plan_service(first_robot), 1)
 }
 
 /// A publisher of a service.

@@ -245,7 +245,7 @@ pub struct TeamNode {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
 pub struct TeamPlanMsg {
-    /// Header (`robot` 0).
+    /// Header (`robot`: the index of the team's robot 0, as in [`crate::team_plan_service`]).
     pub header: Header,
     /// Nodes in use, 1 ..= [`MAX_TEAM_NODES`].
     pub node_count: u32,
