@@ -6,8 +6,8 @@ use std::net::SocketAddr;
 use std::time::Duration;
 
 /// Usage line of the `serve` binary.
-pub const USAGE: &str = "usage: serve [--robot go1|a1] [--team] [--port P] [--peer ADDR]... \
-[--ticks N] [--timeout-s S]";
+pub const USAGE: &str = "usage: serve [--robot go1|a1] [--team] [--payload-kg KG] [--force-n N] \
+[--port P] [--peer ADDR]... [--ticks N] [--timeout-s S]";
 
 /// What `serve` was asked to do.
 #[derive(Clone, Debug, PartialEq)]
@@ -16,6 +16,12 @@ pub struct ServeArgs {
     pub wire: Robot,
     /// Two robots joined by the rod instead of one.
     pub team: bool,
+    /// With `--team`: the payload's mass, kg (default 10, the paper's; a pair of Go1s walks
+    /// the courses with 5).
+    pub payload_kg: f64,
+    /// With `--team`: bound of the random force on the payload, every component uniform in
+    /// ±this, redrawn every 0.5 s, N (default 15, the paper's; 0 for none).
+    pub force_n: f64,
     /// UDP port of robot 0; robot `i` is served on `port + i`.
     pub port: u16,
     /// The host address each robot serves, in robot order (empty: the first sender each).
@@ -37,6 +43,8 @@ impl ServeArgs {
         let mut a = ServeArgs {
             wire: Robot::Go1,
             team: false,
+            payload_kg: 10.0,
+            force_n: 15.0,
             port: 8007,
             peers: Vec::new(),
             ticks: u64::MAX,
@@ -59,6 +67,21 @@ impl ServeArgs {
                         "go1" => Robot::Go1,
                         "a1" => Robot::A1,
                         _ => return Err(format!("--robot {value}: expected go1 or a1")),
+                    }
+                }
+                "--payload-kg" | "--force-n" => {
+                    let x: f64 = value
+                        .parse()
+                        .ok()
+                        .filter(|x: &f64| x.is_finite() && *x >= 0.0)
+                        .ok_or_else(|| format!("{flag} {value}: expected a number >= 0"))?;
+                    if flag == "--payload-kg" {
+                        if x == 0.0 {
+                            return Err(format!("{flag} {value}: expected a mass > 0"));
+                        }
+                        a.payload_kg = x;
+                    } else {
+                        a.force_n = x;
                     }
                 }
                 "--port" => {
@@ -116,5 +139,34 @@ impl ServeArgs {
     /// The address robot `i` is served on (loopback, `port + i`; `parse` checked it fits).
     pub fn robot_addr(&self, i: usize) -> SocketAddr {
         SocketAddr::from(([127, 0, 0, 1], self.port.saturating_add(i as u16)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(args: &str) -> Result<ServeArgs, String> {
+        let v: Vec<String> = args.split_whitespace().map(String::from).collect();
+        ServeArgs::parse(&v)
+    }
+
+    #[test]
+    fn the_team_payload_and_force_default_to_the_papers_and_refuse_bad_values() {
+        let a = parse("--team").unwrap();
+        assert_eq!((a.payload_kg, a.force_n), (10.0, 15.0));
+        let a = parse("--team --payload-kg 5 --force-n 0").unwrap();
+        assert_eq!((a.payload_kg, a.force_n), (5.0, 0.0));
+        for bad in [
+            "--payload-kg 0",
+            "--payload-kg -1",
+            "--payload-kg nan",
+            "--force-n -2",
+            "--force-n inf",
+            "--force-n",
+        ] {
+            let e = parse(bad).unwrap_err();
+            assert!(e.contains(bad.split(' ').next().unwrap()), "{bad}: {e}");
+        }
     }
 }

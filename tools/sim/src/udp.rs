@@ -317,6 +317,18 @@ pub fn serve_all(
     ticks: u64,
     timeout: Duration,
 ) -> Result<u64, ServeError> {
+    serve_all_observed(servers, world, ticks, timeout, |_| {})
+}
+
+/// [`serve_all`], calling `observe` with the world after every step (a run's extremes: the rod's
+/// stretch, the payload's lowest point).
+pub fn serve_all_observed(
+    servers: &mut [UdpRobotServer],
+    world: &mut World,
+    ticks: u64,
+    timeout: Duration,
+    mut observe: impl FnMut(&World),
+) -> Result<u64, ServeError> {
     for server in servers.iter() {
         check_tick_rate(world, server.wire)?;
     }
@@ -332,6 +344,7 @@ pub fn serve_all(
             server.pace(world)?;
         }
         world.step();
+        observe(world);
         for server in servers.iter_mut() {
             server.send_state(world)?;
         }

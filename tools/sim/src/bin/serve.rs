@@ -1,19 +1,21 @@
 //! Serves simulated robots as Unitree MCUs over loopback UDP, for a firmware binary with the
 //! Unitree backend pointed at 127.0.0.1.
 //!
-//! `cargo run --release -p sim --bin serve -- [--robot go1|a1] [--team] [--port 8007]
-//! [--peer ADDR]... [--ticks N] [--timeout-s S]`: one robot standing on flat ground on `--port`,
-//! or with `--team` two robots of that kind joined by the rod with the 10 kg payload, robot 0 on
-//! `--port` and robot 1 on `--port + 1`. Each robot serves one host: the `--peer` given for it
+//! `cargo run --release -p sim --bin serve -- [--robot go1|a1] [--team] [--payload-kg KG]
+//! [--force-n N] [--port 8007] [--peer ADDR]... [--ticks N] [--timeout-s S]`: one robot standing
+//! on flat ground on `--port`, or with `--team` two robots of that kind joined by the paper's 1 m
+//! rod with its payload (`--payload-kg`, default the paper's 10 kg) under the random force
+//! (`--force-n`, default the paper's ±15 N), robot 0 on `--port` and robot 1 on `--port + 1`. Each robot serves one host: the `--peer` given for it
 //! (once per robot, in order) or else the first that sends a valid command. Lockstep: one
 //! 800 Hz tick per command from every host, never faster than real time. Ends after
 //! `--ticks` ticks (default: until the hosts stop sending for `--timeout-s`, default 5 s) and
-//! prints one JSON line with what was served and the final ground truth.
+//! prints one JSON line with what was served and the final ground truth (for a team also the
+//! largest rod length error and the lowest payload height seen over the run).
 
 use hal_unitree::Robot;
 use sim::serve_args::{ServeArgs, USAGE};
-use sim::udp::{UdpRobotServer, serve_all};
-use sim::{ForceSpec, RobotKind, Scenario, TeamSpec, World};
+use sim::udp::{UdpRobotServer, serve_all_observed};
+use sim::{ForceSpec, PayloadSpec, RobotKind, Scenario, TeamSpec, World};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -29,7 +31,14 @@ fn main() {
         Robot::A1 => RobotKind::A1,
     };
     let scenario = if args.team {
-        Scenario::team([kind, kind], 0.3, TeamSpec::paper(ForceSpec::paper(0.5)))
+        let team = TeamSpec {
+            payload: PayloadSpec {
+                mass_kg: args.payload_kg,
+                ..PayloadSpec::PAPER
+            },
+            ..TeamSpec::paper(ForceSpec::symmetric(args.force_n, 0.5))
+        };
+        Scenario::team([kind, kind], 0.3, team)
     } else {
         Scenario::single(kind, 0.3)
     };
@@ -59,13 +68,25 @@ fn main() {
             }
         }
     }
-    let served = match serve_all(&mut servers, &mut world, args.ticks, args.timeout) {
-        Ok(n) => n,
-        Err(e) => {
-            eprintln!("serving failed: {e}");
-            std::process::exit(1);
+    // The team's figures over the whole run, not only at its end.
+    let mut rod_error_max_m: Option<f64> = None;
+    let mut payload_z_min_m: Option<f64> = None;
+    let observe = |world: &World| {
+        if let Some(e) = world.rod_length_error_m() {
+            rod_error_max_m = Some(rod_error_max_m.map_or(e, |m: f64| m.max(e)));
+        }
+        if let Some((p, _)) = world.payload_pose() {
+            payload_z_min_m = Some(payload_z_min_m.map_or(p[2], |m: f64| m.min(p[2])));
         }
     };
+    let served =
+        match serve_all_observed(&mut servers, &mut world, args.ticks, args.timeout, observe) {
+            Ok(n) => n,
+            Err(e) => {
+                eprintln!("serving failed: {e}");
+                std::process::exit(1);
+            }
+        };
     let bases: Vec<_> = (0..world.num_robots())
         .map(|i| world.base_pose(i).0)
         .collect();
@@ -80,6 +101,9 @@ fn main() {
             "sim_time_s": world.time_s(),
             "base_positions": bases,
             "rod_length_error_m": world.rod_length_error_m(),
+            "rod_length_error_max_m": rod_error_max_m,
+            "payload_position": world.payload_pose().map(|(p, _)| p),
+            "payload_z_min_m": payload_z_min_m,
             "rejected_datagrams": rejected,
             "refused_datagrams": refused,
             "coalesced_commands": coalesced,
