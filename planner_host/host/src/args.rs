@@ -1,10 +1,69 @@
 //! The command line of the `planner_host` binary, parsed and validated before anything starts.
+//!
+//! | flag | default | what |
+//! |---|---|---|
+//! | `--robot go1\|a1\|aliengo` | go1 | kind of every robot |
+//! | `--robots N` | 1 | robots `K .. K + N` planned, one local MPC thread each (1..=4) |
+//! | `--first-robot K` | 0 | index of the first robot (its iceoryx2 services) |
+//! | `--duration-s S` | until killed | stop after S seconds |
+//! | `--rate-hz HZ` | 200 | local MPC rate |
+//! | `--gait-period-s S`, `--duty D` | 0.5, 0.6 | the trot (the firmware's `[gait]` must match) |
+//! | `--team` | off | robots K and K + 1 carry the rod: the global MPC runs on a thread of its own and each local MPC follows its share of the payload plan ([`crate::global`]) |
+//! | `--goal X,Y,YAW` | the start pose | with `--team`: where the rod midpoint goes (world x, y, m; payload yaw, rad) |
+//! | `--global-rate-hz HZ` | 100 | with `--team`: global MPC rate |
+//! | `--payload-kg KG` | 5 | with `--team`: the payload mass the planners assume |
+//! | `--rod-length-m L`, `--rod-kg KG` | 1, 1 | with `--team`: the rod (the paper's) |
+//! | `--mount-height-m H` | 0.057 | with `--team`: height of the rod ends above each base (a Go1's trunk top, where the simulator mounts them) |
+//!
+//! With `--team`, each robot's local MPC plans with a model that carries half of the payload
+//! and of the rod at its rod end (the firmware must be given the same: its `--carried-kg`,
+//! `--carried-z-m`).
 
 use quad_model::RobotKind;
 
 /// Usage line.
 pub const USAGE: &str = "usage: planner_host [--robot go1|a1|aliengo] [--robots N] [--first-robot K] [--duration-s S] \
-[--rate-hz HZ] [--gait-period-s S] [--duty D]";
+[--rate-hz HZ] [--gait-period-s S] [--duty D] \
+[--team [--goal X,Y,YAW] [--global-rate-hz HZ] [--payload-kg KG] [--rod-length-m L] [--rod-kg KG] \
+[--mount-height-m H]]";
+
+/// What a team of two joined by the rod adds (`--team`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TeamArgs {
+    /// Where the rod midpoint goes: world x, y (m) and the payload's yaw (rad); `None`: where
+    /// the team is first seen (it trots in place).
+    pub goal: Option<[f64; 3]>,
+    /// Global MPC rate, Hz (default 100).
+    pub global_rate_hz: f64,
+    /// Payload mass the planners assume, kg (default 5).
+    pub payload_kg: f64,
+    /// Rod length between its ends, m (default 1).
+    pub rod_length_m: f64,
+    /// Rod mass, kg (default 1).
+    pub rod_kg: f64,
+    /// Height of each rod end above its robot's base, m (default 0.057).
+    pub mount_height_m: f64,
+}
+
+impl Default for TeamArgs {
+    fn default() -> Self {
+        TeamArgs {
+            goal: None,
+            global_rate_hz: 100.0,
+            payload_kg: 5.0,
+            rod_length_m: 1.0,
+            rod_kg: 1.0,
+            mount_height_m: 0.057,
+        }
+    }
+}
+
+impl TeamArgs {
+    /// The mass each robot carries at its rod end, kg: half of the payload and of the rod.
+    pub fn carried_kg(&self) -> f64 {
+        0.5 * (self.payload_kg + self.rod_kg)
+    }
+}
 
 /// What the planner host runs.
 #[derive(Clone, Debug, PartialEq)]
@@ -23,6 +82,8 @@ pub struct HostArgs {
     pub gait_period_s: f64,
     /// Duty factor (default 0.6, trot).
     pub duty: f64,
+    /// A team of two joined by the rod (`--team`), or robots alone.
+    pub team: Option<TeamArgs>,
 }
 
 impl HostArgs {
@@ -36,10 +97,18 @@ impl HostArgs {
             rate_hz: 200.0,
             gait_period_s: 0.5,
             duty: 0.6,
+            team: None,
         };
+        let mut team_flags = Vec::new();
+        let mut robots_given = false;
         let mut k = 0;
         while k < args.len() {
             let flag = args[k].as_str();
+            if flag == "--team" {
+                a.team.get_or_insert_with(TeamArgs::default);
+                k += 1;
+                continue;
+            }
             let v = args
                 .get(k + 1)
                 .ok_or_else(|| format!("{flag}: missing value"))?;
@@ -55,6 +124,7 @@ impl HostArgs {
                         .ok_or_else(|| format!("--robot {v}: expected go1, a1 or aliengo"))?
                 }
                 "--robots" => {
+                    robots_given = true;
                     a.robots = v
                         .parse()
                         .ok()
@@ -80,11 +150,70 @@ impl HostArgs {
                         return Err(format!("--duty {v}: at most 1"));
                     }
                 }
+                "--goal" | "--global-rate-hz" | "--payload-kg" | "--rod-length-m" | "--rod-kg"
+                | "--mount-height-m" => team_flags.push((flag, v.as_str())),
                 _ => return Err(format!("unknown flag {flag}")),
             }
             k += 2;
         }
+        match &mut a.team {
+            Some(team) => {
+                if robots_given && a.robots != 2 {
+                    return Err(format!("--team --robots {}: a team is 2 robots", a.robots));
+                }
+                a.robots = 2;
+                for (flag, v) in team_flags {
+                    team.set(flag, v)?;
+                }
+            }
+            None => {
+                if let Some((flag, _)) = team_flags.first() {
+                    return Err(format!("{flag}: only with --team"));
+                }
+            }
+        }
         Ok(a)
+    }
+}
+
+impl TeamArgs {
+    fn set(&mut self, flag: &str, v: &str) -> Result<(), String> {
+        let positive = |v: &str| -> Result<f64, String> {
+            v.parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite() && *x > 0.0)
+                .ok_or_else(|| format!("{flag} {v}: expected a positive number"))
+        };
+        match flag {
+            "--goal" => {
+                let xs: Vec<f64> = v
+                    .split(',')
+                    .map(|x| x.parse::<f64>().ok().filter(|x| x.is_finite()))
+                    .collect::<Option<_>>()
+                    .ok_or_else(|| format!("--goal {v}: expected X,Y,YAW"))?;
+                let goal: [f64; 3] = xs
+                    .try_into()
+                    .map_err(|_| format!("--goal {v}: expected X,Y,YAW"))?;
+                self.goal = Some(goal);
+            }
+            "--global-rate-hz" => {
+                self.global_rate_hz = positive(v)?;
+                if self.global_rate_hz > 1000.0 {
+                    return Err(format!("--global-rate-hz {v}: at most 1000"));
+                }
+            }
+            "--payload-kg" => self.payload_kg = positive(v)?,
+            "--rod-length-m" => self.rod_length_m = positive(v)?,
+            "--rod-kg" => self.rod_kg = positive(v)?,
+            _ => {
+                self.mount_height_m = v
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite() && x.abs() < 1.0)
+                    .ok_or_else(|| format!("{flag} {v}: expected a height in m"))?
+            }
+        }
+        Ok(())
     }
 }
 
@@ -100,7 +229,23 @@ mod tests {
             (a.kind, a.robots, a.duration_s),
             (RobotKind::A1, 2, Some(3.0))
         );
+        let t = HostArgs::parse(&v(
+            "--team --first-robot 4 --goal 1,-0.5,0.3 --payload-kg 3",
+        ))
+        .unwrap();
+        assert_eq!((t.robots, t.first_robot), (2, 4));
+        let team = t.team.unwrap();
+        assert_eq!(team.goal, Some([1.0, -0.5, 0.3]));
+        assert_eq!((team.payload_kg, team.global_rate_hz), (3.0, 100.0));
+        assert_eq!(team.carried_kg(), 2.0);
+        assert_eq!(HostArgs::parse(&v("--robots 2")).unwrap().team, None);
         for bad in [
+            "--goal 1,2,3",
+            "--team --goal 1,2",
+            "--team --goal 1,x,0",
+            "--team --robots 3",
+            "--team --payload-kg 0",
+            "--team --global-rate-hz 5000",
             "--robots 0",
             "--robot x",
             "--rate-hz -1",

@@ -2,4 +2,6 @@
 #![warn(missing_docs)]
 
 pub mod args;
+pub mod global;
 pub mod local;
+pub mod team;

@@ -5,10 +5,20 @@
 //! than bursting). A state older than the last one planned from is not planned again; an update
 //! that gives no plan publishes nothing (the firmware keeps tracking the previous plan, and
 //! stands if that goes on).
+//!
+//! In a team ([`TeamLink`]), the robot's model carries its share of the payload and the rod at
+//! its rod end, the MPC damps the base's horizontal velocity harder (the in-process team's
+//! tuning, `sim::walk::WalkConfig::team_member`: two planners pulling on one payload sway
+//! otherwise), and before each update the thread takes the newest payload plan the global MPC
+//! accepted and follows its share of it ([`TeamShare`]); until the first one it holds the pose
+//! it was first seen at, which is where its share of a plan from that moment puts it.
 
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+use global_mpc::TeamGeometry;
+use local_mpc::guide::TeamShare;
 use local_mpc::planner::{PlannerSettings, RobotPlanner};
 use local_mpc::route::{Route, RouteSegment};
 use quad_model::{ConfigVector, TangentVector};
@@ -17,6 +27,20 @@ use robot_messages::{Header, RobotPlanMsg, RobotStateMsg, monotonic_ns};
 use terrain::{GaitParams, GaitSchedule, SafeRegions, TerrainBox};
 
 use crate::args::HostArgs;
+use crate::team::PlanSlot;
+
+/// What a local planner thread of a team reads: the global MPC's plans and the rod.
+#[derive(Clone, Debug)]
+pub struct TeamLink {
+    /// The newest accepted payload plan.
+    pub slot: Arc<PlanSlot>,
+    /// The team's geometry.
+    pub geometry: TeamGeometry,
+    /// Which end of the rod: 0 (at `+l/2`) or 1.
+    pub index: usize,
+    /// Mass the robot carries at its rod end, kg.
+    pub carried_kg: f64,
+}
 
 /// What one robot's planner thread did.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -37,6 +61,8 @@ pub struct LocalStats {
     pub max_update_ms: f64,
     /// Mean update, ms.
     pub mean_update_ms: f64,
+    /// Team plans taken from the global MPC (0 for a robot alone).
+    pub team_plans: u64,
 }
 
 fn yaw_of(q: &[f64]) -> f64 {
@@ -44,13 +70,19 @@ fn yaw_of(q: &[f64]) -> f64 {
     (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z))
 }
 
-/// Runs robot `robot`'s planner until `stop` (or the duration in `args`).
-pub fn run_local(args: &HostArgs, robot: u32, stop: &AtomicBool) -> Result<LocalStats, String> {
+/// Runs robot `robot`'s planner until `stop` (or the duration in `args`), following the team's
+/// plans when `team` is given.
+pub fn run_local(
+    args: &HostArgs,
+    robot: u32,
+    team: Option<&TeamLink>,
+    stop: &AtomicBool,
+) -> Result<LocalStats, String> {
     let e = |x: link::LinkError| x.to_string();
     let node = link::node(&format!("{PLANNER_NODE_PREFIX}_{robot}")).map_err(e)?;
     let states = link::subscriber(&link::state_port(&node, robot).map_err(e)?).map_err(e)?;
     let plans = link::publisher(&link::plan_port(&node, robot).map_err(e)?).map_err(e)?;
-    let settings = PlannerSettings::unitree_trot_for(args.kind);
+    let mut settings = PlannerSettings::unitree_trot_for(args.kind);
     // Standing on the spot: the route holds the pose the robot is first seen at.
     let route_legs = [RouteSegment::hold(1e9)];
     let gait_params = if args.duty >= 1.0 {
@@ -63,7 +95,16 @@ pub fn run_local(args: &HostArgs, robot: u32, stop: &AtomicBool) -> Result<Local
     // edges 8 cm inside as in the walking tests.
     let floor = TerrainBox::from_bounds(-20.0, 20.0, -20.0, 20.0, -0.5, 0.0);
     let regions = SafeRegions::from_boxes(&[floor], 0.08).map_err(|e| format!("regions: {e}"))?;
-    let model = args.kind.model();
+    let mut model = args.kind.model();
+    let mut team_generation = 0u64;
+    if let Some(team) = team {
+        settings.mpc.w_base[6] = 1000.0;
+        settings.mpc.w_base[7] = 1000.0;
+        let end = -team.geometry.base_offset[team.index];
+        model
+            .try_add_base_point_mass(team.carried_kg, end)
+            .map_err(|e| format!("carried mass: {e}"))?;
+    }
     let mut planner: Option<RobotPlanner> = None;
     let period = Duration::from_secs_f64(1.0 / args.rate_hz);
     let started = Instant::now();
@@ -120,6 +161,16 @@ pub fn run_local(args: &HostArgs, robot: u32, stop: &AtomicBool) -> Result<Local
                 )
             }
         };
+        if let Some(team) = team
+            && let Some((generation, plan)) = team.slot.newer_than(team_generation)
+        {
+            team_generation = generation;
+            // Refused only when not finite, which an accepted plan is not.
+            if let Ok(share) = TeamShare::new(plan, team.geometry, team.index) {
+                planner.set_guide(share);
+                stats.team_plans += 1;
+            }
+        }
         let q = ConfigVector::from_column_slice(&state.q);
         let v = TangentVector::from_column_slice(&state.v);
         let t0 = Instant::now();
