@@ -5,7 +5,9 @@
 //! subscriber would (estimated base height and attitude, the firmware's mode) and reads each
 //! program's closing JSON line.
 //!
-//! One robot (the team of two joined by the rod is not run across processes yet).
+//! One robot, and a team of two joined by the rod: `sim serve --team` (two Go1s, one UDP port
+//! each), two `firmware` processes and one `planner_host --team` (the global MPC and both local
+//! MPCs, each on a thread of its own).
 //!
 //! The simulator is run under SCHED_FIFO 70 when `chrt` permits (it plays the MCU, which is
 //! hardware on a robot), the planner host at nice −10: the test command runs these tests beside
@@ -22,7 +24,9 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use robot_messages::link;
-use robot_messages::{FirmwareMode, Header, RobotPlanMsg, RobotStateMsg, monotonic_ns};
+use robot_messages::{
+    FirmwareMode, Header, RobotPlanMsg, RobotStateMsg, TeamPlanMsg, monotonic_ns,
+};
 
 /// Where the test's binaries are: next to `planner_host`, after one `cargo build` of the other
 /// two (fast when they are fresh: the workspace test command has built them already).
@@ -484,4 +488,205 @@ fn e2e_corrupted_plans_are_rejected_and_counted_while_trotting() {
         fw["safe_stand_entries"].as_u64().unwrap_or(u64::MAX) <= 3,
         "{report}"
     );
+}
+
+/// Every JSON line of `out`.
+fn json_lines(out: &str) -> Vec<serde_json::Value> {
+    out.lines()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect()
+}
+
+/// Subscribes to the team plan of the team whose robot 0 is `first_robot` until `stop`: (plans
+/// received, plans that failed their check, the newest plan).
+fn watch_team_plans(
+    first_robot: u32,
+    stop: Arc<AtomicBool>,
+) -> std::thread::JoinHandle<(u64, u64, Option<Box<TeamPlanMsg>>)> {
+    std::thread::spawn(move || {
+        let node = link::node(&format!("e2e_watch_team_{first_robot}")).unwrap();
+        let plans = link::subscriber(&link::team_plan_port(&node, first_robot).unwrap()).unwrap();
+        let (mut good, mut bad, mut newest) = (0, 0, None);
+        while !stop.load(Ordering::Relaxed) {
+            while let Ok(Some(p)) = plans.receive() {
+                if p.check().is_ok() && p.header.robot == first_robot {
+                    good += 1;
+                    newest = Some(Box::new(*p));
+                } else {
+                    bad += 1;
+                }
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        (good, bad, newest)
+    })
+}
+
+/// Where robot `i` of `serve --team` starts: its base at y = ±l/2 of the 1 m rod.
+const TEAM_START_XY: [&str; 2] = ["0,0.5", "0,-0.5"];
+/// The Go1's rod mount above its base (its trunk's top), m, and the payload the test serves.
+const MOUNT_HEIGHT_M: f64 = 0.057;
+const PAYLOAD_KG: f64 = 5.0;
+const ROD_KG: f64 = 1.0;
+
+/// Two Go1s joined by the paper's rod with a 5 kg payload trot in place for 10 s across four
+/// processes: `serve --team` (both robots, robot i on port P + i), one `firmware` per robot
+/// (started where the simulator placed it, its model carrying half of payload and rod at the
+/// mount), one `planner_host --team` whose global MPC holds the team's start pose.
+#[test]
+fn e2e_go1_team_on_the_rod_trots_in_place_for_10_s_across_four_processes() {
+    // Two ports and two robot indices of this test's own.
+    let (port, robot) = unique(4);
+    let robots = [robot, robot + 1];
+    let stop = Arc::new(AtomicBool::new(false));
+    let watchers: Vec<_> = robots
+        .iter()
+        .map(|&r| watch(r, stop.clone(), Arc::new(Mutex::new(None))))
+        .collect();
+    let team_watcher = watch_team_plans(robot, stop.clone());
+    let dir = binaries();
+    let config = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../firmware/runtime/config/go1-team-sim.toml")
+        .display()
+        .to_string();
+    let serve = spawn(
+        &dir,
+        "serve",
+        &words(&format!(
+            "--team --payload-kg {PAYLOAD_KG} --port {port} --timeout-s 2"
+        )),
+        &["chrt", "-f", "70"],
+    );
+    std::thread::sleep(Duration::from_millis(300));
+    let planner = spawn(
+        &dir,
+        "planner_host",
+        &words(&format!(
+            "--team --first-robot {robot} --payload-kg {PAYLOAD_KG} --rod-kg {ROD_KG} \
+             --mount-height-m {MOUNT_HEIGHT_M} --duration-s 13"
+        )),
+        &["nice", "-n", "-10"],
+    );
+    let carried_kg = 0.5 * (PAYLOAD_KG + ROD_KG);
+    let firmware: Vec<Child> = (0..2)
+        .map(|i| {
+            spawn(
+                &dir,
+                "firmware",
+                &words(&format!(
+                    "--config {config} --robot-addr 127.0.0.1:{} --robot-index {} \
+                     --start-xy {} --carried-kg {carried_kg} --carried-z-m {MOUNT_HEIGHT_M} \
+                     --duration-s 12",
+                    port + i as u16,
+                    robots[i],
+                    TEAM_START_XY[i]
+                )),
+                &[],
+            )
+        })
+        .collect();
+    let fw: Vec<(bool, String, String)> = firmware
+        .into_iter()
+        .map(|c| finish(c, Duration::from_secs(40)))
+        .collect();
+    let (pl_ok, pl_out, pl_err) = finish(planner, Duration::from_secs(10));
+    let (_, sv_out, sv_err) = finish(serve, Duration::from_secs(10));
+    stop.store(true, Ordering::Relaxed);
+    let seen: Vec<Vec<Seen>> = watchers.into_iter().map(|w| w.join().unwrap()).collect();
+    let (team_plans, bad_team_plans, newest_team_plan) = team_watcher.join().unwrap();
+    let fw_json: Vec<serde_json::Value> = fw.iter().map(|(_, out, _)| last_json(out)).collect();
+    let planner_lines = json_lines(&pl_out);
+    let sv = last_json(&sv_out);
+    let mut report = String::new();
+    for i in 0..2 {
+        report += &format!(
+            "firmware {i}: {}\n{}\nrobot {i}:\n{}",
+            fw_json[i],
+            fw[i].2,
+            summary(&seen[i])
+        );
+    }
+    report += &format!(
+        "planner: {pl_out}{pl_err}\nserve: {sv_out}{sv_err}\nteam plans seen: {team_plans} \
+         ({bad_team_plans} bad)\n"
+    );
+    println!("{report}");
+    assert!(
+        fw.iter().all(|(ok, _, _)| *ok) && pl_ok,
+        "a process failed\n{report}"
+    );
+    assert!(
+        fw.iter().all(|(_, _, err)| !err.contains("panicked")) && !pl_err.contains("panicked"),
+        "{report}"
+    );
+    // Each robot: tracking plans for at least 10 s, never standing or damping in between,
+    // upright all along.
+    for (i, seen) in seen.iter().enumerate() {
+        let first = seen
+            .iter()
+            .position(|s| s.mode == Some(FirmwareMode::Tracking))
+            .unwrap_or_else(|| panic!("robot {i} never tracked a plan\n{report}"));
+        let last = seen
+            .iter()
+            .rposition(|s| s.mode == Some(FirmwareMode::Tracking))
+            .unwrap();
+        let tracking = &seen[first..=last];
+        let tracked_s = tracking[tracking.len() - 1].t_s - tracking[0].t_s;
+        assert!(
+            tracked_s >= 10.0,
+            "robot {i} tracked {tracked_s:.2} s\n{report}"
+        );
+        assert!(
+            tracking
+                .iter()
+                .all(|s| s.mode == Some(FirmwareMode::Tracking)),
+            "robot {i} left tracking\n{report}"
+        );
+        assert!(
+            tracking.iter().all(|s| upright(s, 0.2)),
+            "robot {i} fell\n{report}"
+        );
+        let f = &fw_json[i];
+        assert_eq!(f["safe_stand_entries"], 0, "robot {i}\n{report}");
+        assert_eq!(f["safety_faults"], 0, "robot {i}\n{report}");
+        assert_eq!(f["plans_rejected"], 0, "robot {i}\n{report}");
+    }
+    // The planner host: the global MPC thread planned and published, every update solved; both
+    // local threads followed its plans and published their own.
+    let global = planner_lines
+        .iter()
+        .find(|l| l["bench"] == "planner_host_global")
+        .unwrap_or_else(|| panic!("no global MPC line\n{report}"));
+    assert!(global["accepted"].as_u64().unwrap_or(0) > 0, "{report}");
+    assert!(global["published"].as_u64().unwrap_or(0) > 0, "{report}");
+    assert_eq!(global["failures"], 0, "{report}");
+    for r in robots {
+        let local = planner_lines
+            .iter()
+            .find(|l| l["bench"] == "planner_host" && l["robot"] == r)
+            .unwrap_or_else(|| panic!("no line of robot {r}'s local MPC\n{report}"));
+        assert!(local["published"].as_u64().unwrap_or(0) > 0, "{report}");
+        assert!(local["team_plans"].as_u64().unwrap_or(0) > 0, "{report}");
+    }
+    // An observer received the team plans, each well formed, the last one holding the start.
+    assert!(team_plans > 0 && bad_team_plans == 0, "{report}");
+    let plan = newest_team_plan.unwrap();
+    let end = plan.nodes[plan.node_count as usize - 1];
+    assert!(
+        end.p_m[0].hypot(end.p_m[1]) < 0.3,
+        "the team plan left the start: {:?}\n{report}",
+        end.p_m
+    );
+    // MuJoCo's truth: both bases up at the end, the rod attached all along (its ends never
+    // more than 3 cm off its length) and the payload never on the ground.
+    for i in 0..2 {
+        let z = sv["base_positions"][i][2].as_f64().unwrap_or(0.0);
+        assert!(z > 0.2, "MuJoCo base {i} height {z}\n{report}");
+    }
+    let rod = sv["rod_length_error_max_m"]
+        .as_f64()
+        .unwrap_or(f64::INFINITY);
+    assert!(rod < 0.03, "rod length error {rod} m\n{report}");
+    let payload_z = sv["payload_z_min_m"].as_f64().unwrap_or(0.0);
+    assert!(payload_z > 0.1, "payload down to {payload_z} m\n{report}");
 }
