@@ -19,7 +19,8 @@ use std::time::{Duration, Instant};
 
 use global_mpc::nalgebra::Vector2;
 use global_mpc::{
-    FlatGround, GlobalMpc, GlobalMpcSettings, MpcStatus, PayloadInertia, Target, TeamGeometry,
+    FlatGround, GlobalMpc, GlobalMpcSettings, MpcStatus, PayloadInertia, PayloadTrajectory, Target,
+    TeamGeometry,
 };
 use robot_messages::link::{self, PLANNER_NODE_PREFIX};
 use robot_messages::{RobotStateMsg, monotonic_ns};
@@ -92,6 +93,69 @@ fn settings(args: &HostArgs, team: &TeamArgs) -> GlobalMpcSettings {
     settings
 }
 
+/// The global MPC of a team and its target: one update from a pair of robot states, the plan
+/// passed on only when the update solved.
+pub struct TeamPlanner {
+    mpc: GlobalMpc,
+    geometry: TeamGeometry,
+    goal: Option<[f64; 3]>,
+    target_set: bool,
+}
+
+impl TeamPlanner {
+    /// The global MPC of the team `team` of robots of `args.kind`, no obstacles, on flat ground
+    /// at z = 0, heading for `team.goal` (or, without one, where the team is first seen).
+    pub fn new(args: &HostArgs, team: &TeamArgs) -> Result<Self, String> {
+        let geometry = geometry(team);
+        let inertia =
+            PayloadInertia::rod_with_point_payload(team.rod_kg, team.rod_length_m, team.payload_kg);
+        let mpc = GlobalMpc::new(settings(args, team), inertia, geometry, &[])
+            .map_err(|e| format!("global MPC: {e}"))?;
+        Ok(Self {
+            mpc,
+            geometry,
+            goal: team.goal,
+            target_set: false,
+        })
+    }
+
+    /// The team's geometry.
+    pub fn geometry(&self) -> &TeamGeometry {
+        &self.geometry
+    }
+
+    /// One update at robot 0's state time from the two robots' states: the payload plan when it
+    /// solved, else the status (nothing is to be passed on).
+    pub fn update(
+        &mut self,
+        r0: &RobotStateMsg,
+        r1: &RobotStateMsg,
+    ) -> Result<Arc<PayloadTrajectory>, MpcStatus> {
+        let payload = payload_from_robots(
+            &self.geometry,
+            [base_of(&r0.q, &r0.v), base_of(&r1.q, &r1.v)],
+        );
+        if !self.target_set {
+            // The goal, or where the team is first seen: it trots in place.
+            let [x, y, yaw] = self.goal.unwrap_or([
+                payload.p.x,
+                payload.p.y,
+                global_mpc::reference::yaw_of(&payload.q),
+            ]);
+            self.mpc.set_target(Target {
+                position_xy: Vector2::new(x, y),
+                yaw_rad: yaw,
+            });
+            self.target_set = true;
+        }
+        let report = self.mpc.update(r0.t_s, &payload, &FlatGround(0.0));
+        match report.status {
+            MpcStatus::Solved => Ok(Arc::new(self.mpc.trajectory().clone())),
+            status => Err(status),
+        }
+    }
+}
+
 /// Runs the global MPC of the team of robots `args.first_robot` and `args.first_robot + 1`
 /// until `stop` (or the duration in `args`), passing each accepted plan through `slot`.
 pub fn run_global(
@@ -108,19 +172,13 @@ pub fn run_global(
     let [s0, s1] = subscribers;
     let states = [s0.map_err(e)?, s1.map_err(e)?];
     let plans = link::publisher(&link::team_plan_port(&node, first).map_err(e)?).map_err(e)?;
-    let geometry = geometry(team);
-    let inertia =
-        PayloadInertia::rod_with_point_payload(team.rod_kg, team.rod_length_m, team.payload_kg);
-    let mut mpc = GlobalMpc::new(settings(args, team), inertia, geometry, &[])
-        .map_err(|e| format!("global MPC: {e}"))?;
-    let ground = FlatGround(0.0);
+    let mut planner = TeamPlanner::new(args, team)?;
     let period = Duration::from_secs_f64(1.0 / team.global_rate_hz);
     let started = Instant::now();
     let mut next = started;
     let mut stats = GlobalStats::default();
     let mut history: [VecDeque<RobotStateMsg>; 2] =
         core::array::from_fn(|_| VecDeque::with_capacity(PAIRING_HISTORY));
-    let mut target_set = false;
     let mut last_t_s = f64::NEG_INFINITY;
     let mut total_update_s = 0.0;
     let mut sequence = 0u64;
@@ -164,40 +222,25 @@ pub fn run_global(
             continue;
         }
         last_t_s = r0.t_s;
-        let payload =
-            payload_from_robots(&geometry, [base_of(&r0.q, &r0.v), base_of(&r1.q, &r1.v)]);
-        if !target_set {
-            // The goal, or where the team is first seen: it trots in place.
-            let [x, y, yaw] = team.goal.unwrap_or([
-                payload.p.x,
-                payload.p.y,
-                global_mpc::reference::yaw_of(&payload.q),
-            ]);
-            mpc.set_target(Target {
-                position_xy: Vector2::new(x, y),
-                yaw_rad: yaw,
-            });
-            target_set = true;
-        }
         let t0 = Instant::now();
-        let report = mpc.update(r0.t_s, &payload, &ground);
+        let outcome = planner.update(&r0, &r1);
         let dt = t0.elapsed().as_secs_f64();
         stats.updates += 1;
         total_update_s += dt;
         stats.max_update_ms = stats.max_update_ms.max(dt * 1e3);
-        if report.status != MpcStatus::Solved {
-            stats.failures += 1;
-            stats.last_failure = Some(format!("{:?}", report.status));
-            continue;
-        }
-        let plan = Arc::new(mpc.trajectory().clone());
+        let plan = match outcome {
+            Ok(plan) => plan,
+            Err(status) => {
+                stats.failures += 1;
+                stats.last_failure = Some(format!("{status:?}"));
+                continue;
+            }
+        };
         slot.put(plan.clone());
         stats.accepted += 1;
         sequence += 1;
-        if link::send(
-            &plans,
-            team_plan_msg(&plan, &geometry, first, sequence, monotonic_ns()),
-        ) {
+        let msg = team_plan_msg(&plan, planner.geometry(), first, sequence, monotonic_ns());
+        if link::send(&plans, msg) {
             stats.published += 1;
         }
     }
@@ -214,6 +257,41 @@ mod tests {
             t_s,
             ..RobotStateMsg::ZERO
         }
+    }
+
+    /// Robot `i`'s state standing in its place of a level team at `(x, y)`, yaw 0, at `t_s`.
+    fn standing(i: u32, x: f64, y: f64, t_s: f64) -> RobotStateMsg {
+        let mut s = at(t_s);
+        let side = if i == 0 { 0.5 } else { -0.5 };
+        s.q[..7].copy_from_slice(&[x, y + side, 0.28, 0.0, 0.0, 0.0, 1.0]);
+        s
+    }
+
+    #[test]
+    fn a_team_without_a_goal_holds_where_it_is_first_seen_and_a_failed_update_gives_no_plan() {
+        let args = HostArgs::parse(&["--team".to_string()]).unwrap();
+        let team = args.team.clone().unwrap();
+        let mut planner = TeamPlanner::new(&args, &team).unwrap();
+        let plan = planner
+            .update(&standing(0, 0.3, -0.2, 1.0), &standing(1, 0.3, -0.2, 1.0))
+            .unwrap();
+        assert_eq!(plan.t0_s, 1.0);
+        let end = plan.states.last().unwrap();
+        assert!(
+            (end.p.xy() - Vector2::new(0.3, -0.2)).norm() < 0.02,
+            "{}",
+            end.p
+        );
+        // The payload at the robots' walking height plus the mount.
+        assert!(
+            (end.p.z - (0.28 + team.mount_height_m)).abs() < 0.02,
+            "{}",
+            end.p
+        );
+        // A state that is not finite does not solve: nothing to pass on.
+        let mut bad = standing(1, 0.3, -0.2, 1.01);
+        bad.v[0] = f64::NAN;
+        assert!(planner.update(&standing(0, 0.3, -0.2, 1.01), &bad).is_err());
     }
 
     #[test]
