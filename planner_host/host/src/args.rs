@@ -1,25 +1,14 @@
-//! The command line of the `planner_host` binary, parsed and validated before anything starts.
-//!
-//! | flag | default | what |
-//! |---|---|---|
-//! | `--robot go1\|a1\|aliengo` | go1 | kind of every robot |
-//! | `--robots N` | 1 | robots `K .. K + N` planned, one local MPC thread each (1..=4) |
-//! | `--first-robot K` | 0 | index of the first robot (its iceoryx2 services) |
-//! | `--duration-s S` | until killed | stop after S seconds |
-//! | `--rate-hz HZ` | 200 | local MPC rate |
-//! | `--gait-period-s S`, `--duty D` | 0.5, 0.6 | the trot (the firmware's `[gait]` must match) |
-//! | `--team` | off | robots K and K + 1 carry the rod: the global MPC runs on a thread of its own and each local MPC follows its share of the payload plan ([`crate::global`]) |
-//! | `--goal X,Y,YAW` | the start pose | with `--team`: where the rod midpoint goes (world x, y, m; payload yaw, rad) |
-//! | `--global-rate-hz HZ` | 100 | with `--team`: global MPC rate |
-//! | `--payload-kg KG` | 5 | with `--team`: the payload mass the planners assume |
-//! | `--rod-length-m L`, `--rod-kg KG` | 1, 1 | with `--team`: the rod (the paper's) |
-//! | `--mount-height-m H` | 0.057 | with `--team`: height of the rod ends above each base (a Go1's trunk top, where the simulator mounts them) |
-//!
-//! With `--team`, each robot's local MPC plans with a model that carries half of the payload
-//! and of the rod at its rod end (the firmware must be given the same: its `--carried-kg`,
-//! `--carried-z-m`).
+#![doc = concat!(
+    "The command line of the `planner_host` binary, parsed and validated before anything ",
+    "starts. `planner_host --help` prints [`USAGE`] and [`HELP`]:\n\n```text\n",
+    include_str!("help.txt"),
+    "```"
+)]
 
 use quad_model::RobotKind;
+
+/// What each flag does and its default (`--help`; also this module's docs).
+pub const HELP: &str = include_str!("help.txt");
 
 /// Usage line.
 pub const USAGE: &str = "usage: planner_host [--robot go1|a1|aliengo] [--robots N] [--first-robot K] [--duration-s S] \
@@ -239,6 +228,13 @@ mod tests {
         assert_eq!((team.payload_kg, team.global_rate_hz), (3.0, 100.0));
         assert_eq!(team.carried_kg(), 2.0);
         assert_eq!(HostArgs::parse(&v("--robots 2")).unwrap().team, None);
+        // Every flag of the usage line is explained in the help.
+        for flag in USAGE.split(['[', ']', ' ']).filter(|w| w.starts_with("--")) {
+            assert!(
+                HELP.contains(&format!("  {flag} ")),
+                "{flag} not in the help"
+            );
+        }
         for bad in [
             "--goal 1,2,3",
             "--team --goal 1,2",

@@ -6,7 +6,7 @@
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
-use planner_host::args::{HostArgs, USAGE};
+use planner_host::args::{HELP, HostArgs, USAGE};
 use planner_host::global::{self, GlobalStats, run_global};
 use planner_host::local::{LocalStats, TeamLink, run_local};
 use planner_host::team::PlanSlot;
@@ -14,7 +14,7 @@ use planner_host::team::PlanSlot;
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.iter().any(|a| a == "--help" || a == "-h") {
-        println!("{USAGE}");
+        println!("{USAGE}\n{HELP}");
         return;
     }
     let args = match HostArgs::parse(&args) {
