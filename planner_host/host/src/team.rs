@@ -11,46 +11,9 @@
 use std::sync::{Arc, Mutex};
 
 use global_mpc::nalgebra::{UnitQuaternion, Vector3};
-use global_mpc::{PayloadState, PayloadTrajectory, TeamGeometry};
+pub use global_mpc::payload_from_robots;
+use global_mpc::{PayloadTrajectory, TeamGeometry};
 use robot_messages::{Header, MAX_TEAM_NODES, TeamNode, TeamPlanMsg};
-
-/// The payload state (rod midpoint frame) from the two robots' estimated base positions and
-/// velocities `(p_i, v_i)` (world): the inverse of `p_r,i = p_b + R_b·[0, ±l/2, 0]ᵀ + c_i`.
-///
-/// The rod ends are the bases minus their offsets `c_i`; the payload is at their midpoint; the
-/// rod's direction (robot 1's end → robot 0's, the payload's y axis) gives yaw and roll, its
-/// spin about its own axis is not observable from its ends and is taken as level (pitch 0).
-/// The velocity is the mean of the bases', the angular velocity the part of the ends' relative
-/// velocity across the rod, turned into the payload frame ([`PayloadState::omega`] is
-/// body-frame). The simulator's in-process team loop computes the same estimate
-/// (`sim::walk::payload_from_robots`, which leaves ω in the world frame: the same for a level
-/// rod); one shared definition belongs next to [`TeamGeometry`].
-pub fn payload_from_robots(
-    geometry: &TeamGeometry,
-    bases: [(Vector3<f64>, Vector3<f64>); 2],
-) -> PayloadState {
-    let end = |i: usize| bases[i].0 - geometry.base_offset[i];
-    let (end_0, end_1) = (end(0), end(1));
-    // The rod's direction: the payload frame's y axis, robot 0 at +y.
-    let y_axis = end_0 - end_1;
-    let yaw = (-y_axis.x).atan2(y_axis.y);
-    let roll = y_axis.z.atan2(y_axis.xy().norm());
-    let relative_v = bases[0].1 - bases[1].1;
-    let length_sq = y_axis.norm_squared();
-    let q = UnitQuaternion::from_euler_angles(roll, 0.0, yaw);
-    // ω × d = Δv for the component of ω across d: ω = d × Δv / |d|² (world).
-    let omega_world = if length_sq > 1e-12 {
-        y_axis.cross(&relative_v) / length_sq
-    } else {
-        Vector3::zeros()
-    };
-    PayloadState {
-        p: (end_0 + end_1) * 0.5,
-        q,
-        v: (bases[0].1 + bases[1].1) * 0.5,
-        omega: q.inverse() * omega_world,
-    }
-}
 
 /// The base position and velocity (world) of a robot state message: `q[0..3]` and the base's
 /// linear velocity `v[0..3]`, which the state carries in the base frame (rotated by `q[3..7]`,
@@ -142,34 +105,7 @@ pub fn team_plan_msg(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_payload_state_from_two_bases_inverts_the_team_geometry() {
-        let geometry = TeamGeometry::symmetric(1.0, 0.057);
-        let truth = PayloadState {
-            p: Vector3::new(0.4, -0.2, 0.34),
-            q: UnitQuaternion::from_euler_angles(-0.04, 0.0, 1.1),
-            v: Vector3::new(0.2, -0.1, 0.01),
-            omega: Vector3::new(0.0, 0.0, -0.3),
-        };
-        let bases = [0, 1].map(|i| {
-            let arm = truth.q * geometry.rod_end_in_payload(i);
-            (
-                geometry.robot_position(&truth.p, &truth.q, i),
-                truth.v + (truth.q * truth.omega).cross(&arm),
-            )
-        });
-        let estimate = payload_from_robots(&geometry, bases);
-        assert!((estimate.p - truth.p).norm() < 1e-12);
-        assert!(estimate.q.angle_to(&truth.q) < 1e-9);
-        assert!((estimate.v - truth.v).norm() < 1e-12);
-        // Body-frame ω about the payload's z, across the rod: recovered whole.
-        assert!(
-            (estimate.omega - truth.omega).norm() < 1e-9,
-            "{}",
-            estimate.omega
-        );
-    }
+    use global_mpc::PayloadState;
 
     #[test]
     fn a_base_velocity_is_turned_from_the_base_frame_to_the_world() {

@@ -23,7 +23,8 @@
 use std::sync::Arc;
 use std::sync::mpsc;
 
-use global_mpc::nalgebra::{UnitQuaternion, Vector2, Vector3};
+use global_mpc::nalgebra::{Vector2, Vector3};
+pub use global_mpc::payload_from_robots;
 use global_mpc::{
     GlobalMpc, GlobalMpcSettings, MpcStatus, Obstacle, PayloadInertia, PayloadState,
     PayloadTrajectory, RouteStatus, Target, TeamGeometry,
@@ -84,30 +85,6 @@ impl GlobalPlanning {
             return Err("period_ticks");
         }
         Ok(())
-    }
-}
-
-/// The payload state (rod midpoint frame) from the two robots' estimated base positions and
-/// velocities (world), see the module docs.
-pub fn payload_from_robots(
-    geometry: &TeamGeometry,
-    bases: [(Vector3<f64>, Vector3<f64>); 2],
-) -> PayloadState {
-    let ends = [0, 1].map(|i| bases[i].0 - geometry.base_offset[i]);
-    let d = ends[0] - ends[1];
-    let yaw = (-d.x).atan2(d.y);
-    let roll = d.z.atan2(d.xy().norm());
-    let w = bases[0].1 - bases[1].1;
-    let d2 = d.norm_squared();
-    PayloadState {
-        p: (ends[0] + ends[1]) / 2.0,
-        q: UnitQuaternion::from_euler_angles(roll, 0.0, yaw),
-        v: (bases[0].1 + bases[1].1) / 2.0,
-        omega: if d2 > 1e-12 {
-            d.cross(&w) / d2
-        } else {
-            Vector3::zeros()
-        },
     }
 }
 
@@ -374,31 +351,6 @@ impl GlobalLayer {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_payload_state_from_two_bases_inverts_the_team_geometry() {
-        let geometry = TeamGeometry::symmetric(1.0, 0.12);
-        let truth = PayloadState {
-            p: Vector3::new(1.0, -0.4, 0.47),
-            q: UnitQuaternion::from_euler_angles(0.05, 0.0, 0.7),
-            v: Vector3::new(0.3, 0.1, -0.02),
-            omega: Vector3::new(0.0, 0.0, 0.2),
-        };
-        let bases = [0, 1].map(|i| {
-            let end = truth.q * geometry.rod_end_in_payload(i);
-            let omega_world = truth.q * truth.omega;
-            (
-                geometry.robot_position(&truth.p, &truth.q, i),
-                truth.v + omega_world.cross(&end),
-            )
-        });
-        let estimate = payload_from_robots(&geometry, bases);
-        assert!((estimate.p - truth.p).norm() < 1e-12);
-        assert!(estimate.q.angle_to(&truth.q) < 1e-9);
-        assert!((estimate.v - truth.v).norm() < 1e-12);
-        // The yaw rate is across the rod, so it is recovered whole.
-        assert!((estimate.omega - truth.q * truth.omega).norm() < 1e-9);
-    }
 
     #[test]
     fn a_gap_reads_the_height_of_the_stones_around_it() {
