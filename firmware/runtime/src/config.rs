@@ -526,7 +526,7 @@ mod tests {
     #[test]
     fn firmware_shipped_configs_parse_and_validate() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("config");
-        for name in ["go1-sim.toml", "go1.toml"] {
+        for name in ["go1-sim.toml", "go1-team-sim.toml", "go1.toml"] {
             let mut c = FirmwareConfig::from_file(&dir.join(name)).unwrap();
             // The robot's file pins CPU 3 of its four; this machine may have fewer.
             c.rt.cpu = None;

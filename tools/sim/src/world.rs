@@ -569,6 +569,29 @@ impl World {
             .count()
     }
 
+    /// The MJCF names of the two geoms of each contact counted by [`World::non_foot_contacts`]
+    /// (what touched what: a calf on a stone's edge, a trunk on an obstacle).
+    pub fn non_foot_contact_names(&self) -> Vec<(String, String)> {
+        let ncon = self.data.ncon() as usize;
+        let model = self.data.model();
+        let contype = model.geom_contype();
+        let name = |g: usize| {
+            model
+                .id_to_name(MjtObjBase::mjOBJ_GEOM, g)
+                .unwrap_or("?")
+                .to_string()
+        };
+        self.data.contact()[..ncon]
+            .iter()
+            .map(|c| [c.geom1 as usize, c.geom2 as usize])
+            .filter(|gs| {
+                gs.iter().any(|&g| contype[g] == 2)
+                    && gs.iter().all(|&g| self.foot_of_geom[g].is_none())
+            })
+            .map(|[a, b]| (name(a), name(b)))
+            .collect()
+    }
+
     /// World position of foot `leg` of robot `i` (centre of the foot sphere, m).
     pub fn foot_position(&self, i: usize, leg: usize) -> [f64; 3] {
         self.data.geom_xpos()[self.slots[i].foot_geoms[leg]]

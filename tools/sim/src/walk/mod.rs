@@ -375,6 +375,9 @@ pub struct WalkReport {
     pub fell: bool,
     /// Simulated time of the first tick that counted as a fall, s.
     pub fall_time_s: Option<f64>,
+    /// What made it a fall: the geoms that touched (a body part of any robot touching anything
+    /// counts), or the base's height.
+    pub fall_cause: Option<String>,
     /// Lowest base height, m.
     pub min_base_height_m: f64,
     /// Ticks with a non-foot contact.
@@ -493,6 +496,7 @@ impl WalkReport {
             "duration_s": self.duration_s,
             "fell": self.fell,
             "fall_time_s": self.fall_time_s,
+            "fall_cause": self.fall_cause,
             "min_base_height_m": self.min_base_height_m,
             "non_foot_contact_ticks": self.non_foot_contact_ticks,
             "max_position_error_m": self.max_position_error_m,
@@ -1322,6 +1326,7 @@ fn run_loop(
             duration_s: w.time_s(),
             fell: metrics.fall_time_s.is_some(),
             fall_time_s: metrics.fall_time_s,
+            fall_cause: metrics.fall_cause.clone(),
             min_base_height_m: metrics.min_height,
             non_foot_contact_ticks: metrics.non_foot_ticks,
             max_position_error_m: metrics.max_pos_err,
@@ -1417,6 +1422,7 @@ fn record_course_tick(
 struct Metrics {
     robot: usize,
     fall_time_s: Option<f64>,
+    fall_cause: Option<String>,
     min_height: f64,
     non_foot_ticks: u64,
     max_pos_err: f64,
@@ -1450,6 +1456,7 @@ impl Metrics {
         Self {
             robot,
             fall_time_s: None,
+            fall_cause: None,
             min_height: f64::INFINITY,
             non_foot_ticks: 0,
             max_pos_err: 0.0,
@@ -1520,6 +1527,16 @@ impl Metrics {
         }
         if (q[2] < fall_height_m || contacts > 0) && self.fall_time_s.is_none() {
             self.fall_time_s = Some(world.time_s());
+            self.fall_cause = Some(if contacts > 0 {
+                world
+                    .non_foot_contact_names()
+                    .iter()
+                    .map(|(a, b)| format!("{a} touched {b}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            } else {
+                format!("base at {:.3} m", q[2])
+            });
         }
         let pos_err = ((q[0] - target.p[0]).powi(2) + (q[1] - target.p[1]).powi(2)).sqrt();
         self.max_pos_err = self.max_pos_err.max(pos_err);
