@@ -61,6 +61,21 @@ fn walk_course_c_flat_ground_with_a_turn_reaches_its_goal_safely() {
 }
 
 #[test]
+fn walk_course_b_the_hardware_experiment_passes_under_the_hanging_box() {
+    let course = load("b_hardware_hanging_box.toml");
+    let report = run(&course, None);
+    assert_reached_safely("b", &course, &report);
+    // Under the box the team crouched: the payload came down from its walking height.
+    let lowest = report
+        .team
+        .robots
+        .iter()
+        .map(|r| r.min_base_height_m)
+        .fold(f64::INFINITY, f64::min);
+    assert!(lowest < 0.23, "lowest base {lowest}");
+}
+
+#[test]
 fn walk_course_d_stepping_stones_reaches_its_goal_safely() {
     let course = load("d_stepping_stones.toml");
     let report = run(&course, None);
@@ -95,4 +110,47 @@ fn a_course_the_walking_loop_cannot_walk_yet_is_refused_naming_the_field() {
     let error = load("e_slope_and_stairs.toml").team_run().unwrap_err();
     assert_eq!(error.field, "terrain.slopes", "{error}");
     assert_eq!(error.kind, course::ErrorKind::Invalid);
+}
+
+#[test]
+fn walk_course_with_its_goal_behind_a_wall_ends_unreachable_with_the_team_stopped_safely() {
+    // A wall across the whole floor 1.5 m ahead: no way under, over or around it.
+    let text = r#"
+name = "goal behind a wall"
+time_limit_s = 30.0
+
+[terrain]
+floors = [{ x_m = [-1.5, 5.0], y_m = [-3.0, 3.0] }]
+
+[[obstacles]]
+name = "wall"
+shape = "box"
+mount = "standing"
+min_m = [1.5, -3.0, 0.0]
+max_m = [1.8, 3.0, 1.5]
+
+[team]
+robots = ["go1", "go1"]
+rod = { length_m = 1.0, mass_kg = 1.0 }
+
+[payload]
+mass_kg = 5.0
+
+[target]
+goal_xy_m = [3.5, 0.0]
+"#;
+    let course = Course::from_toml(text, "wall").unwrap_or_else(|e| panic!("{e}"));
+    let report = run(&course, None);
+    assert_eq!(report.outcome, CourseOutcome::Unreachable);
+    assert!(!report.reached_safely());
+    // It gave up long before the time limit, standing clear of the wall, nobody fell.
+    let ended = report.team.robots[0].duration_s;
+    assert!(ended < 10.0, "{ended} s");
+    assert!(report.global.unreachable_updates > 0);
+    assert!(report.clearance.min_m().is_none_or(|d| d > 0.0));
+    for r in &report.team.robots {
+        assert!(!r.fell, "{:?}", r.fall_cause);
+        assert_eq!(r.touchdowns_outside_safe_regions, 0);
+    }
+    assert!(report.final_goal_distance_m > 3.0);
 }
