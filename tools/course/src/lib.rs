@@ -440,39 +440,18 @@ impl Course {
     /// estimator, adaptation on), and the global MPC with the course's obstacles, the assumed
     /// payload, the team geometry and the route to the goal.
     ///
-    /// Refused (naming the field) when the walking loop cannot run the course yet: slopes and
-    /// height maps (the walking loop's planners and estimator take level walkable tops at
-    /// z = 0), or walkable tops at another height.
+    /// Refused (naming the field) when the walking loop cannot run the course yet: a height map
+    /// (the walking loop's terrain receiver registers boxes and slopes).
     pub fn team_run(&self) -> Result<sim::walk::TeamCourseConfig, CourseError> {
-        let unsupported = |field: &str, reason: &str| CourseError {
-            kind: ErrorKind::Invalid,
-            file: String::new(),
-            field: field.to_string(),
-            line: None,
-            reason: reason.to_string(),
-        };
         let terrain = self.planner_terrain();
         if terrain.height_map.is_some() {
-            return Err(unsupported(
-                "terrain.height_map",
-                "the walking loop does not walk on height maps yet",
-            ));
-        }
-        if !terrain.slopes.is_empty() {
-            return Err(unsupported(
-                "terrain.slopes",
-                "the walking loop does not walk on slopes yet",
-            ));
-        }
-        if terrain
-            .boxes
-            .iter()
-            .any(|b| (b.top() - sim::walk::WALKABLE_TOP_Z_M).abs() > 1e-9)
-        {
-            return Err(unsupported(
-                "terrain",
-                "the walking loop walks on tops at z = 0 only (its estimator's terrain height)",
-            ));
+            return Err(CourseError {
+                kind: ErrorKind::Invalid,
+                file: String::new(),
+                field: "terrain.height_map".to_string(),
+                line: None,
+                reason: "the walking loop does not walk on height maps yet".to_string(),
+            });
         }
         let kinds = self.robot_kinds();
         // The smaller robot's trot when the kinds differ (A1 + Go1 share theirs).
@@ -482,7 +461,10 @@ impl Course {
             kinds[0]
         };
         let mut walk = sim::walk::WalkConfig::team_member(kind, Vec::new(), self.time_limit_s());
-        walk.terrain = sim::walk::WalkTerrain::Surfaces(terrain.boxes.into());
+        walk.terrain = sim::walk::WalkTerrain::Surfaces {
+            boxes: terrain.boxes.into(),
+            slopes: terrain.slopes.into(),
+        };
         walk.base_height_m = self.base_height_m();
         walk.mpc.nominal_base_height_m = walk.base_height_m;
         walk.region_margin_m = self.foothold_margin_m();

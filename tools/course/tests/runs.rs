@@ -61,6 +61,16 @@ fn walk_course_c_flat_ground_with_a_turn_reaches_its_goal_safely() {
 }
 
 #[test]
+fn walk_course_a_the_paper_obstacle_course_reaches_its_goal_safely() {
+    let course = load("a_paper_obstacle_course.toml");
+    let report = run(&course, None);
+    assert_reached_safely("a", &course, &report);
+    // The obstacles were near enough to matter: the route went round them.
+    assert!(report.global.routed_updates > 0);
+    assert!(report.clearance.min_m().is_some_and(|d| d < 0.5));
+}
+
+#[test]
 fn walk_course_b_the_hardware_experiment_passes_under_the_hanging_box() {
     let course = load("b_hardware_hanging_box.toml");
     let report = run(&course, None);
@@ -106,9 +116,31 @@ fn walk_course_run_with_a_fixed_seed_gives_identical_metrics_twice() {
 
 #[test]
 fn a_course_the_walking_loop_cannot_walk_yet_is_refused_naming_the_field() {
-    // Course (e) has a slope: the walking loop's planners and estimator take level tops only.
-    let error = load("e_slope_and_stairs.toml").team_run().unwrap_err();
-    assert_eq!(error.field, "terrain.slopes", "{error}");
+    // A height map: the walking loop's terrain receiver registers boxes and slopes only.
+    let text = r#"
+name = "grid"
+time_limit_s = 10.0
+
+[terrain.height_map]
+origin_m = [-1.0, -1.0]
+resolution_m = 0.5
+nx = 6
+ny = 5
+heights_m = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+
+[team]
+robots = ["go1", "go1"]
+rod = { length_m = 1.0, mass_kg = 1.0 }
+
+[payload]
+mass_kg = 5.0
+
+[target]
+goal_xy_m = [1.0, 0.0]
+"#;
+    let course = Course::from_toml(text, "grid").unwrap_or_else(|e| panic!("{e}"));
+    let error = course.team_run().unwrap_err();
+    assert_eq!(error.field, "terrain.height_map", "{error}");
     assert_eq!(error.kind, course::ErrorKind::Invalid);
 }
 

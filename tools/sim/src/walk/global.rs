@@ -29,7 +29,7 @@ use global_mpc::{
     GlobalMpc, GlobalMpcSettings, MpcStatus, Obstacle, PayloadInertia, PayloadState,
     PayloadTrajectory, RouteStatus, Target, TeamGeometry,
 };
-use terrain::TerrainBox;
+use terrain::ConvexRegion;
 
 /// What the global MPC on top of a team's walk is built with, and where the team goes.
 #[derive(Clone, Debug)]
@@ -88,28 +88,35 @@ impl GlobalPlanning {
     }
 }
 
-/// Height of the walking surface under `(x, y)`, m: the highest walkable top within
-/// [`WALKING_SURFACE_REACH_M`] (so a gap between stones reads its stones' height, not its
-/// floor's: the payload is carried over a gap at the height it is carried over the stones),
-/// else the highest top anywhere, else 0.
-pub fn walking_surface_height(surfaces: &[TerrainBox], x_m: f64, y_m: f64) -> f64 {
-    let r = WALKING_SURFACE_REACH_M;
+/// Height of the walking surface under `(x, y)`, m: the highest walkable surface within
+/// [`WALKING_SURFACE_REACH_M`], at its point nearest to `(x, y)` (so a gap between stones reads
+/// its stones' height, not its floor's: the payload is carried over a gap at the height it is
+/// carried over the stones), else the highest surface anywhere, else 0.
+pub fn walking_surface_height(surfaces: &[ConvexRegion], x_m: f64, y_m: f64) -> f64 {
+    let p = Vector2::new(x_m, y_m);
     let near = surfaces
         .iter()
-        .filter(|b| {
-            let (x0, x1, y0, y1) = b.xy_bounds();
-            x_m >= x0 - r && x_m <= x1 + r && y_m >= y0 - r && y_m <= y1 + r
-        })
-        .map(|b| b.top())
+        .filter(|s| s.signed_distance(&p) <= WALKING_SURFACE_REACH_M)
+        .map(|s| s.height_at(&s.closest_point(&p)))
         .fold(f64::NEG_INFINITY, f64::max);
     if near.is_finite() {
         return near;
     }
     let any = surfaces
         .iter()
-        .map(|b| b.top())
+        .flat_map(|s| s.boundary.iter().map(|v| s.height_at(v)))
         .fold(f64::NEG_INFINITY, f64::max);
     if any.is_finite() { any } else { 0.0 }
+}
+
+/// Height of the highest walkable surface right under `(x, y)`, m; `None` off every surface.
+pub fn surface_height_under(surfaces: &[ConvexRegion], x_m: f64, y_m: f64) -> Option<f64> {
+    let p = Vector2::new(x_m, y_m);
+    surfaces
+        .iter()
+        .filter(|s| s.contains(&p, 1e-9))
+        .map(|s| s.height_at(&p))
+        .reduce(f64::max)
 }
 
 /// How far around a point [`walking_surface_height`] looks for a walkable top, m: more than half
@@ -197,7 +204,7 @@ impl GlobalLayer {
     pub(super) fn spawn<'scope>(
         scope: &'scope std::thread::Scope<'scope, '_>,
         planning: GlobalPlanning,
-        surfaces: Arc<[TerrainBox]>,
+        surfaces: Arc<[ConvexRegion]>,
         control_dt_s: f64,
     ) -> Result<Self, global_mpc::GlobalMpcError> {
         let mut mpc = GlobalMpc::new(
@@ -351,25 +358,52 @@ impl GlobalLayer {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use terrain::TerrainBox;
 
     #[test]
     fn a_gap_reads_the_height_of_the_stones_around_it() {
-        let stones = [
+        let regions = |boxes: &[TerrainBox]| {
+            terrain::SafeRegions::from_boxes(boxes, 0.0)
+                .unwrap()
+                .regions()
+                .to_vec()
+        };
+        let stones = regions(&[
             TerrainBox::from_bounds(0.0, 0.45, -1.0, 1.0, -0.6, 0.1),
             TerrainBox::from_bounds(0.6, 1.05, -1.0, 1.0, -0.6, 0.1),
-        ];
-        let top = stones[0].top();
+        ]);
+        let top = stones[0].height_at(&Vector2::zeros());
         assert!((top - 0.1).abs() < 1e-12);
         // Over the gap between the stones (not the pit's −0.6), and on a stone.
         assert_eq!(walking_surface_height(&stones, 0.52, 0.0), top);
         assert_eq!(walking_surface_height(&stones, 0.2, 0.5), top);
-        // Far from every stone: the highest top; no stones at all: 0.
-        let higher = [
-            stones[0],
+        assert_eq!(surface_height_under(&stones, 0.2, 0.5), Some(top));
+        assert_eq!(surface_height_under(&stones, 0.52, 0.0), None);
+        // Far from every stone: the highest surface; no stones at all: 0.
+        let higher = regions(&[
+            TerrainBox::from_bounds(0.0, 0.45, -1.0, 1.0, -0.6, 0.1),
             TerrainBox::from_bounds(3.0, 4.0, 3.0, 4.0, -0.6, 0.3),
-        ];
+        ]);
         assert_eq!(walking_surface_height(&higher, 0.2, 0.0), top);
-        assert_eq!(walking_surface_height(&higher, 9.0, 9.0), higher[1].top());
+        assert!((walking_surface_height(&higher, 9.0, 9.0) - 0.3).abs() < 1e-12);
         assert_eq!(walking_surface_height(&[], 0.0, 0.0), 0.0);
+        // A slope reads its height at the point nearest to the query.
+        let slope = terrain::ConvexRegion::new(
+            &[
+                Vector2::new(0.0, 0.0),
+                Vector2::new(2.0, 0.0),
+                Vector2::new(2.0, 1.0),
+                Vector2::new(0.0, 1.0),
+            ],
+            Vector3::new(-0.1, 0.0, 1.0),
+            0.0,
+        )
+        .unwrap();
+        let h = walking_surface_height(core::slice::from_ref(&slope), 2.1, 0.5);
+        assert!(
+            (h - slope.height_at(&Vector2::new(2.0, 0.5))).abs() < 1e-12,
+            "{h}"
+        );
+        assert!(h > 0.19);
     }
 }

@@ -161,10 +161,16 @@ pub enum WalkTerrain {
     /// pit floor that is no safe region (a foot there is a foot in a gap). The bars' tops must
     /// be at [`WALKABLE_TOP_Z_M`].
     Bars(terrain::scenarios::SteppingBars),
-    /// The walkable boxes of a world built elsewhere (a course file's): their tops are the safe
-    /// footholds, and the world holds them and whatever else it was built with. Their tops
-    /// must be at [`WALKABLE_TOP_Z_M`].
-    Surfaces(std::sync::Arc<[TerrainBox]>),
+    /// The walkable surfaces of a world built elsewhere (a course file's): the boxes' tops and
+    /// the slopes are the safe footholds, at any height (each foot's terrain height follows
+    /// the footholds its swings landed on), and the world holds them and whatever else it was
+    /// built with.
+    Surfaces {
+        /// Walkable boxes (their uncovered top faces).
+        boxes: std::sync::Arc<[TerrainBox]>,
+        /// Sloped walkable faces.
+        slopes: std::sync::Arc<[terrain::ConvexRegion]>,
+    },
 }
 
 /// Height of every walkable top of a [`WalkTerrain`] (floors and bar tops), m: the state
@@ -208,8 +214,20 @@ impl WalkTerrain {
                 out.extend(only_bars.boxes((0.0, 0.0, 0.0, 0.0)));
                 out
             }
-            WalkTerrain::Surfaces(boxes) => boxes.to_vec(),
+            WalkTerrain::Surfaces { boxes, .. } => boxes.to_vec(),
         }
+    }
+
+    /// Every walkable surface as a polygon on its plane, not shrunk: the boxes' uncovered top
+    /// faces (a higher box hides part of a lower top) and the slopes.
+    pub fn surfaces(&self) -> Result<Vec<terrain::ConvexRegion>, terrain::TerrainError> {
+        let mut out = SafeRegions::from_boxes(&self.walkable(), 0.0)?
+            .regions()
+            .to_vec();
+        if let WalkTerrain::Surfaces { slopes, .. } = self {
+            out.extend(slopes.iter().cloned());
+        }
+        Ok(out)
     }
 
     /// The world's terrain: the walkable boxes and, under bars, the pit floor.
@@ -217,7 +235,7 @@ impl WalkTerrain {
         let h = FLOOR_HALF_SIZE_M;
         match self {
             WalkTerrain::Flat => Vec::new(),
-            WalkTerrain::Surfaces(boxes) => boxes.to_vec(),
+            WalkTerrain::Surfaces { boxes, .. } => boxes.to_vec(),
             WalkTerrain::Bars(bars) => {
                 let bottom = bars.top_z_m - bars.drop_m;
                 let mut out = self.walkable();
@@ -230,12 +248,17 @@ impl WalkTerrain {
     /// Whether `p` (a MuJoCo contact point, world) lies on a walkable top: inside its x-y
     /// rectangle and within `tolerance_m` of its height.
     pub fn on_walkable_top(&self, p: &[f64; 3], tolerance_m: f64) -> bool {
-        self.walkable().iter().any(|b| {
+        let on_box = self.walkable().iter().any(|b| {
             let (x0, x1, y0, y1) = b.xy_bounds();
             (x0..=x1).contains(&p[0])
                 && (y0..=y1).contains(&p[1])
                 && (p[2] - b.top()).abs() <= tolerance_m
-        })
+        });
+        let xy = nalgebra::Vector2::new(p[0], p[1]);
+        on_box
+            || matches!(self, WalkTerrain::Surfaces { slopes, .. } if slopes
+                .iter()
+                .any(|s| s.contains(&xy, 0.0) && (p[2] - s.height_at(&xy)).abs() <= tolerance_m))
     }
 }
 
@@ -899,7 +922,7 @@ pub fn run_team_course(
     progress: Option<&mut dyn FnMut(&CourseProgress)>,
 ) -> Result<(TeamCourseReport, StageTiming), WalkError> {
     config.global.validate().map_err(WalkError::Course)?;
-    if !matches!(config.walk.terrain, WalkTerrain::Surfaces(_)) {
+    if !matches!(config.walk.terrain, WalkTerrain::Surfaces { .. }) {
         return Err(WalkError::Course(
             "a course's terrain is its walkable surfaces",
         ));
@@ -1020,7 +1043,7 @@ fn run_loop(
     models: Vec<quad_model::Model>,
     course: Option<CourseRun<'_>>,
 ) -> Result<(Vec<WalkReport>, StageTiming, TeamMetrics), WalkError> {
-    let ground_height_m = WALKABLE_TOP_Z_M;
+    let surfaces = config.terrain.surfaces().map_err(WalkError::Gait)?;
     let dt = scn.control_dt_s();
     let world: SharedWorld = Rc::new(RefCell::new(World::new(scn).map_err(WalkError::Scenario)?));
     let n_robots = world.borrow().num_robots();
@@ -1044,8 +1067,14 @@ fn run_loop(
         let route = Route::new(start, 0.0, &config.route).map_err(WalkError::Route)?;
         let state_source = match config.state_source {
             StateSourceKind::Estimator(settings) => RunStateSource::Estimated(Box::new(
-                EstimatedState::new(model, settings, gait.clone(), ground_height_m, start)
-                    .map_err(WalkError::Estimator)?,
+                EstimatedState::new(
+                    model,
+                    settings,
+                    gait.clone(),
+                    global::surface_height_under(&surfaces, start.x, start.y).unwrap_or(0.0),
+                    start,
+                )
+                .map_err(WalkError::Estimator)?,
             )),
             StateSourceKind::GroundTruth => {
                 RunStateSource::Truth(GroundTruth::new(world.clone(), i))
@@ -1097,7 +1126,7 @@ fn run_loop(
     let mut course_metrics = planning.as_ref().map(|_| CourseMetrics::default());
     // Ticks run: all of them, unless a course run ended early.
     let mut ticks_run = 0;
-    let walkable: std::sync::Arc<[TerrainBox]> = config.terrain.walkable().into();
+    let walkable: std::sync::Arc<[terrain::ConvexRegion]> = surfaces.clone().into();
     std::thread::scope(|scope| -> Result<(), WalkError> {
         let requests = requests;
         let mut layer = match planning {

@@ -80,10 +80,9 @@ impl TerrainReceiver {
                 "terrain view period_s / lag_s",
             ));
         }
-        // The tops as the planners' own box model cuts them (a higher box hides a lower top).
-        let surfaces = SafeRegions::from_boxes(&terrain.walkable(), 0.0)?
-            .regions()
-            .to_vec();
+        // The tops as the planners' own box model cuts them (a higher box hides a lower top),
+        // and the slopes.
+        let surfaces = terrain.surfaces()?;
         Ok(Self {
             surfaces,
             margin_m,
