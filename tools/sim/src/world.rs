@@ -622,12 +622,14 @@ impl World {
         })
     }
 
-    /// Smallest signed distance (m, negative when penetrating) from each moving body to any
-    /// obstacle, searched up to `dist_max_m`: `[payload, rod, robot 0, robot 1]` (a robot's
-    /// geoms are its trunk, legs and feet), `None` where nothing is closer than `dist_max_m`.
-    pub fn clearances(&mut self, dist_max_m: f64) -> [Option<f64>; 4] {
-        let mut out = [None::<f64>; 4];
+    /// Smallest signed distance (m, negative when penetrating) from each moving body to each
+    /// obstacle, searched up to `dist_max_m`: per obstacle (in the scenario's order)
+    /// `[payload, rod, robot 0, robot 1]` (a robot's geoms are its trunk, legs and feet), `None`
+    /// where nothing is closer than `dist_max_m`.
+    pub fn clearances(&mut self, dist_max_m: f64) -> Vec<[Option<f64>; 4]> {
+        let mut all = Vec::with_capacity(self.obstacle_geoms.len());
         for &og in &self.obstacle_geoms {
+            let mut out = [None::<f64>; 4];
             for &mg in &self.mover_geoms {
                 let name = self
                     .data
@@ -650,8 +652,9 @@ impl World {
                     out[body] = Some(d);
                 }
             }
+            all.push(out);
         }
-        out
+        all
     }
 
     /// 64-bit FNV-1a hash of the physical state (time, qpos, qvel, act, applied forces) bit

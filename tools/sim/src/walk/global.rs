@@ -88,17 +88,23 @@ impl GlobalPlanning {
     }
 }
 
-/// Height of the walking surface under `(x, y)`, m: the highest walkable surface within
-/// [`WALKING_SURFACE_REACH_M`], at its point nearest to `(x, y)` (so a gap between stones reads
-/// its stones' height, not its floor's: the payload is carried over a gap at the height it is
-/// carried over the stones), else the highest surface anywhere, else 0.
+/// Height of the walking surface under `(x, y)`, m: the lowest walkable surface within
+/// [`WALKING_SURFACE_REACH_M`], at its point nearest to `(x, y)`, else the highest surface
+/// anywhere, else 0.
+///
+/// Within reach, so that a gap between stones reads its stones' height, not its floor's (the
+/// payload is carried over a gap at the height it is carried over the stones). The lowest, so
+/// that the team comes down before a step down and goes up after a step up: its legs then reach
+/// the lower surface bent, never stretched past their reach. With the highest, a team of Go1s
+/// walked its bases 0.28 m above a landing up to its edge, the front feet found no foothold on
+/// the tread 9 cm below within reach, stepped in place, and a calf came down on the edge.
 pub fn walking_surface_height(surfaces: &[ConvexRegion], x_m: f64, y_m: f64) -> f64 {
     let p = Vector2::new(x_m, y_m);
     let near = surfaces
         .iter()
         .filter(|s| s.signed_distance(&p) <= WALKING_SURFACE_REACH_M)
         .map(|s| s.height_at(&s.closest_point(&p)))
-        .fold(f64::NEG_INFINITY, f64::max);
+        .fold(f64::INFINITY, f64::min);
     if near.is_finite() {
         return near;
     }
@@ -134,6 +140,7 @@ struct Request {
 struct Outcome {
     status: MpcStatus,
     accepted: bool,
+    rejection: Option<global_mpc::PlanRejection>,
     route: RouteStatus,
     stalled: bool,
     qp_iterations: usize,
@@ -151,6 +158,14 @@ pub struct GlobalStats {
     pub updates: u64,
     /// Updates whose plan was rejected (the team followed the braked fallback instead).
     pub failures: u64,
+    /// Of them, updates whose QP failed.
+    pub rejected_qp: u64,
+    /// The start was inside a barrier.
+    pub rejected_start: u64,
+    /// A multiple-shooting defect above tolerance.
+    pub rejected_dynamics: u64,
+    /// An input beyond its bounds.
+    pub rejected_inputs: u64,
     /// Updates whose accepted plan had a reported constraint violation.
     pub constraint_violations: u64,
     /// Updates that followed a route around obstacles.
@@ -224,6 +239,7 @@ impl GlobalLayer {
                 let outcome = Outcome {
                     status: report.status,
                     accepted: report.plan_accepted,
+                    rejection: report.rejection,
                     route: report.route,
                     stalled: report.stalled,
                     qp_iterations: report.qp_iterations,
@@ -271,6 +287,14 @@ impl GlobalLayer {
         s.update_mean_us = self.update_sum_us / s.updates as f64;
         if !outcome.accepted {
             s.failures += 1;
+            use global_mpc::PlanRejection as R;
+            match outcome.rejection {
+                Some(R::QpFailed(_)) => s.rejected_qp += 1,
+                Some(R::InfeasibleStart) => s.rejected_start += 1,
+                Some(R::DynamicsDefect { .. }) => s.rejected_dynamics += 1,
+                Some(R::InputBounds { .. }) => s.rejected_inputs += 1,
+                _ => {}
+            }
         } else if outcome.status == MpcStatus::ConstraintViolation {
             s.constraint_violations += 1;
         }

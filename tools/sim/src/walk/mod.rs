@@ -427,6 +427,10 @@ pub struct WalkReport {
     /// Swings that stepped in place for want of a foothold or a clear path
     /// ([`local_mpc::footsteps`]' fallback).
     pub footstep_fallbacks: u64,
+    /// Interior-point iterations of the local MPC's QP per update: mean and largest.
+    pub qp_iterations_mean: f64,
+    /// Largest of them.
+    pub qp_iterations_max: u64,
     /// The controller's counters (degraded WBC ticks among them).
     pub controller: ControllerCounters,
     /// Commands the safety layer replaced by damping.
@@ -532,6 +536,8 @@ impl WalkReport {
             "shooting_gap_mean": self.shooting_gap_mean,
             "shooting_gap_max": self.shooting_gap_max,
             "footstep_fallbacks": self.footstep_fallbacks,
+            "qp_iterations_mean": self.qp_iterations_mean,
+            "qp_iterations_max": self.qp_iterations_max,
             "degraded_wbc_ticks": self.controller.degraded_wbc_ticks,
             "ticks_without_plan": self.controller.ticks_without_plan,
             "rejected_plans": self.controller.rejected_plans,
@@ -802,6 +808,20 @@ pub struct Clearances {
 }
 
 impl Clearances {
+    /// Keeps the smaller of each figure of `self` and `other`.
+    pub fn lower(&mut self, other: &Clearances) {
+        let lower = |a: Option<f64>, b: Option<f64>| match (a, b) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+        self.payload_m = lower(self.payload_m, other.payload_m);
+        self.rod_m = lower(self.rod_m, other.rod_m);
+        self.robots_m = [
+            lower(self.robots_m[0], other.robots_m[0]),
+            lower(self.robots_m[1], other.robots_m[1]),
+        ];
+    }
+
     /// The smallest of them all.
     pub fn min_m(&self) -> Option<f64> {
         [
@@ -830,6 +850,8 @@ pub struct TeamCourseReport {
     pub final_goal_distance_m: f64,
     /// Clearances to the obstacles, sampled at the global MPC's rate.
     pub clearance: Clearances,
+    /// The same for each obstacle, in the world's order (a course file's).
+    pub clearance_by_obstacle: Vec<Clearances>,
     /// RMS and largest distance of the rod midpoint (MuJoCo) from the global plan followed, m.
     pub payload_position_rms_error_m: f64,
     /// Largest of them.
@@ -876,6 +898,19 @@ impl TeamCourseReport {
                 "robot_1": self.clearance.robots_m[1],
                 "all": self.clearance.min_m(),
             },
+            "min_clearance_by_obstacle_m": self.clearance_by_obstacle.iter().map(|c| serde_json::json!({
+                "payload": c.payload_m,
+                "rod": c.rod_m,
+                "robot_0": c.robots_m[0],
+                "robot_1": c.robots_m[1],
+            })).collect::<Vec<_>>(),
+            "local_mpc": {
+                "updates": self.team.robots.iter().map(|r| r.mpc_updates).sum::<u64>(),
+                "failures": self.team.robots.iter().map(|r| r.mpc_failures).sum::<u64>(),
+                "qp_iterations_mean": self.team.robots.iter().map(|r| r.qp_iterations_mean).sum::<f64>() / self.team.robots.len().max(1) as f64,
+                "qp_iterations_max": self.team.robots.iter().map(|r| r.qp_iterations_max).max(),
+                "footstep_fallbacks": self.team.robots.iter().map(|r| r.footstep_fallbacks).sum::<u64>(),
+            },
             "touchdowns_outside_safe_regions": self.team.robots.iter().map(|r| r.touchdowns_outside_safe_regions).sum::<usize>(),
             "falls": self.team.robots.iter().filter(|r| r.fell).count(),
             "payload_position_rms_error_m": self.payload_position_rms_error_m,
@@ -888,6 +923,12 @@ impl TeamCourseReport {
             "global_mpc": {
                 "updates": g.updates,
                 "failures": g.failures,
+                "rejected": {
+                    "qp_failed": g.rejected_qp,
+                    "start_in_barrier": g.rejected_start,
+                    "dynamics_defect": g.rejected_dynamics,
+                    "input_bounds": g.rejected_inputs,
+                },
                 "constraint_violations": g.constraint_violations,
                 "routed_updates": g.routed_updates,
                 "unreachable_updates": g.unreachable_updates,
@@ -957,6 +998,7 @@ pub fn run_team_course(
             time_to_goal_s: metrics.reached_s,
             final_goal_distance_m: metrics.goal_distance_m,
             clearance: metrics.clearance,
+            clearance_by_obstacle: metrics.clearance_by_obstacle,
             payload_position_rms_error_m: (metrics.position_sq / n).sqrt(),
             payload_position_max_error_m: metrics.position_max,
             payload_plan_height_rms_error_m: (metrics.height_sq / n).sqrt(),
@@ -1013,6 +1055,7 @@ struct CourseMetrics {
     settled: bool,
     goal_distance_m: f64,
     clearance: Clearances,
+    clearance_by_obstacle: Vec<Clearances>,
     position_sq: f64,
     position_max: f64,
     height_sq: f64,
@@ -1369,6 +1412,8 @@ fn run_loop(
             shooting_gap_mean: metrics.gap_sum / metrics.gap_n.max(1) as f64,
             shooting_gap_max: metrics.gap_max,
             footstep_fallbacks: metrics.footstep_fallbacks,
+            qp_iterations_mean: metrics.qp_iterations as f64 / metrics.updates.max(1) as f64,
+            qp_iterations_max: metrics.qp_iterations_max,
             controller: *controller.counters(),
             damped_commands: safety.counters().damped_commands,
             shaped_commands: safety.counters().shaped_commands,
@@ -1410,15 +1455,24 @@ fn record_course_tick(
 ) -> bool {
     let t = world.time_s();
     if layer.due(k) {
-        let [payload, rod, r0, r1] = world.clearances(CLEARANCE_SEARCH_M);
-        let c = &mut m.clearance;
-        let lower = |old: Option<f64>, new: Option<f64>| match (old, new) {
-            (Some(a), Some(b)) => Some(a.min(b)),
-            (a, b) => a.or(b),
-        };
-        c.payload_m = lower(c.payload_m, payload);
-        c.rod_m = lower(c.rod_m, rod);
-        c.robots_m = [lower(c.robots_m[0], r0), lower(c.robots_m[1], r1)];
+        let per_obstacle = world.clearances(CLEARANCE_SEARCH_M);
+        m.clearance_by_obstacle
+            .resize(per_obstacle.len(), Clearances::default());
+        for (seen, [payload, rod, r0, r1]) in m.clearance_by_obstacle.iter_mut().zip(per_obstacle) {
+            seen.lower(&Clearances {
+                payload_m: payload,
+                rod_m: rod,
+                robots_m: [r0, r1],
+            });
+        }
+        let all = m
+            .clearance_by_obstacle
+            .iter()
+            .fold(Clearances::default(), |mut a, c| {
+                a.lower(c);
+                a
+            });
+        m.clearance = all;
     }
     let Some((a, b)) = world.rod_anchors() else {
         return false;
@@ -1471,6 +1525,8 @@ struct Metrics {
     gap_n: u64,
     gap_max: f64,
     footstep_fallbacks: u64,
+    qp_iterations: u64,
+    qp_iterations_max: u64,
     est_v_sq: f64,
     est_n: u64,
     est_h_max: f64,
@@ -1505,6 +1561,8 @@ impl Metrics {
             gap_n: 0,
             gap_max: 0.0,
             footstep_fallbacks: 0,
+            qp_iterations: 0,
+            qp_iterations_max: 0,
             est_v_sq: 0.0,
             est_n: 0,
             est_h_max: 0.0,
@@ -1537,6 +1595,10 @@ impl Metrics {
         if outcome.failed() {
             self.failures += 1;
             self.first_failure_s.get_or_insert(t_s);
+        }
+        if let Some(qp) = outcome.info.as_ref().and_then(|i| i.qp.as_ref()) {
+            self.qp_iterations += qp.iterations as u64;
+            self.qp_iterations_max = self.qp_iterations_max.max(qp.iterations as u64);
         }
         if let Some(info) = &outcome.info
             && info.defect_inf_norm.is_finite()
