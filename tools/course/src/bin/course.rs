@@ -111,7 +111,7 @@ fn main() -> ExitCode {
     let mut json = report.to_json();
     json["course"] = serde_json::json!(name);
     json["file"] = serde_json::json!(args.file.display().to_string());
-    json["adaptation"] = serde_json::json!(args.adaptation);
+    json["adaptation_on"] = serde_json::json!(args.adaptation);
     json["simulated_s"] = serde_json::json!(simulated_s);
     json["sim_speed"] = serde_json::json!(timing.sim_speed(simulated_s));
     json["local_mpc_update_mean_ms"] =
