@@ -93,7 +93,9 @@ impl EstimatedState {
     fn track_terrain(&mut self, contact: &[bool; N_LEGS], footholds: &[Vector3<f64>; N_LEGS]) {
         for leg in 0..N_LEGS {
             if !contact[leg] {
-                let z = footholds[leg].z - self.foot_radius_m;
+                let z =
+                    quad_model::contact_point_from_foot_centre(&footholds[leg], self.foot_radius_m)
+                        .z;
                 if z.is_finite() {
                     self.landing_z_m[leg] = Some(z);
                 }

@@ -71,17 +71,14 @@ impl TeamShare {
         })
     }
 
-    /// The payload state at `t_s`, clamped to the plan's span; after its end, at rest.
+    /// The payload state at `t_s`, clamped to the plan's span (`sample` clamps the start);
+    /// after its end, at rest.
     fn payload_at(&self, t_s: f64) -> PayloadState {
-        let times = &self.plan.times_s;
-        let (first, last) = (times[0], times[times.len() - 1]);
-        if t_s >= last || t_s.is_nan() {
+        if t_s >= self.plan.end_time_s() || t_s.is_nan() {
             let end = self.plan.states[self.plan.states.len() - 1];
             return PayloadState::at_rest(end.p, end.q);
         }
-        self.plan
-            .sample(t_s.max(first))
-            .unwrap_or(self.plan.states[0])
+        self.plan.sample(t_s).unwrap_or(self.plan.states[0])
     }
 }
 

@@ -102,7 +102,7 @@ fn walk_course_d_stepping_stones_reaches_its_goal_safely() {
 
 /// Wall times are the one thing two runs may not share.
 fn without_timings(mut report: TeamCourseReport) -> TeamCourseReport {
-    report.global.update_mean_us = 0.0;
+    report.global.update_total_us = 0.0;
     report.global.update_max_us = 0.0;
     report
 }

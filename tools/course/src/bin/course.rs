@@ -210,7 +210,7 @@ fn print_summary(name: &str, r: &TeamCourseReport, simulated_s: f64, sim_speed: 
             "global MPC update mean / max (ms)",
             format!(
                 "{:.2} / {:.2}",
-                r.global.update_mean_us / 1e3,
+                r.global.update_mean_us() / 1e3,
                 r.global.update_max_us / 1e3
             ),
         ),

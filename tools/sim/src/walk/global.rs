@@ -184,12 +184,19 @@ pub struct GlobalStats {
     pub qp_iterations: u64,
     /// Largest interior-point iteration count of one update.
     pub qp_iterations_max: u64,
-    /// Wall time per update, µs: mean and largest (not part of a run's identity).
-    pub update_mean_us: f64,
+    /// Wall time of the updates, µs, summed (not part of a run's identity).
+    pub update_total_us: f64,
     /// Largest wall time of one update, µs.
     pub update_max_us: f64,
     /// Index of the route point the team heads for at the end.
     pub route_point: usize,
+}
+
+impl GlobalStats {
+    /// Mean wall time of an update, µs.
+    pub fn update_mean_us(&self) -> f64 {
+        self.update_total_us / self.updates.max(1) as f64
+    }
 }
 
 /// The loop's side of the global MPC thread.
@@ -201,7 +208,6 @@ pub(super) struct GlobalLayer {
     /// The last accepted plan: what the local planners follow.
     plan: Option<Arc<PayloadTrajectory>>,
     stats: GlobalStats,
-    update_sum_us: f64,
     control_dt_s: f64,
 }
 
@@ -258,7 +264,6 @@ impl GlobalLayer {
             planning,
             plan: None,
             stats: GlobalStats::default(),
-            update_sum_us: 0.0,
             control_dt_s,
         })
     }
@@ -282,9 +287,8 @@ impl GlobalLayer {
         s.qp_iterations += outcome.qp_iterations as u64;
         s.qp_iterations_max = s.qp_iterations_max.max(outcome.qp_iterations as u64);
         let us = outcome.elapsed.as_secs_f64() * 1e6;
-        self.update_sum_us += us;
+        s.update_total_us += us;
         s.update_max_us = s.update_max_us.max(us);
-        s.update_mean_us = self.update_sum_us / s.updates as f64;
         if !outcome.accepted {
             s.failures += 1;
             use global_mpc::PlanRejection as R;

@@ -935,7 +935,7 @@ impl TeamCourseReport {
                 "stalled_updates": g.stalled_updates,
                 "qp_iterations_mean": g.qp_iterations as f64 / g.updates.max(1) as f64,
                 "qp_iterations_max": g.qp_iterations_max,
-                "update_mean_us": g.update_mean_us,
+                "update_mean_us": g.update_mean_us(),
                 "update_max_us": g.update_max_us,
             },
             "team": self.team.to_json(),
@@ -1068,7 +1068,9 @@ struct CourseMetrics {
 /// One robot's part of the loop.
 struct Rig {
     controller: RobotController<SharedRobot, RunStateSource>,
-    route: Route,
+    /// What the robot's planner follows: its route, or its share of the last team plan (the
+    /// reference its tracking is measured against).
+    guide: local_mpc::guide::Guide,
     receiver: TerrainReceiver,
     metrics: Metrics,
     outcomes: mpsc::Receiver<(PlanOutcome, std::time::Duration)>,
@@ -1146,7 +1148,7 @@ fn run_loop(
         rigs.push((
             Rig {
                 controller,
-                route,
+                guide: route.into(),
                 receiver,
                 metrics: Metrics::new(gait_period_ticks, i),
                 outcomes,
@@ -1215,9 +1217,13 @@ fn run_loop(
                 if let Some(plan) = plan {
                     let geometry = layer.planning().geometry;
                     for (i, rig) in robots.iter_mut().enumerate() {
-                        // Refused only if not finite, which an accepted plan is not.
-                        rig.next_guide =
-                            local_mpc::guide::TeamShare::new(plan.clone(), geometry, i).ok();
+                        // Refused only if not finite, which a published plan is not.
+                        if let Ok(share) =
+                            local_mpc::guide::TeamShare::new(plan.clone(), geometry, i)
+                        {
+                            rig.guide = share.clone().into();
+                            rig.next_guide = Some(share);
+                        }
                     }
                 }
             }
@@ -1297,23 +1303,15 @@ fn run_loop(
             world.borrow_mut().step();
             timing.physics += stepped.elapsed();
             let t = world.borrow().time_s();
-            let mut finished = false;
-            if let (Some(layer), Some(m)) = (layer.as_ref(), course_metrics.as_mut()) {
-                let plan = layer.plan();
+            {
                 let w = world.borrow();
-                for (i, rig) in robots.iter_mut().enumerate() {
-                    let target = match plan.and_then(|p| p.sample(t)) {
-                        Some(s) => local_mpc::robot_target(
-                            &layer.planning().geometry,
-                            &s,
-                            i,
-                            rig.route.start_yaw(),
-                        ),
-                        None => rig.route.at(t),
-                    };
+                for rig in robots.iter_mut() {
+                    let target = rig.guide.at(t, rig.guide.start_yaw());
                     rig.metrics.record_tick(&w, &target, config.fall_height_m);
                 }
-                drop(w);
+            }
+            let mut finished = false;
+            if let (Some(layer), Some(m)) = (layer.as_ref(), course_metrics.as_mut()) {
                 finished = record_course_tick(
                     &mut world.borrow_mut(),
                     k,
@@ -1334,12 +1332,6 @@ fn run_loop(
                         goal_distance_m: m.goal_distance_m,
                         sim_speed: t / run_start.elapsed().as_secs_f64().max(1e-9),
                     });
-                }
-            } else {
-                let w = world.borrow();
-                for rig in robots.iter_mut() {
-                    rig.metrics
-                        .record_tick(&w, &rig.route.at(t), config.fall_height_m);
                 }
             }
             let w = world.borrow();
