@@ -16,18 +16,23 @@ fn feet() -> [Vector3<f64>; 4] {
     ]
 }
 
+/// A footstep planner with the default settings on the top of `ground` (2 cm margin).
+fn planner_on(ground: TerrainBox) -> FootstepPlanner {
+    let regions = SafeRegions::from_boxes(&[ground], 0.02).unwrap();
+    FootstepPlanner::new(
+        regions,
+        FootholdSettings::default(),
+        SwingSettings::default(),
+    )
+    .unwrap()
+}
+
 #[test]
 fn a_swing_with_no_foothold_in_reach_steps_in_place_and_the_plan_stands() {
     // The floor ends 0.3 m ahead and nothing follows; the target runs on at 1 m/s, so the
     // touchdowns late in the 3 s horizon have no region within the legs' reach.
     let floor = TerrainBox::from_bounds(-2.0, 0.3, -1.0, 1.0, -0.5, 0.0);
-    let regions = SafeRegions::from_boxes(&[floor], 0.02).unwrap();
-    let mut planner = FootstepPlanner::new(
-        regions,
-        FootholdSettings::default(),
-        SwingSettings::default(),
-    )
-    .unwrap();
+    let mut planner = planner_on(floor);
     let gait = GaitSchedule::new(0.0, GaitParams::trot(0.5, 0.6)).unwrap();
     let feet = feet();
     let hips = feet.map(|f| Vector3::new(f.x, f.y, 0.3));
@@ -68,13 +73,7 @@ fn a_swing_with_no_foothold_in_reach_steps_in_place_and_the_plan_stands() {
 fn a_foot_far_from_every_region_still_fails_the_plan() {
     // The only region is 1 m away from every foot: no step in place can land, the error stands.
     let far = TerrainBox::from_bounds(1.5, 3.0, -1.0, 1.0, -0.5, 0.0);
-    let regions = SafeRegions::from_boxes(&[far], 0.02).unwrap();
-    let mut planner = FootstepPlanner::new(
-        regions,
-        FootholdSettings::default(),
-        SwingSettings::default(),
-    )
-    .unwrap();
+    let mut planner = planner_on(far);
     let gait = GaitSchedule::new(0.0, GaitParams::trot(0.5, 0.6)).unwrap();
     let feet = feet();
     const { assert!(STEP_IN_PLACE_REACH_M < 1.0) };

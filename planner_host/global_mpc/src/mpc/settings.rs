@@ -317,6 +317,29 @@ impl GlobalMpcSettings {
 mod tests {
     use super::*;
 
+    /// Every point of the `l × w × h` box around the origin (a 9 × 9 × 9 grid with its faces,
+    /// edges and corners) lies in some sphere.
+    fn assert_covers(spheres: &[BodySphere], l: f64, w: f64, h: f64) {
+        for i in 0..=8 {
+            for j in 0..=8 {
+                for k in 0..=8 {
+                    let p = Vector3::new(
+                        l * (i as f64 / 8.0 - 0.5),
+                        w * (j as f64 / 8.0 - 0.5),
+                        h * (k as f64 / 8.0 - 0.5),
+                    );
+                    assert!(
+                        spheres
+                            .iter()
+                            .any(|s| (p - s.offset_m).norm() <= s.radius_m + 1e-12),
+                        "{l}×{w}×{h} in {} spheres: {p} is outside",
+                        spheres.len()
+                    );
+                }
+            }
+        }
+    }
+
     /// Every point of the box (a 9 × 9 × 9 grid with its faces, edges and corners) lies in some
     /// sphere; without the margin the spheres are as small as the construction allows (a slice's
     /// corner lies on its sphere).
@@ -330,23 +353,7 @@ mod tests {
         ] {
             let spheres = BodySphere::covering_box_with(l, w, h, 0.0, count);
             assert_eq!(spheres.len(), count);
-            for i in 0..=8 {
-                for j in 0..=8 {
-                    for k in 0..=8 {
-                        let p = Vector3::new(
-                            l * (i as f64 / 8.0 - 0.5),
-                            w * (j as f64 / 8.0 - 0.5),
-                            h * (k as f64 / 8.0 - 0.5),
-                        );
-                        assert!(
-                            spheres
-                                .iter()
-                                .any(|s| (p - s.offset_m).norm() <= s.radius_m + 1e-12),
-                            "{l}×{w}×{h} in {count}: {p} is outside"
-                        );
-                    }
-                }
-            }
+            assert_covers(&spheres, l, w, h);
             let corner = Vector3::new(-0.5 * l, 0.5 * w, 0.5 * h);
             assert!(((corner - spheres[0].offset_m).norm() - spheres[0].radius_m).abs() < 1e-12);
         }
@@ -366,22 +373,7 @@ mod tests {
         let (l, w, h) = (0.40, 0.30, 0.114);
         let grid = BodySphere::covering_box_grid([l, w, h], 0.0, [4, 3, 1]);
         assert_eq!(grid.len(), 12);
-        for i in 0..=8 {
-            for j in 0..=8 {
-                for k in 0..=8 {
-                    let p = Vector3::new(
-                        l * (i as f64 / 8.0 - 0.5),
-                        w * (j as f64 / 8.0 - 0.5),
-                        h * (k as f64 / 8.0 - 0.5),
-                    );
-                    assert!(
-                        grid.iter()
-                            .any(|s| (p - s.offset_m).norm() <= s.radius_m + 1e-12),
-                        "{p} is outside"
-                    );
-                }
-            }
-        }
+        assert_covers(&grid, l, w, h);
         let top = |s: &[BodySphere]| {
             s.iter()
                 .map(|s| s.offset_m.z + s.radius_m)
