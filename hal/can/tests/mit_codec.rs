@@ -228,8 +228,12 @@ proptest! {
         let f: MemFrame = mit::encode_reply(0, 4, &r, p, v, t, Some((temp, err))).unwrap();
         let rep = mit::decode_reply(&f, &r).unwrap();
         prop_assert_eq!((rep.id, rep.temperature_c, rep.error), (4, Some(temp), Some(err)));
-        // Rounded to the nearest count: half a quantum, plus f32 rounding of the scaling.
-        let half = |lo: f32, hi: f32, bits: u32| 0.5 * (hi - lo) / ((1u32 << bits) - 1) as f32 + 1e-5;
+        // Rounded to the nearest count: half a quantum, plus f32 rounding of the scaling, which
+        // is a few ulps of the range (a fixed 1e-5 was below one ulp of the ±144 N·m range: a
+        // torque of 5.697 N·m came back 1e-5 beyond its half quantum, seed in the regressions).
+        let half = |lo: f32, hi: f32, bits: u32| {
+            0.5 * (hi - lo) / ((1u32 << bits) - 1) as f32 + 8.0 * f32::EPSILON * (hi - lo)
+        };
         prop_assert!((rep.position - p).abs() <= half(r.p_min, r.p_max, 16));
         prop_assert!((rep.velocity - v.clamp(r.v_min, r.v_max)).abs() <= half(r.v_min, r.v_max, 12));
         prop_assert!((rep.torque - t.clamp(r.t_min, r.t_max)).abs() <= half(r.t_min, r.t_max, 12));
