@@ -160,11 +160,17 @@ impl ConvexRegion {
     /// The region with every edge moved inward by `margin_m` (x-y), or `None` when nothing is
     /// left. The plane is kept.
     pub fn shrunk(&self, margin_m: f64) -> Option<Self> {
+        self.shrunk_per_edge(|_| margin_m)
+    }
+
+    /// The region with edge `i` (from vertex `i` to `i + 1`) moved inward by `margin_m(i)`
+    /// (x-y), or `None` when nothing is left. The plane is kept.
+    pub fn shrunk_per_edge(&self, margin_m: impl Fn(usize) -> f64) -> Option<Self> {
         let mut poly = self.boundary.clone();
-        for h in &self.half_planes {
+        for (i, h) in self.half_planes.iter().enumerate() {
             let shifted = HalfPlane {
                 a: h.a,
-                b: h.b - margin_m,
+                b: h.b - margin_m(i),
             };
             poly = clip_polygon(&poly, &shifted);
             if poly.len() < 3 {

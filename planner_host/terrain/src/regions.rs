@@ -32,6 +32,46 @@ use crate::geometry::{ConvexRegion, convex_hull};
 use crate::{HeightMap, TerrainBox, TerrainError};
 use nalgebra::{Matrix3, Vector2, Vector3};
 
+/// How far a foothold keeps from the foot of a riser of height `rise_m` beyond the region margin,
+/// m: the rise itself.
+///
+/// Why: the shank of a Unitree leg leaves the foot backward and upward at about 45° (less when the
+/// base is low), so a foot planted closer to a riser than its height puts the shank into the
+/// riser's top edge. Walking down 9 cm stairs, a Go1 front foot planted 8 cm past the landing's
+/// edge brought its calf down on that edge. Only a riser behind a step down matters to the knee,
+/// but which side is behind depends on the walking direction, so every riser edge gets it.
+pub fn riser_clearance_m(rise_m: f64) -> f64 {
+    rise_m.max(0.0)
+}
+
+/// Height of the riser across edge `edge` of `surfaces[region]`, m: how far the highest other
+/// surface just outside the edge (within [`RISER_PROBE_M`]) rises above the region's own height
+/// there, 0 when nothing higher adjoins.
+fn riser_height_m(surfaces: &[ConvexRegion], region: usize, edge: usize) -> f64 {
+    let s = &surfaces[region];
+    let n = s.boundary.len();
+    let (a, b) = (s.boundary[edge], s.boundary[(edge + 1) % n]);
+    let outward = s.half_planes[edge].a;
+    let mut rise: f64 = 0.0;
+    for k in 1..RISER_SAMPLES {
+        let on_edge = a + (b - a) * (k as f64 / RISER_SAMPLES as f64);
+        let probe = on_edge + outward * RISER_PROBE_M;
+        for (j, other) in surfaces.iter().enumerate() {
+            if j != region && other.contains(&probe, 1e-9) {
+                rise = rise.max(other.height_at(&probe) - s.height_at(&on_edge));
+            }
+        }
+    }
+    rise
+}
+
+/// How far outside an edge [`riser_height_m`] looks for a higher surface, m: a riser is a
+/// surface that adjoins the edge, not one across a gap.
+const RISER_PROBE_M: f64 = 0.02;
+
+/// Intervals along an edge at whose inner points [`riser_height_m`] probes.
+const RISER_SAMPLES: usize = 8;
+
 /// What a walking robot can step between ([`SafeRegions::retain_reachable`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepLimits {
@@ -236,12 +276,24 @@ impl SafeRegions {
     }
 
     /// Regions from scenario polygons on planes (the walkable surfaces themselves), each shrunk by
-    /// `margin_m`. Regions that vanish under the margin are dropped.
+    /// `margin_m`, and an edge at the foot of a riser (a higher surface right across it) by its
+    /// [`riser_clearance_m`] more. Regions that vanish under the margin are dropped; one that
+    /// would vanish only under the riser clearances keeps the plain margin.
     pub fn from_polygons(surfaces: Vec<ConvexRegion>, margin_m: f64) -> Result<Self, TerrainError> {
         if !(margin_m.is_finite() && margin_m >= 0.0) {
             return Err(TerrainError::InvalidSetting("margin_m"));
         }
-        let regions = surfaces.iter().filter_map(|s| s.shrunk(margin_m)).collect();
+        let regions = surfaces
+            .iter()
+            .enumerate()
+            .filter_map(|(i, s)| {
+                let rises: Vec<f64> = (0..s.half_planes.len())
+                    .map(|edge| riser_height_m(&surfaces, i, edge))
+                    .collect();
+                s.shrunk_per_edge(|edge| margin_m + riser_clearance_m(rises[edge]))
+                    .or_else(|| s.shrunk(margin_m))
+            })
+            .collect();
         Ok(Self {
             regions,
             source: Source::Polygons(surfaces),
