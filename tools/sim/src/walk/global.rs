@@ -88,32 +88,69 @@ impl GlobalPlanning {
     }
 }
 
-/// Height of the walking surface under `(x, y)`, m: the lowest walkable surface within
-/// [`WALKING_SURFACE_REACH_M`], at its point nearest to `(x, y)`, else the highest surface
+/// Height of the walking surface under `(x, y)`, m: the support height at `(x, y)` plus the mean
+/// of the support heights around it on a ring of [`FOOTPRINT_RADIUS_M`] less its own, the ground a
+/// Unitree robot's four feet stand on when its base is at `(x, y)` whatever its heading.
+///
+/// The support height at a point is the highest walkable surface under it; over a gap, the lowest
+/// surface within [`WALKING_SURFACE_REACH_M`] at its point nearest (the payload is carried over a
+/// gap at the height it is carried over the stones); far from every surface, the highest surface
 /// anywhere, else 0.
 ///
-/// Within reach, so that a gap between stones reads its stones' height, not its floor's (the
-/// payload is carried over a gap at the height it is carried over the stones). The lowest, so
-/// that the team comes down before a step down and goes up after a step up: its legs then reach
-/// the lower surface bent, never stretched past their reach. With the highest, a team of Go1s
-/// walked its bases 0.28 m above a landing up to its edge, the front feet found no foothold on
-/// the tread 9 cm below within reach, stepped in place, and a calf came down on the edge.
+/// Why the footprint: a base kept at its height above the ground under its centre alone either
+/// stretches its legs past their reach on a step down (with the highest surface in reach, a team
+/// of Go1s walked 0.28 m above a landing to its edge, and their front feet found no foothold 9 cm
+/// below) or crouches before it (with the lowest, the bases came 5 cm down while all four feet
+/// were still on the landing, and a calf, flat under the crouch, came down on the landing's edge).
+/// Over the footprint, the base goes down the step as its feet do. On level ground, stones and
+/// gaps included, every sample reads the same height, and the result is that height exactly.
 pub fn walking_surface_height(surfaces: &[ConvexRegion], x_m: f64, y_m: f64) -> f64 {
-    let p = Vector2::new(x_m, y_m);
-    let near = surfaces
-        .iter()
-        .filter(|s| s.signed_distance(&p) <= WALKING_SURFACE_REACH_M)
-        .map(|s| s.height_at(&s.closest_point(&p)))
-        .fold(f64::INFINITY, f64::min);
-    if near.is_finite() {
-        return near;
+    let Some(centre) = support_height(surfaces, &Vector2::new(x_m, y_m)) else {
+        let any = surfaces
+            .iter()
+            .flat_map(|s| s.boundary.iter().map(|v| s.height_at(v)))
+            .fold(f64::NEG_INFINITY, f64::max);
+        return if any.is_finite() { any } else { 0.0 };
+    };
+    let (mut deviation_sum, mut samples) = (0.0, 0usize);
+    for k in 0..FOOTPRINT_SAMPLES {
+        let angle = core::f64::consts::TAU * k as f64 / FOOTPRINT_SAMPLES as f64;
+        let p = Vector2::new(
+            x_m + FOOTPRINT_RADIUS_M * angle.cos(),
+            y_m + FOOTPRINT_RADIUS_M * angle.sin(),
+        );
+        if let Some(h) = support_height(surfaces, &p) {
+            deviation_sum += h - centre;
+            samples += 1;
+        }
     }
-    let any = surfaces
-        .iter()
-        .flat_map(|s| s.boundary.iter().map(|v| s.height_at(v)))
-        .fold(f64::NEG_INFINITY, f64::max);
-    if any.is_finite() { any } else { 0.0 }
+    if samples == 0 {
+        centre
+    } else {
+        centre + deviation_sum / samples as f64
+    }
 }
+
+/// The support height at `p` ([`walking_surface_height`]): the highest surface under it, else the
+/// lowest within [`WALKING_SURFACE_REACH_M`]; `None` when no surface is that close.
+fn support_height(surfaces: &[ConvexRegion], p: &Vector2<f64>) -> Option<f64> {
+    surface_height_under(surfaces, p.x, p.y).or_else(|| {
+        let near = surfaces
+            .iter()
+            .filter(|s| s.signed_distance(p) <= WALKING_SURFACE_REACH_M)
+            .map(|s| s.height_at(&s.closest_point(p)))
+            .fold(f64::INFINITY, f64::min);
+        near.is_finite().then_some(near)
+    })
+}
+
+/// Radius of the ring of feet around a base that [`walking_surface_height`] averages over, m:
+/// half the hip-to-hip length of a Unitree robot (0.38 m on a Go1, 0.40 m on an A1, 0.48 m on an
+/// Aliengo).
+pub const FOOTPRINT_RADIUS_M: f64 = 0.2;
+
+/// Points on the ring of [`FOOTPRINT_RADIUS_M`].
+const FOOTPRINT_SAMPLES: usize = 16;
 
 /// Height of the highest walkable surface right under `(x, y)`, m; `None` off every surface.
 pub fn surface_height_under(surfaces: &[ConvexRegion], x_m: f64, y_m: f64) -> Option<f64> {
@@ -415,7 +452,7 @@ mod tests {
         assert_eq!(walking_surface_height(&higher, 0.2, 0.0), top);
         assert!((walking_surface_height(&higher, 9.0, 9.0) - 0.3).abs() < 1e-12);
         assert_eq!(walking_surface_height(&[], 0.0, 0.0), 0.0);
-        // A slope reads its height at the point nearest to the query.
+        // On a slope, the mean over the ring is the height at the centre.
         let slope = terrain::ConvexRegion::new(
             &[
                 Vector2::new(0.0, 0.0),
@@ -427,11 +464,33 @@ mod tests {
             0.0,
         )
         .unwrap();
-        let h = walking_surface_height(core::slice::from_ref(&slope), 2.1, 0.5);
-        assert!(
-            (h - slope.height_at(&Vector2::new(2.0, 0.5))).abs() < 1e-12,
-            "{h}"
-        );
-        assert!(h > 0.19);
+        let h = walking_surface_height(core::slice::from_ref(&slope), 1.0, 0.5);
+        assert!((h - 0.1).abs() < 1e-12, "{h}");
+    }
+
+    /// A landing at 0.27 m above a tread at 0.18 m (edge at x = 5): the walking surface goes down
+    /// the step over the footprint, not all at once at either end of it.
+    #[test]
+    fn a_step_down_is_walked_down_over_the_footprint() {
+        let surfaces = terrain::SafeRegions::from_boxes(
+            &[
+                TerrainBox::from_bounds(3.5, 5.0, -1.5, 1.5, -0.1, 0.27),
+                TerrainBox::from_bounds(5.0, 5.3, -1.5, 1.5, -0.1, 0.18),
+            ],
+            0.0,
+        )
+        .unwrap()
+        .regions()
+        .to_vec();
+        let h = |x: f64| walking_surface_height(&surfaces, x, 0.0);
+        let r = FOOTPRINT_RADIUS_M;
+        // Every foot on the landing: its height.
+        assert_eq!(h(5.0 - r - 0.01), 0.27);
+        // Feet on both: between the two, the more so the more feet are down.
+        let (before, at, after) = (h(5.0 - r / 2.0), h(5.0), h(5.0 + r / 2.0));
+        assert!(0.18 < after && after < at && at < before && before < 0.27);
+        assert!((at - 0.225).abs() < 0.01, "{at}");
+        // Every foot on the tread: its height.
+        assert_eq!(h(5.0 + r + 0.01), 0.18);
     }
 }
