@@ -231,7 +231,16 @@ impl RobotPlanner {
             x[TH + 2],
             self.convergence_rate_per_s,
         );
-        let target = |t: f64| -> RobotTarget { reference.at(t) };
+        // A copy, since the footstep planner is borrowed mutably while the target is read.
+        let regions = self.footsteps.regions().clone();
+        let hips = self.hips;
+        let target = |t: f64| -> RobotTarget {
+            let mut tg = reference.at(t);
+            let [roll, pitch] = ground_attitude(&regions, &hips, &tg.p, tg.theta[2]);
+            tg.theta[0] += roll;
+            tg.theta[1] += pitch;
+            tg
+        };
         let input = FootstepInput {
             t_now_s: t_s,
             horizon_s: self.mpc.settings().horizon_s,
@@ -240,9 +249,8 @@ impl RobotPlanner {
             v_des: target(t_s).v,
             z_des_m: self.base_height_m,
         };
-        let hips = self.hips;
         let contacts = match self.footsteps.plan(&self.gait, &input, |leg, t| {
-            let tg = reference.at(t);
+            let tg = target(t);
             tg.p + rotation_zyx(&tg.theta) * hips[leg]
         }) {
             Ok(c) => c,
@@ -292,6 +300,73 @@ impl RobotPlanner {
     pub fn set_guide(&mut self, guide: impl Into<Guide>) {
         self.guide = guide.into();
     }
+}
+
+/// Roll and pitch (rad, ZYX) of the ground under a base at `p` (world, m) with yaw `yaw_rad`: the
+/// slope, across and along the body, of the safe ground under its nominal feet `hips` (base frame,
+/// [`RobotPlanner`]'s). Added to the guide's attitude, so that the base lies parallel to the
+/// ground its feet stand on.
+///
+/// Why: on stairs the front and the hind feet stand a step apart in height. With the base level,
+/// a Go1 going down 9 cm steps (0.3 m treads, its feet 0.38 m apart) had its hind legs folded under
+/// it while the front legs reached the tread below, and a hind thigh came down on the landing's
+/// edge. Pitched with the stairs, both pairs of legs keep their working height. On level ground
+/// every foot reads the same height and the attitude is exactly zero.
+pub fn ground_attitude(
+    regions: &SafeRegions,
+    hips: &[Vector3<f64>; N_LEGS],
+    p: &Vector3<f64>,
+    yaw_rad: f64,
+) -> [f64; 2] {
+    let (s, c) = yaw_rad.sin_cos();
+    let mut heights = [0.0; N_LEGS];
+    for (h, hip) in heights.iter_mut().zip(hips) {
+        let xy = nalgebra::Vector2::new(p.x + c * hip.x - s * hip.y, p.y + s * hip.x + c * hip.y);
+        match ground_height(regions, &xy) {
+            Some(z) => *h = z,
+            None => return [0.0; 2],
+        }
+    }
+    // Mean height and body coordinate of the legs on each side of an axis.
+    let side = |pick: &dyn Fn(usize) -> bool, coordinate: &dyn Fn(usize) -> f64| {
+        let legs = (0..N_LEGS).filter(|&i| pick(i));
+        let n = legs.clone().count().max(1) as f64;
+        let h = legs.clone().map(|i| heights[i]).sum::<f64>() / n;
+        let x = legs.map(coordinate).sum::<f64>() / n;
+        (h, x)
+    };
+    let (h_front, x_front) = side(&|i| hips[i].x > 0.0, &|i| hips[i].x);
+    let (h_hind, x_hind) = side(&|i| hips[i].x <= 0.0, &|i| hips[i].x);
+    let (h_left, y_left) = side(&|i| hips[i].y > 0.0, &|i| hips[i].y);
+    let (h_right, y_right) = side(&|i| hips[i].y <= 0.0, &|i| hips[i].y);
+    // A positive pitch turns the nose down, a positive roll lifts the left side.
+    let pitch = (h_hind - h_front).atan2(x_front - x_hind);
+    let roll = (h_left - h_right).atan2(y_left - y_right);
+    if pitch.is_finite() && roll.is_finite() {
+        [roll, pitch]
+    } else {
+        [0.0; 2]
+    }
+}
+
+/// Height (m) of the safe ground at `p_xy`: the highest region over it, else the nearest region
+/// at its point nearest to `p_xy` (a foot over a gap or a margin lands there); `None` without
+/// regions.
+fn ground_height(regions: &SafeRegions, p_xy: &nalgebra::Vector2<f64>) -> Option<f64> {
+    let over = regions
+        .regions()
+        .iter()
+        .filter(|r| r.contains(p_xy, 0.0))
+        .map(|r| r.height_at(p_xy))
+        .reduce(f64::max);
+    over.or_else(|| {
+        regions
+            .regions()
+            .iter()
+            .map(|r| (r.signed_distance(p_xy), r))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, r)| r.height_at(&r.closest_point(p_xy)))
+    })
 }
 
 /// The reference one update follows: the guide (a route, or the robot's share of the payload
