@@ -100,6 +100,21 @@ fn walk_course_d_stepping_stones_reaches_its_goal_safely() {
     assert_reached_safely("d", &course, &report);
 }
 
+#[test]
+fn walk_course_e_slope_and_stairs_goes_up_the_slope_and_down_the_stairs_safely() {
+    let course = load("e_slope_and_stairs.toml");
+    let report = run(&course, None);
+    assert_reached_safely("e", &course, &report);
+    // The goal lies past the stairs, 7.5 m from the start: both robots walked all of it.
+    for (i, r) in report.team.robots.iter().enumerate() {
+        assert!(
+            r.distance_walked_m > 7.0,
+            "robot {i}: {} m",
+            r.distance_walked_m
+        );
+    }
+}
+
 /// Wall times are the one thing two runs may not share.
 fn without_timings(mut report: TeamCourseReport) -> TeamCourseReport {
     report.global.update_total_us = 0.0;
