@@ -86,6 +86,10 @@ pub struct PlannerSettings {
     /// Rate (1/s) at which the reference the planner follows closes the gap between the
     /// measured base and the guide ([`ConvergingReference`]).
     pub convergence_rate_per_s: f64,
+    /// SQP iterations per update (at least 1; 0 counts as 1). 1 is the real-time iteration the
+    /// paper runs at 200 Hz; each more costs one more linearization and QP, at the same time and
+    /// state. Test 4b tracks the same with 2 as with 1 (`bench_closed_loop --sqp-iterations`).
+    pub sqp_iterations: usize,
 }
 
 impl PlannerSettings {
@@ -109,6 +113,7 @@ impl PlannerSettings {
             swing: SwingSettings::default(),
             base_height_m,
             convergence_rate_per_s: 3.0,
+            sqp_iterations: 1,
         }
     }
 }
@@ -161,6 +166,7 @@ pub struct RobotPlanner {
     hips: [Vector3<f64>; N_LEGS],
     base_height_m: f64,
     convergence_rate_per_s: f64,
+    sqp_iterations: usize,
     yaw: f64,
     /// Sequence number of the last plan message sent.
     sequence: u64,
@@ -183,6 +189,7 @@ impl RobotPlanner {
             swing,
             base_height_m,
             convergence_rate_per_s,
+            sqp_iterations,
         } = settings;
         let mut mpc = LocalMpc::new(model, mpc).map_err(PlannerError::Mpc)?;
         // The point the Raibert heuristic puts each foot under: the foot of the nominal stance in
@@ -210,6 +217,7 @@ impl RobotPlanner {
             hips,
             base_height_m,
             convergence_rate_per_s,
+            sqp_iterations,
             sequence: 0,
         })
     }
@@ -264,7 +272,18 @@ impl RobotPlanner {
                 };
             }
         };
-        let info = self.mpc.update(t_s, &x, &target, &contacts);
+        let mut info = self.mpc.update(t_s, &x, &target, &contacts);
+        // Further SQP iterations re-linearize at the plan just found, at the same time and
+        // state (the shift onto the same grid is the identity). The gap reported stays the warm
+        // start's: what the real-time iteration leaves, which the extra iterations close.
+        let warm_start_gap = info.defect_inf_norm;
+        for _ in 1..self.sqp_iterations {
+            if info.status != UpdateStatus::Solved {
+                break;
+            }
+            info = self.mpc.update(t_s, &x, &target, &contacts);
+            info.defect_inf_norm = warm_start_gap;
+        }
         let plan = match info.status {
             UpdateStatus::Solved => self.mpc.plan().and_then(|plan| {
                 self.sequence += 1;
@@ -287,6 +306,12 @@ impl RobotPlanner {
     /// receiver's map update as the robot's odometry drifts).
     pub fn set_moved_regions(&mut self, regions: SafeRegions) -> Result<(), TerrainError> {
         self.footsteps.set_moved_regions(regions)
+    }
+
+    /// The local MPC: its last plan, and its prediction model (which works in the MPC's own
+    /// scratch space, hence `mut`).
+    pub fn mpc_mut(&mut self) -> &mut LocalMpc {
+        &mut self.mpc
     }
 
     /// What the planner follows.

@@ -49,6 +49,13 @@
 //! over, so it is not in this version: it needs that roll-over handled, and a grid that is no
 //! longer a fixed set of offsets ([`LocalMpc::offsets`]).
 //!
+//! What the gaps cost in closed loop: nothing measurable. With a second SQP iteration per update
+//! (`PlannerSettings::sqp_iterations` = 2, which halves and more the gaps of the plan handed out,
+//! test `sqp_iterations`), `bench_closed_loop --sqp-iterations 2` in MuJoCo tracked as with one:
+//! on scenario 4d (two Aliengos, payload, bars) gait-period velocity RMSE 0.0395 against 0.0394
+//! m/s, largest position error 0.146 against 0.148 m, largest yaw error 1.07° against 1.44°, at
+//! 2.4 times the planner time per update. The real-time iteration stays.
+//!
 //! QP rows of stage k, per leg `i` (block of `5 + H` rows, `H` = max half-planes per region):
 //! `[0..4)` friction pyramid `|F_x|, |F_y| ≤ μ F_z` (stance intervals), `4` swing-foot height
 //! band around the swing path (`t_k` inside a swing), `[5..5+H)` touchdown region half-planes

@@ -302,6 +302,8 @@ pub struct WalkConfig {
     /// Rate (1/s) at which the planners' reference closes the gap to the route
     /// ([`ConvergingReference`]).
     pub convergence_rate_per_s: f64,
+    /// SQP iterations per local-MPC update ([`PlannerSettings::sqp_iterations`]).
+    pub sqp_iterations: usize,
     /// Sensor noise and latency of the simulated robot.
     pub sensors: SensorSpec,
     /// The WBC's base state: the estimator (default) or ground truth.
@@ -327,6 +329,7 @@ impl WalkConfig {
             swing: self.swing,
             base_height_m: self.base_height_m,
             convergence_rate_per_s: self.convergence_rate_per_s,
+            sqp_iterations: self.sqp_iterations,
         }
     }
 
@@ -355,6 +358,7 @@ impl WalkConfig {
             footholds: planner.footholds,
             swing: planner.swing,
             convergence_rate_per_s: planner.convergence_rate_per_s,
+            sqp_iterations: planner.sqp_iterations,
             sensors: SensorSpec::unitree_like(),
             state_source: StateSourceKind::default(),
             fall_height_m: 0.15,
