@@ -95,6 +95,8 @@ pub struct World {
     obstacle_geoms: Vec<usize>,
     mover_geoms: Vec<usize>,
     foot_of_geom: Vec<Option<(usize, usize)>>,
+    /// The robot each geom belongs to (`None`: terrain, obstacles, the rod, the payload).
+    robot_of_geom: Vec<Option<usize>>,
     foot_force: Vec<[f64; 4]>,
     foot_contact: Vec<[bool; 4]>,
     touchdowns: Vec<Touchdown>,
@@ -190,6 +192,13 @@ impl World {
                 foot_of_geom[s.foot_geoms[leg]] = Some((i, leg));
             }
         }
+        // Each robot is one tree under the world body (its floating base); the rod and the
+        // payload are trees of their own.
+        let tree_of = |g: usize| model.body_rootid()[model.geom_bodyid()[g] as usize];
+        let robot_trees: Vec<i32> = slots.iter().map(|s| tree_of(s.foot_geoms[0])).collect();
+        let robot_of_geom = (0..ngeom)
+            .map(|g| robot_trees.iter().position(|&t| t == tree_of(g)))
+            .collect();
         let obstacle_geoms = (0..scenario.obstacles.len())
             .map(|k| id(&model, MjtObjBase::mjOBJ_GEOM, &format!("obstacle_{k}")))
             .collect::<Result<Vec<_>, _>>()?;
@@ -252,6 +261,7 @@ impl World {
             obstacle_geoms,
             mover_geoms,
             foot_of_geom,
+            robot_of_geom,
             foot_force: vec![[0.0; 4]; n],
             foot_contact: vec![[false; 4]; n],
             touchdowns: Vec::new(),
@@ -557,38 +567,58 @@ impl World {
     /// Contacts of moving geometry other than the feet (a knee, a trunk, the rod or the payload
     /// touching terrain or an obstacle): the number of such contacts at the last physics step.
     pub fn non_foot_contacts(&self) -> usize {
+        self.non_foot_contact_pairs().count()
+    }
+
+    /// The contacts of [`World::non_foot_contacts`] that are robot `i`'s: a non-foot part of it
+    /// touching something, or the rod or the payload touching something (the team's bodies
+    /// count against every robot). Another robot's knee on a stone is not robot `i`'s fall.
+    pub fn non_foot_contacts_of(&self, i: usize) -> usize {
+        self.non_foot_contact_pairs()
+            .filter(|gs| self.concerns_robot(gs, i))
+            .count()
+    }
+
+    /// The MJCF names of the two geoms of each contact of [`World::non_foot_contacts_of`].
+    pub fn non_foot_contact_names_of(&self, i: usize) -> Vec<(String, String)> {
+        self.non_foot_contact_pairs()
+            .filter(|gs| self.concerns_robot(gs, i))
+            .map(|[a, b]| (self.geom_name(a), self.geom_name(b)))
+            .collect()
+    }
+
+    /// Whether contact `gs` is robot `i`'s ([`World::non_foot_contacts_of`]).
+    fn concerns_robot(&self, gs: &[usize; 2], i: usize) -> bool {
+        let owners = gs.map(|g| self.robot_of_geom[g]);
+        owners.contains(&Some(i)) || owners == [None, None]
+    }
+
+    /// The geom pairs of the contacts of [`World::non_foot_contacts`].
+    fn non_foot_contact_pairs(&self) -> impl Iterator<Item = [usize; 2]> + '_ {
         let ncon = self.data.ncon() as usize;
         let contype = self.data.model().geom_contype();
         self.data.contact()[..ncon]
             .iter()
-            .filter(|c| {
-                let gs = [c.geom1 as usize, c.geom2 as usize];
+            .map(|c| [c.geom1 as usize, c.geom2 as usize])
+            .filter(move |gs| {
                 gs.iter().any(|&g| contype[g] == 2)
                     && gs.iter().all(|&g| self.foot_of_geom[g].is_none())
             })
-            .count()
+    }
+
+    fn geom_name(&self, g: usize) -> String {
+        self.data
+            .model()
+            .id_to_name(MjtObjBase::mjOBJ_GEOM, g)
+            .unwrap_or("?")
+            .to_string()
     }
 
     /// The MJCF names of the two geoms of each contact counted by [`World::non_foot_contacts`]
     /// (what touched what: a calf on a stone's edge, a trunk on an obstacle).
     pub fn non_foot_contact_names(&self) -> Vec<(String, String)> {
-        let ncon = self.data.ncon() as usize;
-        let model = self.data.model();
-        let contype = model.geom_contype();
-        let name = |g: usize| {
-            model
-                .id_to_name(MjtObjBase::mjOBJ_GEOM, g)
-                .unwrap_or("?")
-                .to_string()
-        };
-        self.data.contact()[..ncon]
-            .iter()
-            .map(|c| [c.geom1 as usize, c.geom2 as usize])
-            .filter(|gs| {
-                gs.iter().any(|&g| contype[g] == 2)
-                    && gs.iter().all(|&g| self.foot_of_geom[g].is_none())
-            })
-            .map(|[a, b]| (name(a), name(b)))
+        self.non_foot_contact_pairs()
+            .map(|[a, b]| (self.geom_name(a), self.geom_name(b)))
             .collect()
     }
 

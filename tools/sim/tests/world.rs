@@ -480,3 +480,39 @@ fn invalid_scenarios_are_refused_with_a_reason() {
         Err(sim::ScenarioError::RobotCount(0))
     ));
 }
+
+#[test]
+fn a_robots_knee_on_the_ground_is_its_own_contact_not_its_teammates() {
+    // Robot 0 goes limp and folds onto the ground; robot 1 holds its stand on the rod.
+    let team = TeamSpec::paper(ForceSpec::NONE);
+    let scn = Scenario::team([RobotKind::Go1, RobotKind::Go1], 0.3, team);
+    let q1 = scn.robots[1].joint_positions;
+    let mut world = World::new(scn).unwrap();
+    let mut first = None;
+    for k in 0..1600 {
+        world
+            .robot(0)
+            .write_command(&RobotCommand::damping(0.5))
+            .unwrap();
+        world
+            .robot(1)
+            .write_command(&pd_hold(&q1, 120.0, 3.0))
+            .unwrap();
+        world.step();
+        if world.non_foot_contacts_of(0) > 0 {
+            first = Some(k);
+            break;
+        }
+    }
+    let k = first.expect("the limp robot touched the ground with more than its feet");
+    let names = world.non_foot_contact_names_of(0);
+    assert!(
+        names
+            .iter()
+            .any(|(a, b)| a.starts_with("r0_") || b.starts_with("r0_")),
+        "{names:?}"
+    );
+    assert_eq!(world.non_foot_contacts_of(1), 0, "tick {k}: {names:?}");
+    assert!(world.non_foot_contact_names_of(1).is_empty());
+    assert_eq!(world.non_foot_contacts(), world.non_foot_contacts_of(0));
+}

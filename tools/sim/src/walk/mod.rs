@@ -1608,7 +1608,7 @@ impl Metrics {
     fn record_tick(&mut self, world: &World, target: &local_mpc::RobotTarget, fall_height_m: f64) {
         let (q, v) = world.robot_q_v(self.robot);
         self.min_height = self.min_height.min(q[2]);
-        let contacts = world.non_foot_contacts();
+        let contacts = world.non_foot_contacts_of(self.robot);
         if contacts > 0 {
             self.non_foot_ticks += 1;
         }
@@ -1616,7 +1616,7 @@ impl Metrics {
             self.fall_time_s = Some(world.time_s());
             self.fall_cause = Some(if contacts > 0 {
                 world
-                    .non_foot_contact_names()
+                    .non_foot_contact_names_of(self.robot)
                     .iter()
                     .map(|(a, b)| format!("{a} touched {b}"))
                     .collect::<Vec<_>>()
