@@ -136,6 +136,26 @@ impl PlannerSettings {
     }
 }
 
+impl PlannerSettings {
+    /// The base height (m) at which `kind` walks on terrain with steps (stairs, a landing): taller
+    /// than on flat ground, about three quarters of its leg length, where its knees bend less.
+    ///
+    /// Why: stepping down a riser, the calf leaves the foot backward and upward at an angle set
+    /// by the knee's bend; the more bent, the flatter, and a flat calf meets the edge behind the
+    /// foot. Down 9 cm stairs with 0.3 m treads (course (e)) a pair of Go1s at 0.28 m, of A1s at
+    /// 0.28 m and of Aliengos at 0.35 m each touched an edge with a calf or the trunk; the Go1s
+    /// at 0.30 and 0.32 m (at 0.32 m also at 0.2 m/s and with ±15 N pushes), the A1s at 0.30 m
+    /// (not at 0.31 or 0.32 m, where a thigh or the trunk touched) and the Aliengos at 0.40 m
+    /// reached the goal.
+    pub fn stair_base_height_m(kind: quad_model::RobotKind) -> f64 {
+        match kind {
+            quad_model::RobotKind::Go1 => 0.32,
+            quad_model::RobotKind::A1 => 0.30,
+            quad_model::RobotKind::Aliengo => 0.40,
+        }
+    }
+}
+
 /// Walking base height of the Go1 and the A1 above their feet, m.
 pub const GO1_BASE_HEIGHT_M: f64 = 0.28;
 

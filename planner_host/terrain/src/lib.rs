@@ -72,5 +72,7 @@ pub use foothold::{
 pub use gait::{Gait, GaitParams, GaitSchedule, N_LEGS, StancePhase, SwingPhase};
 pub use geometry::{ConvexRegion, HalfPlane};
 pub use height_map::{HeightMap, TerrainBox};
-pub use regions::{SafeRegions, SegmentationSettings, StepLimits, riser_clearance_m};
+pub use regions::{
+    SafeRegions, SegmentationSettings, StepLimits, largest_riser_m, riser_clearance_m,
+};
 pub use swing::{SwingError, SwingSettings, SwingTrajectory};

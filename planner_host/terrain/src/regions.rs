@@ -65,6 +65,16 @@ fn riser_height_m(surfaces: &[ConvexRegion], region: usize, edge: usize) -> f64 
     rise
 }
 
+/// The tallest riser between `surfaces` (m): how far any surface rises above the edge of another
+/// that it adjoins ([`SafeRegions::from_polygons`]); 0 on level ground, stones across gaps and
+/// slopes included.
+pub fn largest_riser_m(surfaces: &[ConvexRegion]) -> f64 {
+    (0..surfaces.len())
+        .flat_map(|i| (0..surfaces[i].half_planes.len()).map(move |edge| (i, edge)))
+        .map(|(i, edge)| riser_height_m(surfaces, i, edge))
+        .fold(0.0, f64::max)
+}
+
 /// How far outside an edge [`riser_height_m`] looks for a higher surface, m: a riser is a
 /// surface that adjoins the edge, not one across a gap.
 const RISER_PROBE_M: f64 = 0.02;

@@ -2,7 +2,7 @@
 //! the top edge of a riser closer than its height (issue 16, the stairs of course (e)).
 
 use nalgebra::Vector2;
-use terrain::{ConvexRegion, SafeRegions, riser_clearance_m};
+use terrain::{ConvexRegion, SafeRegions, largest_riser_m, riser_clearance_m};
 
 fn rectangle(x: [f64; 2], y: [f64; 2], z: f64) -> ConvexRegion {
     let corners = [
@@ -75,4 +75,20 @@ fn stones_across_a_gap_are_no_risers() {
     let regions = SafeRegions::from_polygons(vec![low, high], 0.05).unwrap();
     let x = x_range(&regions.regions()[0]);
     assert!((x[1] - 0.40).abs() < 1e-9, "{x:?}");
+}
+
+#[test]
+fn the_largest_riser_is_the_tallest_step_between_adjoining_surfaces() {
+    let landing = rectangle([3.5, 5.0], [-1.5, 1.5], 0.27);
+    let tread = rectangle([5.0, 5.3], [-1.5, 1.5], 0.18);
+    let floor = rectangle([5.3, 7.0], [-1.5, 1.5], 0.0);
+    let stairs = [landing, tread, floor];
+    assert!((largest_riser_m(&stairs) - 0.18).abs() < 1e-9);
+    // Stones of equal height across gaps, or one floor: no riser.
+    let stones = [
+        rectangle([0.0, 0.45], [-1.0, 1.0], 0.0),
+        rectangle([0.6, 1.05], [-1.0, 1.0], 0.0),
+    ];
+    assert_eq!(largest_riser_m(&stones), 0.0);
+    assert_eq!(largest_riser_m(&stones[..1]), 0.0);
 }

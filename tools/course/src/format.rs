@@ -440,7 +440,9 @@ fn is_goal_tolerance(v: &f64) -> bool {
 #[serde(deny_unknown_fields)]
 pub struct ControllerOverrides {
     /// Nominal base height above the walking surface (m, > 0). Default: the robot kinds' walking
-    /// height (A1 and Go1 0.28, Aliengo 0.35; the lower of the two robots').
+    /// height (A1 and Go1 0.28, Aliengo 0.35; the lower of the two robots'); on terrain with a
+    /// riser of 0.05 m or more between walkable surfaces, the mean of their stair heights (A1
+    /// 0.30, Go1 0.32, Aliengo 0.40).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub base_height_m: Option<f64>,
     /// The payload's top speed along its route (m/s, > 0). Default 0.3 (the global MPC's).

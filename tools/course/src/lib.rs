@@ -124,14 +124,44 @@ impl Course {
     }
 
     /// Nominal base height above the walking surface (m): the override, else the lower of the
-    /// two kinds' walking heights.
+    /// two kinds' walking heights; on terrain with steps (a riser of [`STEP_RISER_M`] or more
+    /// between walkable surfaces) the mean of their stair walking heights
+    /// (`local_mpc::planner::PlannerSettings::stair_base_height_m`).
+    ///
+    /// Why the mean on steps: down course (e)'s stairs an A1 and a Go1 fell at 0.30 m (the A1's
+    /// stair height, a Go1 calf on an edge) and reached the goal at 0.31 and 0.32 m.
     pub fn base_height_m(&self) -> f64 {
+        use local_mpc::planner::PlannerSettings;
         self.spec.controller.base_height_m.unwrap_or_else(|| {
-            self.robot_kinds()
-                .iter()
-                .map(|k| local_mpc::planner::PlannerSettings::unitree_trot_for(*k).base_height_m)
-                .fold(f64::INFINITY, f64::min)
+            let kinds = self.robot_kinds();
+            if self.largest_riser_m() >= STEP_RISER_M {
+                kinds
+                    .iter()
+                    .map(|&k| PlannerSettings::stair_base_height_m(k))
+                    .sum::<f64>()
+                    / kinds.len() as f64
+            } else {
+                kinds
+                    .iter()
+                    .map(|&k| PlannerSettings::unitree_trot_for(k).base_height_m)
+                    .fold(f64::INFINITY, f64::min)
+            }
         })
+    }
+
+    /// The tallest riser between the course's walkable surfaces (m; 0 on a height map, whose
+    /// surfaces come from segmentation).
+    pub fn largest_riser_m(&self) -> f64 {
+        let terrain = self.planner_terrain();
+        if terrain.height_map.is_some() {
+            return 0.0;
+        }
+        let Ok(regions) = SafeRegions::from_boxes(&terrain.boxes, 0.0) else {
+            return 0.0;
+        };
+        let mut surfaces = regions.regions().to_vec();
+        surfaces.extend(terrain.slopes.iter().cloned());
+        terrain::largest_riser_m(&surfaces)
     }
 
     /// The payload's top speed along its route (m/s).
@@ -545,6 +575,10 @@ pub const ROBOT_SPHERE_CELL_M: f64 = 0.13;
 
 /// Largest cell of the grid of the payload's collision spheres (m).
 pub const PAYLOAD_SPHERE_CELL_M: f64 = 0.1;
+
+/// The riser (m) from which a course's terrain counts as having steps, and its robots walk at
+/// their stair heights ([`Course::base_height_m`]): the foot's own clearance over an edge.
+pub const STEP_RISER_M: f64 = 0.05;
 
 /// The global MPC's lowest robot base height, as a fraction of the walking height.
 pub const ROBOT_HEIGHT_MIN_FRACTION: f64 = 0.6;

@@ -326,3 +326,35 @@ fn each_shipped_file_holds_what_its_comment_promises() {
     let t = &e.spec().terrain;
     assert!(!t.slopes.is_empty() && !t.stairs.is_empty());
 }
+
+#[test]
+fn robots_walk_at_their_stair_heights_only_where_the_terrain_has_steps() {
+    // (e): 9 cm risers; the Go1s take their stair height.
+    let stairs = load("e_slope_and_stairs.toml");
+    assert!((stairs.largest_riser_m() - 0.09).abs() < 1e-9);
+    assert_eq!(stairs.base_height_m(), 0.32);
+    // Floors, a slope, stones across gaps: no riser, the flat-ground heights.
+    let a = load("a_paper_obstacle_course.toml");
+    assert_eq!(a.largest_riser_m(), 0.0);
+    assert_eq!(a.base_height_m(), 0.35);
+    let d = load("d_stepping_stones.toml");
+    assert_eq!(d.largest_riser_m(), 0.0);
+    assert_eq!(d.base_height_m(), 0.28);
+    let c = load("c_flat_turn.toml");
+    assert_eq!(c.largest_riser_m(), 0.0);
+    assert_eq!(c.base_height_m(), 0.28);
+    // The same stairs under a pair of A1s: theirs, 0.30 m; an override still wins.
+    let text = std::fs::read_to_string(stairs_path()).unwrap();
+    let a1s = text.replace(r#"robots = ["go1", "go1"]"#, r#"robots = ["a1", "a1"]"#);
+    assert_eq!(Course::from_toml(&a1s, "e").unwrap().base_height_m(), 0.30);
+    // An A1 beside a Go1: between the two, 0.31 m.
+    let mixed = text.replace(r#"robots = ["go1", "go1"]"#, r#"robots = ["a1", "go1"]"#);
+    let h = Course::from_toml(&mixed, "e").unwrap().base_height_m();
+    assert!((h - 0.31).abs() < 1e-12, "{h}");
+    let fixed = format!("{text}\n[controller]\nbase_height_m = 0.3\n");
+    assert_eq!(Course::from_toml(&fixed, "e").unwrap().base_height_m(), 0.3);
+}
+
+fn stairs_path() -> std::path::PathBuf {
+    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/e_slope_and_stairs.toml")
+}
