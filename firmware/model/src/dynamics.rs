@@ -13,7 +13,10 @@
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
 use crate::data::Data;
-use crate::kinematics::{axis_in_base, base_frame_kinematics, joint_rotations, rot, rot_t};
+use crate::kinematics::{
+    axis_in_base, base_frame_kinematics, foot_bias_accelerations_from_poses,
+    foot_jacobians_from_poses, joint_rotations, rot, rot_t,
+};
 use crate::model::Model;
 use crate::spatial::skew;
 use crate::{ConfigVector, N_LEGS, NV, TangentVector};
@@ -47,17 +50,10 @@ fn body_wrench(
     (fa + w.cross(&fv), na + w.cross(&nv) + v.cross(&fv))
 }
 
-/// RNEA body: fills `data.tau`. `None` for `v` or `a` means zero (nonlinear effects and gravity
-/// share the code; the compiler specialises each inlined call).
+/// RNEA body after [`joint_rotations`] at q: fills `data.tau`. `None` for `v` or `a` means zero
+/// (nonlinear effects and gravity share the code; the compiler specialises each inlined call).
 #[inline(always)]
-fn rnea_impl(
-    model: &Model,
-    data: &mut Data,
-    q: &ConfigVector,
-    v: Option<&TangentVector>,
-    a: Option<&TangentVector>,
-) {
-    joint_rotations(model, data, q);
+fn rnea_impl(model: &Model, data: &mut Data, v: Option<&TangentVector>, a: Option<&TangentVector>) {
     let g_base = data.r_wb.transpose() * model.gravity();
     let (v0, w0) = match v {
         Some(v) => (
@@ -125,7 +121,8 @@ pub fn rnea<'a>(
     v: &TangentVector,
     a: &TangentVector,
 ) -> &'a TangentVector {
-    rnea_impl(model, data, q, Some(v), Some(a));
+    joint_rotations(model, data, q);
+    rnea_impl(model, data, Some(v), Some(a));
     &data.tau
 }
 
@@ -136,7 +133,8 @@ pub fn nonlinear_effects<'a>(
     q: &ConfigVector,
     v: &TangentVector,
 ) -> &'a TangentVector {
-    rnea_impl(model, data, q, Some(v), None);
+    joint_rotations(model, data, q);
+    rnea_impl(model, data, Some(v), None);
     data.nle = data.tau;
     &data.nle
 }
@@ -147,7 +145,8 @@ pub fn compute_generalized_gravity<'a>(
     data: &'a mut Data,
     q: &ConfigVector,
 ) -> &'a TangentVector {
-    rnea_impl(model, data, q, None, None);
+    joint_rotations(model, data, q);
+    rnea_impl(model, data, None, None);
     data.g = data.tau;
     &data.g
 }
@@ -157,6 +156,12 @@ pub fn compute_generalized_gravity<'a>(
 pub(crate) fn composite_inertias(model: &Model, data: &mut Data, q: &ConfigVector) {
     joint_rotations(model, data, q);
     base_frame_kinematics(model, data);
+    composite_inertias_from_poses(model, data);
+}
+
+/// [`composite_inertias`] after [`joint_rotations`] and [`base_frame_kinematics`].
+#[inline]
+fn composite_inertias_from_poses(model: &Model, data: &mut Data) {
     let mut total_mass = model.body(0).mass;
     let mut total_h = model.first_moment[0];
     let mut total_i = model.inertia_origin[0];
@@ -208,6 +213,13 @@ pub(crate) fn composite_momentum(
 /// (both triangles).
 pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &ConfigVector) -> &'a SMatrix<f64, NV, NV> {
     composite_inertias(model, data, q);
+    mass_matrix_from_composites(model, data);
+    &data.m
+}
+
+/// The CRBA's mass matrix into `data.m` from [`composite_inertias`].
+#[inline]
+fn mass_matrix_from_composites(model: &Model, data: &mut Data) {
     // Built on the stack and stored once: indexing into `data.m` through the `&mut` is slower.
     let mut m = SMatrix::<f64, NV, NV>::zeros();
     let (mt, h, it) = (data.c_mass[0], data.c_h[0], data.c_i[0]);
@@ -249,5 +261,21 @@ pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &ConfigVector) -> &'a SMat
         }
     }
     data.m = m;
-    &data.m
+}
+
+/// What a whole-body controller reads at (q, v), with the joint rotations and base-frame poses
+/// computed once instead of once per algorithm: the foot positions and Jacobians, the foot
+/// velocities and bias accelerations, M(q) and the nonlinear effects — bit for bit what
+/// [`crate::compute_foot_jacobians`], [`crate::compute_foot_bias_accelerations`], [`crba`] and
+/// [`nonlinear_effects`] give called in turn (each of them starts by recomputing those poses,
+/// which none of the others changes). Pinocchio's `computeAllTerms`, restricted to these.
+pub fn compute_all_terms(model: &Model, data: &mut Data, q: &ConfigVector, v: &TangentVector) {
+    joint_rotations(model, data, q);
+    base_frame_kinematics(model, data);
+    foot_jacobians_from_poses(model, data, q);
+    foot_bias_accelerations_from_poses(model, data, q, v);
+    composite_inertias_from_poses(model, data);
+    mass_matrix_from_composites(model, data);
+    rnea_impl(model, data, Some(v), None);
+    data.nle = data.tau;
 }

@@ -134,6 +134,12 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &ConfigVector) {
 pub fn compute_foot_jacobians(model: &Model, data: &mut Data, q: &ConfigVector) {
     joint_rotations(model, data, q);
     base_frame_kinematics(model, data);
+    foot_jacobians_from_poses(model, data, q);
+}
+
+/// [`compute_foot_jacobians`] after [`joint_rotations`] and [`base_frame_kinematics`] at `q`.
+#[inline]
+pub(crate) fn foot_jacobians_from_poses(model: &Model, data: &mut Data, q: &ConfigVector) {
     let p = Vector3::new(q[0], q[1], q[2]);
     let r_wb = data.r_wb;
     for leg in Leg::ALL {
@@ -174,6 +180,18 @@ pub fn compute_foot_bias_accelerations(
 ) {
     joint_rotations(model, data, q);
     base_frame_kinematics(model, data);
+    foot_bias_accelerations_from_poses(model, data, q, v);
+}
+
+/// [`compute_foot_bias_accelerations`] after [`joint_rotations`] and [`base_frame_kinematics`]
+/// at `q`.
+#[inline]
+pub(crate) fn foot_bias_accelerations_from_poses(
+    model: &Model,
+    data: &mut Data,
+    q: &ConfigVector,
+    v: &TangentVector,
+) {
     let p = Vector3::new(q[0], q[1], q[2]);
     let r_wb = data.r_wb;
     let v0 = Vector3::new(v[0], v[1], v[2]);

@@ -72,7 +72,7 @@ mod urdf;
 
 pub use centroidal::{center_of_mass, compute_centroidal_momentum_matrix, jacobian_center_of_mass};
 pub use data::Data;
-pub use dynamics::{compute_generalized_gravity, crba, nonlinear_effects, rnea};
+pub use dynamics::{compute_all_terms, compute_generalized_gravity, crba, nonlinear_effects, rnea};
 pub use kind::RobotKind;
 pub use kinematics::{
     compute_foot_bias_accelerations, compute_foot_jacobians, forward_kinematics,

@@ -1,7 +1,7 @@
 //! Identities the algorithms must satisfy for any state, checked on random states (proptest) for
 //! all three built-in robots: M symmetric positive definite, RNEA = M·a + nle, CRBA columns =
 //! RNEA with unit accelerations, J·v = foot velocity, A_g's linear rows = m·J_com, and the
-//! integrate/difference round trip.
+//! integrate/difference round trip; `compute_all_terms` equals its four algorithms bit for bit.
 
 #![allow(clippy::needless_range_loop)] // leg indices address several parallel arrays
 
@@ -9,9 +9,10 @@ use nalgebra::Vector3;
 use proptest::prelude::*;
 use proptest::test_runner::FileFailurePersistence;
 use quad_model::{
-    ConfigVector, Data, Model, NV, TangentVector, compute_centroidal_momentum_matrix,
-    compute_foot_bias_accelerations, compute_foot_jacobians, compute_generalized_gravity, crba,
-    difference, integrate, jacobian_center_of_mass, nonlinear_effects, rnea,
+    ConfigVector, Data, Model, NV, TangentVector, compute_all_terms,
+    compute_centroidal_momentum_matrix, compute_foot_bias_accelerations, compute_foot_jacobians,
+    compute_generalized_gravity, crba, difference, integrate, jacobian_center_of_mass,
+    nonlinear_effects, rnea,
 };
 
 fn models() -> [Model; 3] {
@@ -150,5 +151,24 @@ proptest! {
         assert_close("q0 ⊕ (q1 ⊖ q0) = q1", q2.as_slice(), q1.as_slice(), 1e-10);
         let n = q1.fixed_rows::<4>(3).norm();
         prop_assert!((n - 1.0).abs() < 1e-12, "quaternion norm {n}");
+    }
+
+    #[test]
+    fn compute_all_terms_is_bit_identical_to_the_four_algorithms_in_turn(q in config(), v in tangent(3.0)) {
+        for model in models() {
+            let mut each = Data::new(&model);
+            compute_foot_jacobians(&model, &mut each, &q);
+            compute_foot_bias_accelerations(&model, &mut each, &q, &v);
+            crba(&model, &mut each, &q);
+            nonlinear_effects(&model, &mut each, &q, &v);
+            let mut all = Data::new(&model);
+            compute_all_terms(&model, &mut all, &q, &v);
+            prop_assert_eq!(all.foot_position, each.foot_position);
+            prop_assert_eq!(all.foot_jacobian, each.foot_jacobian);
+            prop_assert_eq!(all.foot_velocity, each.foot_velocity);
+            prop_assert_eq!(all.foot_bias_acceleration, each.foot_bias_acceleration);
+            prop_assert_eq!(all.m, each.m);
+            prop_assert_eq!(all.nle, each.nle);
+        }
     }
 }

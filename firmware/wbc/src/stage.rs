@@ -6,10 +6,7 @@
 //! a tick never disturb each other.
 
 use nalgebra::Vector3;
-use quad_model::{
-    ConfigVector, Data, Model, N_LEGS, NJ, TangentVector, compute_foot_bias_accelerations,
-    compute_foot_jacobians, crba, nonlinear_effects,
-};
+use quad_model::{ConfigVector, Data, Model, N_LEGS, NJ, TangentVector, compute_all_terms};
 
 use crate::formulation::{
     ClfTerms, N_EQ, N_IN, N_X, ROW_CLF, ROW_FRICTION, Reduction, RigidBodyTerms, TaskTargets,
@@ -58,12 +55,10 @@ impl WbcStage {
         }
     }
 
-    /// Kinematics and dynamics of the nominal model at (q, v).
+    /// Kinematics and dynamics of the nominal model at (q, v): foot Jacobians, foot velocities
+    /// and bias accelerations, M(q), nonlinear effects.
     pub fn update_model(&mut self, model: &Model, q: &ConfigVector, v: &TangentVector) {
-        compute_foot_jacobians(model, &mut self.data, q);
-        compute_foot_bias_accelerations(model, &mut self.data, q, v);
-        crba(model, &mut self.data, q);
-        nonlinear_effects(model, &mut self.data, q, v);
+        compute_all_terms(model, &mut self.data, q, v);
     }
 
     /// The rigid-body terms `update_model` computed.
