@@ -27,7 +27,9 @@ use quad_model::{ConfigVector, Model, NJ, TangentVector, difference};
 
 use crate::adaptation::{Adaptation, Vector6};
 use crate::command::{hybrid_command, safe_command};
-use crate::formulation::{ClfTerms, EtaVector, N_X, PMatrix, WbcQp, X_SLACK, joint_torques};
+use crate::formulation::{
+    ClfTerms, EtaVector, N_X, PMatrix, WbcQp, X_SLACK, joint_torques, p_blocks_times,
+};
 use crate::law::ControlLaw;
 use crate::qp::{QpInfo, QpStatus};
 use crate::reference_model::{ReferenceModel, ReferenceTracking};
@@ -213,7 +215,7 @@ impl MraWbc {
         let (q, reference) = (&q_unit, &reference_unit);
         let eta = Self::tracking_error(q, v, reference);
         let eta_norm = eta.norm();
-        let clf = ClfTerms::new(&self.law.p_mat, &eta);
+        let clf = ClfTerms::from_blocks(&self.law.p_blocks, &eta);
 
         let tracking = if self.adaptation_on {
             self.reference_model.track(&self.law, q, v, reference, &eta)
@@ -258,10 +260,9 @@ impl MraWbc {
 
     /// One step of the adaptation laws from η̃.
     fn adapt(&mut self, eta_tilde: &EtaVector, eta_norm: f64, dt_s: f64) {
-        // Only the six floating-base rows of GᵀPη̃ enter the law: form just those rows of
-        // Pη̃ instead of the whole 36 x 36 product.
-        let gt_p_base =
-            Vector6::from_fn(|k, _| self.law.p_mat.row(NV + k).transpose().dot(eta_tilde));
+        // Only the six floating-base rows of GᵀPη̃ enter the law.
+        let p_eta_tilde = p_blocks_times(&self.law.p_blocks, eta_tilde);
+        let gt_p_base = Vector6::from_fn(|k, _| p_eta_tilde[NV + k]);
         self.adaptation.update(&gt_p_base, eta_norm, dt_s);
     }
 

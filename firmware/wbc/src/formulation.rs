@@ -149,11 +149,44 @@ pub struct ClfTerms {
     pub gt_p_eta: SVector<f64, NV>,
 }
 
+/// A block-diagonal P given by its 2 × 2 block per coordinate k, (p_ee, p_ed, p_dd) =
+/// (P[k, k], P[k, n + k], P[n + k, n + k]), zero elsewhere: the form of the controller's P
+/// ([`crate::lyapunov::lyapunov_diagonal`]).
+pub type PBlocks = [(f64, f64, f64); NV];
+
+/// The blocks of a P whose only non-zero entries are those of [`PBlocks`].
+pub fn p_blocks(p_mat: &PMatrix) -> PBlocks {
+    core::array::from_fn(|k| (p_mat[(k, k)], p_mat[(k, NV + k)], p_mat[(NV + k, NV + k)]))
+}
+
+/// Pη for a block-diagonal P: two products per row instead of 36 (why: Pη is formed twice a
+/// tick, and the 36 × 36 P is 10 kB the tick would otherwise pull through the cache). The
+/// same values as the dense product, whose other terms are exact zeros.
+pub fn p_blocks_times(p_blocks: &PBlocks, eta: &EtaVector) -> EtaVector {
+    EtaVector::from_fn(|r, _| {
+        let k = r % NV;
+        let (p_ee, p_ed, p_dd) = p_blocks[k];
+        if r < NV {
+            p_ee * eta[k] + p_ed * eta[NV + k]
+        } else {
+            p_ed * eta[k] + p_dd * eta[NV + k]
+        }
+    })
+}
+
 impl ClfTerms {
     /// Evaluates the CLF at η.
     pub fn new(p_mat: &PMatrix, eta: &EtaVector) -> Self {
-        let p_eta = p_mat * eta;
-        let v = eta.dot(&p_eta);
+        Self::from_p_eta(eta, &(p_mat * eta))
+    }
+
+    /// [`ClfTerms::new`] for a block-diagonal P given by its blocks.
+    pub fn from_blocks(p_blocks: &PBlocks, eta: &EtaVector) -> Self {
+        Self::from_p_eta(eta, &p_blocks_times(p_blocks, eta))
+    }
+
+    fn from_p_eta(eta: &EtaVector, p_eta: &EtaVector) -> Self {
+        let v = eta.dot(p_eta);
         let mut drift = 0.0;
         for k in 0..NV {
             drift += 2.0 * p_eta[k] * eta[NV + k];
@@ -582,4 +615,34 @@ pub fn formulate_wbc(
     formulate_friction_cone(qp, settings, &red);
     formulate_clf(qp, settings, clf, lambda, &red);
     red
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lyapunov::lyapunov_diagonal;
+
+    #[test]
+    fn the_block_product_equals_the_dense_one_bit_for_bit() {
+        let s = WbcSettings::default();
+        let p = lyapunov_diagonal::<N_ETA>(&s.k_p, &s.k_d, &s.q_l_pos, &s.q_l_vel).unwrap();
+        let blocks = p_blocks(&p);
+        // A deterministic spread of signs and magnitudes (zeros included: swing-leg rows).
+        let eta = EtaVector::from_fn(|r, _| {
+            if r % 7 == 3 {
+                0.0
+            } else {
+                libm::sin(1.7 * r as f64 + 0.3) * 10f64.powi(r as i32 % 5 - 2)
+            }
+        });
+        assert_eq!(p_blocks_times(&blocks, &eta), p * eta);
+        assert_eq!(
+            ClfTerms::from_blocks(&blocks, &eta),
+            ClfTerms::new(&p, &eta)
+        );
+        for k in 0..6 {
+            let dense = p.row(NV + k).transpose().dot(&eta);
+            assert_eq!(p_blocks_times(&blocks, &eta)[NV + k], dense);
+        }
+    }
 }

@@ -6,7 +6,7 @@
 
 use quad_model::{Model, NJ};
 
-use crate::formulation::PMatrix;
+use crate::formulation::{PBlocks, PMatrix, p_blocks};
 use crate::lyapunov::{lyapunov_diagonal, pd_decay_rate};
 use crate::messages::WbcError;
 use crate::settings::{ClfRate, NV, WbcSettings};
@@ -20,6 +20,8 @@ pub(crate) struct ControlLaw {
     pub settings: WbcSettings,
     /// P of V = ηᵀPη (36 x 36).
     pub p_mat: PMatrix,
+    /// The same P as its 2 x 2 block per coordinate (it is zero elsewhere), for the tick's Pη.
+    pub p_blocks: PBlocks,
     /// λ of Ψ_clf = V̇ + λV (1/s).
     pub lambda: f64,
     /// Torque bounds of the QP: the model's limits times `torque_limit_fraction` (N·m).
@@ -52,6 +54,7 @@ impl ControlLaw {
         Ok(Self {
             model: model_nominal.clone(),
             settings,
+            p_blocks: p_blocks(&p_mat),
             p_mat,
             lambda,
             tau_max,

@@ -106,7 +106,7 @@ impl ReferenceModel {
             eta_tilde = EtaVector::zeros();
         }
         let eta_hat = eta + eta_tilde;
-        let clf_hat = ClfTerms::new(&law.p_mat, &eta_hat);
+        let clf_hat = ClfTerms::from_blocks(&law.p_blocks, &eta_hat);
         let (q_hat, v_hat) = (self.q_hat, self.v_hat);
         self.stage.update_model(&law.model, &q_hat, &v_hat);
         let info = self
