@@ -14,19 +14,13 @@
 //! foot-sphere centre of a foot rolling on level ground).
 //! Q = diag(σ_p²·dt, σ_a²·dt, s_i·σ_f²·dt) with s_i = 1 + (1 − trust_i)·high_suspect.
 //!
-//! # Measurements z (19), world-aligned
+//! # Measurements z (28), world-aligned
 //!
 //! | rows | measurement | model (H) | variance |
 //! |---|---|---|---|
 //! | 3i..3i + 3 | R·fk_i(q): the foot relative to the base | p_i − p | σ_fk² |
-//! | 12..15 | v̄ = Σ_i w_i·v_i / Σ_i w_i, w_i = 1/(s_i·σ_v²), of the legs' v_i = ω_calf × r ẑ − R·(J_i·q̇ + ω × fk_i): the base velocity if foot i rolls without slipping | v | 1/Σ_i w_i |
-//! | 15 + i | terrain height at foot i + foot radius | p_i,z | s_i·σ_h² |
-//!
-//! The four legs' velocity readings v_i all observe the same state v with independent noise, so
-//! their information adds: the one fused reading v̄ with variance 1/Σ_i w_i has exactly the
-//! likelihood of the four (Σ_i w_i·(v_i − v)² = Σ_i w_i·(v̄ − v)² + a constant). Why fused: the
-//! correction's cost grows with the cube of the row count (the Cholesky factor of S) and with
-//! its square times 18 (the solve and the covariance product); 19 rows instead of 28 halve it.
+//! | 12 + 3i..15 + 3i | ω_calf × r ẑ − R·(J_i·q̇ + ω × fk_i): the base velocity if the foot rolls without slipping | v | s_i·σ_v² |
+//! | 24 + i | terrain height at foot i + foot radius | p_i,z | s_i·σ_h² |
 //!
 //! A leg whose terrain height is not given has its height row dropped (zero row in H, zero
 //! innovation: exactly no information). The foot rows' sign — relative position = p_i − p, i.e.
@@ -39,8 +33,8 @@
 //! problem is linear and a plain Kalman filter is exact for it (no linearization); contact
 //! enters only through covariances, so the matrices keep one structure every tick. H has only
 //! ±1 entries, so its products are written as row and column differences. The covariance update
-//! is P − (HP)ᵀS⁻¹(HP) = P − WᵀW with W = L⁻¹HP (S = LLᵀ, its Cholesky factor), symmetrized
-//! every tick (the Joseph form costs twice as much for no difference seen in the tests). Everything is `SMatrix` inline storage: no allocation.
+//! is P − (HP)ᵀS⁻¹(HP), symmetrized every tick (the Joseph form costs twice as much for no
+//! difference seen in the tests). Everything is `SMatrix` inline storage: no allocation.
 //!
 //! Not modelled: the IMU's offset from the base origin (its centripetal and tangential
 //! accelerations enter as acceleration noise) and accelerometer bias (vertical bias is what the
@@ -56,15 +50,14 @@ use crate::settings::{EstimatorError, EstimatorSettings};
 
 /// Size of the filter state: base position (3), base velocity (3), four foot positions (12).
 pub const NX: usize = 6 + 3 * N_LEGS;
-/// Number of measurement rows: foot relative positions (12), the fused base velocity (3),
-/// heights (4).
-pub const NZ: usize = 4 * N_LEGS + 3;
+/// Number of measurement rows: foot relative positions (12), foot velocities (12), heights (4).
+pub const NZ: usize = 7 * N_LEGS;
 
 const P_ROW: usize = 0;
 const V_ROW: usize = 3;
 const FOOT_ROW: usize = 6;
 const Z_VEL: usize = 3 * N_LEGS;
-const Z_HEIGHT: usize = Z_VEL + 3;
+const Z_HEIGHT: usize = 6 * N_LEGS;
 
 /// The filter state x (18).
 pub type StateVector = SVector<f64, NX>;
@@ -228,10 +221,12 @@ pub struct StateEstimator {
     z: SVector<f64, NZ>,
     r_diag: SVector<f64, NZ>,
     innovation: SVector<f64, NZ>,
-    /// H·P, then W = L⁻¹·H·P in place (S = L·Lᵀ).
+    /// H·P.
     hp: SMatrix<f64, NZ, NX>,
     /// S = H·P·Hᵀ + R.
     s: SMatrix<f64, NZ, NZ>,
+    /// `S⁻¹·H·P`, solved in place: Kᵀ.
+    kt: SMatrix<f64, NZ, NX>,
 }
 
 /// One row of the measurement matrix H: +1 on state `plus`, −1 on state `minus`, zero elsewhere
@@ -293,6 +288,7 @@ impl StateEstimator {
             innovation: SVector::zeros(),
             hp: SMatrix::zeros(),
             s: SMatrix::zeros(),
+            kt: SMatrix::zeros(),
         };
         estimator.p = estimator.initial_covariance();
         Ok(estimator)
@@ -518,22 +514,20 @@ impl StateEstimator {
         let var_fk = s.foot_position_std_m * s.foot_position_std_m;
         let var_v = s.foot_velocity_std_mps * s.foot_velocity_std_mps;
         let var_h = s.foot_height_std_m * s.foot_height_std_m;
-        // The legs' base-velocity readings, fused (module docs): Σ_i w_i and Σ_i w_i·v_i.
-        let mut velocity_information = 0.0;
-        let mut weighted_velocity = Vector3::zeros();
         for i in 0..N_LEGS {
             let scale = self.suspicion(contact_trust[i]);
             let foot_velocity = self.data.foot_jacobian[i] * v_rel;
-            // Stance foot rolling on the ground: the base moves at v_i.
-            let w_i = 1.0 / (var_v * scale);
-            velocity_information += w_i;
-            weighted_velocity += (self.rolling_velocity[i] - foot_velocity) * w_i;
             for k in 0..3 {
                 // Relative position: z = p_i − p (+1 on the foot, −1 on the base).
                 let row = 3 * i + k;
                 self.h_rows[row] = HRow::difference(FOOT_ROW + 3 * i + k, P_ROW + k);
                 self.z[row] = self.data.foot_position[i][k];
                 self.r_diag[row] = var_fk;
+                // Stance foot at rest: z = v.
+                let row = Z_VEL + 3 * i + k;
+                self.h_rows[row] = HRow::single(V_ROW + k);
+                self.z[row] = self.rolling_velocity[i][k] - foot_velocity[k];
+                self.r_diag[row] = var_v * scale;
             }
             let row = Z_HEIGHT + i;
             self.r_diag[row] = var_h * scale;
@@ -548,12 +542,6 @@ impl StateEstimator {
                     self.z[row] = 0.0;
                 }
             }
-        }
-        for k in 0..3 {
-            let row = Z_VEL + k;
-            self.h_rows[row] = HRow::single(V_ROW + k);
-            self.z[row] = weighted_velocity[k] / velocity_information;
-            self.r_diag[row] = 1.0 / velocity_information;
         }
     }
 
@@ -577,30 +565,22 @@ impl StateEstimator {
         let Some(chol) = Cholesky::new(self.s) else {
             return false;
         };
-        // With S = L·Lᵀ, W = L⁻¹·H·P (in place of H·P) and e = L⁻¹·(z − H·x):
-        // K·(z − H·x) = Wᵀ·e and K·H·P = (H·P)ᵀ·S⁻¹·(H·P) = Wᵀ·W. Why: one triangular solve per
-        // column instead of the two of S⁻¹, and Wᵀ·W is symmetric, so half of it is formed.
-        let l = chol.l_dirty();
+        // Kᵀ = S⁻¹·H·P (P and S symmetric).
+        self.kt = self.hp;
+        chol.solve_mut(&mut self.kt);
         for (r, row) in self.h_rows.iter().enumerate() {
             self.innovation[r] = self.z[r] - row.apply(|k| self.x[k]);
         }
-        if !l.solve_lower_triangular_mut(&mut self.hp)
-            || !l.solve_lower_triangular_mut(&mut self.innovation)
-        {
-            return false;
-        }
-        let w = &self.hp;
-        self.x += w.tr_mul(&self.innovation);
-        // P ← P − Wᵀ·W; P is first averaged with its transpose so round-off (the prediction's
-        // two one-sided updates) cannot make it drift apart over millions of ticks.
-        for c in 0..NX {
-            let w_c = w.column(c);
-            for r in 0..c {
-                let m = 0.5 * (self.p[(r, c)] + self.p[(c, r)]) - w.column(r).dot(&w_c);
+        self.x += self.kt.tr_mul(&self.innovation);
+        // P ← P − K·H·P = P − (H·P)ᵀ·S⁻¹·(H·P), symmetric by construction; averaged with its
+        // transpose so round-off cannot make it drift apart over millions of ticks.
+        self.p -= self.hp.tr_mul(&self.kt);
+        for r in 0..NX {
+            for c in r + 1..NX {
+                let m = 0.5 * (self.p[(r, c)] + self.p[(c, r)]);
                 self.p[(r, c)] = m;
                 self.p[(c, r)] = m;
             }
-            self.p[(c, c)] -= w_c.dot(&w_c);
         }
         true
     }
