@@ -183,6 +183,10 @@ pub struct RobotPlanner {
     footsteps: FootstepPlanner,
     gait: GaitSchedule,
     guide: Guide,
+    /// The safe ground the base's attitude follows ([`ground_attitude`]): the footstep planner's
+    /// regions, `None` when they are level (all horizontal at one height), where the attitude is
+    /// zero and is not computed.
+    ground: Option<SafeRegions>,
     hips: [Vector3<f64>; N_LEGS],
     base_height_m: f64,
     convergence_rate_per_s: f64,
@@ -221,6 +225,7 @@ impl RobotPlanner {
             let hip = model.hip_position(Leg::ALL[i]);
             Vector3::new(kin.h[i].x, kin.h[i].y, hip.z)
         });
+        let ground = uneven(&regions);
         let mut footsteps =
             FootstepPlanner::new(regions, footholds, swing).map_err(PlannerError::Terrain)?;
         // Landings lock half way through a swing, not at lift-off (the planner's default): locked
@@ -234,6 +239,7 @@ impl RobotPlanner {
             gait,
             yaw: guide.start_yaw(),
             guide,
+            ground,
             hips,
             base_height_m,
             convergence_rate_per_s,
@@ -259,14 +265,15 @@ impl RobotPlanner {
             x[TH + 2],
             self.convergence_rate_per_s,
         );
-        // A copy, since the footstep planner is borrowed mutably while the target is read.
-        let regions = self.footsteps.regions().clone();
         let hips = self.hips;
+        let ground = self.ground.as_ref();
         let target = |t: f64| -> RobotTarget {
             let mut tg = reference.at(t);
-            let [roll, pitch] = ground_attitude(&regions, &hips, &tg.p, tg.theta[2]);
-            tg.theta[0] += roll;
-            tg.theta[1] += pitch;
+            if let Some(ground) = ground {
+                let [roll, pitch] = ground_attitude(ground, &hips, &tg.p, tg.theta[2]);
+                tg.theta[0] += roll;
+                tg.theta[1] += pitch;
+            }
             tg
         };
         let input = FootstepInput {
@@ -325,7 +332,10 @@ impl RobotPlanner {
     /// Replaces the safe regions by the same regions seen from a moved frame (a terrain
     /// receiver's map update as the robot's odometry drifts).
     pub fn set_moved_regions(&mut self, regions: SafeRegions) -> Result<(), TerrainError> {
-        self.footsteps.set_moved_regions(regions)
+        let ground = uneven(&regions);
+        self.footsteps.set_moved_regions(regions)?;
+        self.ground = ground;
+        Ok(())
     }
 
     /// The local MPC: its last plan, and its prediction model (which works in the MPC's own
@@ -392,6 +402,15 @@ pub fn ground_attitude(
     } else {
         [0.0; 2]
     }
+}
+
+/// A copy of `regions` when they are not level ([`RobotPlanner`]'s `ground`).
+fn uneven(regions: &SafeRegions) -> Option<SafeRegions> {
+    let mut planes = regions.regions().iter().map(|r| (r.normal, r.offset));
+    let first = planes.next();
+    let level = first
+        .is_none_or(|(n, offset)| n == Vector3::z() && planes.all(|(m, o)| m == n && o == offset));
+    (!level).then(|| regions.clone())
 }
 
 /// Height (m) of the safe ground at `p_xy`: the highest region over it, else the nearest region
