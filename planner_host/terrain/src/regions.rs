@@ -297,11 +297,10 @@ impl SafeRegions {
             .iter()
             .enumerate()
             .filter_map(|(i, s)| {
-                let rises: Vec<f64> = (0..s.half_planes.len())
-                    .map(|edge| riser_height_m(&surfaces, i, edge))
-                    .collect();
-                s.shrunk_per_edge(|edge| margin_m + riser_clearance_m(rises[edge]))
-                    .or_else(|| s.shrunk(margin_m))
+                s.shrunk_per_edge(|edge| {
+                    margin_m + riser_clearance_m(riser_height_m(&surfaces, i, edge))
+                })
+                .or_else(|| s.shrunk(margin_m))
             })
             .collect();
         Ok(Self {

@@ -156,12 +156,9 @@ impl Course {
         if terrain.height_map.is_some() {
             return 0.0;
         }
-        let Ok(regions) = SafeRegions::from_boxes(&terrain.boxes, 0.0) else {
-            return 0.0;
-        };
-        let mut surfaces = regions.regions().to_vec();
-        surfaces.extend(terrain.slopes.iter().cloned());
-        terrain::largest_riser_m(&surfaces)
+        terrain
+            .surfaces()
+            .map_or(0.0, |surfaces| terrain::largest_riser_m(&surfaces))
     }
 
     /// The payload's top speed along its route (m/s).
@@ -623,11 +620,17 @@ impl PlannerTerrain {
         if self.slopes.is_empty() {
             return SafeRegions::from_boxes(&self.boxes, margin_m);
         }
+        SafeRegions::from_polygons(self.surfaces()?, margin_m)
+    }
+
+    /// The walkable surfaces of boxes and slopes, not shrunk: the boxes' uncovered top faces and
+    /// the slopes' faces (none for a height map).
+    pub fn surfaces(&self) -> Result<Vec<ConvexRegion>, TerrainError> {
         let mut surfaces = SafeRegions::from_boxes(&self.boxes, 0.0)?
             .regions()
             .to_vec();
         surfaces.extend(self.slopes.iter().cloned());
-        SafeRegions::from_polygons(surfaces, margin_m)
+        Ok(surfaces)
     }
 
     /// Height of the highest walkable surface over `xy` (m), `None` where there is none.
