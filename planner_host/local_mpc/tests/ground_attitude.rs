@@ -2,8 +2,8 @@
 //! course (e)): level on level ground, exactly; pitched with a staircase; rolled with a side step.
 
 use local_mpc::planner::ground_attitude;
-use nalgebra::{Vector2, Vector3};
-use terrain::{ConvexRegion, SafeRegions};
+use nalgebra::Vector3;
+use terrain::{SafeRegions, TerrainBox};
 
 /// Nominal feet of a Go1-sized robot, base frame (m): FR, FL, RR, RL.
 const HIPS: [[f64; 2]; 4] = [[0.19, -0.13], [0.19, 0.13], [-0.19, -0.13], [-0.19, 0.13]];
@@ -12,27 +12,22 @@ fn hips() -> [Vector3<f64>; 4] {
     HIPS.map(|[x, y]| Vector3::new(x, y, 0.0))
 }
 
-fn rectangle(x: [f64; 2], y: [f64; 2], z: f64) -> ConvexRegion {
-    let corners = [
-        Vector2::new(x[0], y[0]),
-        Vector2::new(x[1], y[0]),
-        Vector2::new(x[1], y[1]),
-        Vector2::new(x[0], y[1]),
-    ];
-    ConvexRegion::horizontal(&corners, z).unwrap()
-}
-
-fn regions(rects: Vec<ConvexRegion>) -> SafeRegions {
-    SafeRegions::from_polygons(rects, 0.0).unwrap()
+/// Safe ground of box tops, each `(x, y, top z)` (m).
+fn regions(tops: &[([f64; 2], [f64; 2], f64)]) -> SafeRegions {
+    let boxes: Vec<TerrainBox> = tops
+        .iter()
+        .map(|&(x, y, z)| TerrainBox::from_bounds(x[0], x[1], y[0], y[1], z - 0.1, z))
+        .collect();
+    SafeRegions::from_boxes(&boxes, 0.0).unwrap()
 }
 
 #[test]
 fn level_ground_and_stones_give_exactly_level() {
     // Stones with gaps at the feet: every foot reads the stones' height.
-    let stones = regions(vec![
-        rectangle([-1.0, -0.25], [-1.0, 1.0], 0.0),
-        rectangle([-0.1, 0.1], [-1.0, 1.0], 0.0),
-        rectangle([0.25, 1.0], [-1.0, 1.0], 0.0),
+    let stones = regions(&[
+        ([-1.0, -0.25], [-1.0, 1.0], 0.0),
+        ([-0.1, 0.1], [-1.0, 1.0], 0.0),
+        ([0.25, 1.0], [-1.0, 1.0], 0.0),
     ]);
     for yaw in [0.0, 0.3, -2.0] {
         let a = ground_attitude(&stones, &hips(), &Vector3::new(0.0, 0.0, 0.3), yaw);
@@ -43,9 +38,9 @@ fn level_ground_and_stones_give_exactly_level() {
 #[test]
 fn going_down_stairs_pitches_the_nose_down() {
     // A landing at 0.27 m, a tread at 0.18 m from x = 5: hind feet up, front feet down.
-    let stairs = regions(vec![
-        rectangle([3.5, 5.0], [-1.5, 1.5], 0.27),
-        rectangle([5.0, 5.3], [-1.5, 1.5], 0.18),
+    let stairs = regions(&[
+        ([3.5, 5.0], [-1.5, 1.5], 0.27),
+        ([5.0, 5.3], [-1.5, 1.5], 0.18),
     ]);
     let p = Vector3::new(5.05, 0.0, 0.5);
     let [roll, pitch] = ground_attitude(&stairs, &hips(), &p, 0.0);
@@ -59,9 +54,9 @@ fn going_down_stairs_pitches_the_nose_down() {
 #[test]
 fn a_side_step_rolls_the_high_side_up() {
     // Left feet (y > 0) on a kerb 0.1 m up.
-    let kerb = regions(vec![
-        rectangle([-1.0, 1.0], [-1.0, 0.0], 0.0),
-        rectangle([-1.0, 1.0], [0.0, 1.0], 0.1),
+    let kerb = regions(&[
+        ([-1.0, 1.0], [-1.0, 0.0], 0.0),
+        ([-1.0, 1.0], [0.0, 1.0], 0.1),
     ]);
     let [roll, pitch] = ground_attitude(&kerb, &hips(), &Vector3::new(0.0, 0.0, 0.3), 0.0);
     assert!(pitch.abs() < 1e-12, "{pitch}");
@@ -70,7 +65,7 @@ fn a_side_step_rolls_the_high_side_up() {
 
 #[test]
 fn no_regions_give_level() {
-    let none = regions(vec![]);
+    let none = regions(&[]);
     let a = ground_attitude(&none, &hips(), &Vector3::new(0.0, 0.0, 0.3), 0.0);
     assert_eq!(a, [0.0, 0.0]);
 }

@@ -1,17 +1,12 @@
 //! A foothold keeps clear of the foot of a riser: a shank leaving the foot at about 45° meets
 //! the top edge of a riser closer than its height (issue 16, the stairs of course (e)).
 
-use nalgebra::Vector2;
-use terrain::{ConvexRegion, SafeRegions, largest_riser_m, riser_clearance_m};
+use terrain::{ConvexRegion, SafeRegions, TerrainBox, largest_riser_m, riser_clearance_m};
 
-fn rectangle(x: [f64; 2], y: [f64; 2], z: f64) -> ConvexRegion {
-    let corners = [
-        Vector2::new(x[0], y[0]),
-        Vector2::new(x[1], y[0]),
-        Vector2::new(x[1], y[1]),
-        Vector2::new(x[0], y[1]),
-    ];
-    ConvexRegion::horizontal(&corners, z).unwrap()
+/// The top face of a box over `x` × `y` (m) at height `z` (m), as the scenarios' surfaces are.
+fn top(x: [f64; 2], y: [f64; 2], z: f64) -> ConvexRegion {
+    let b = TerrainBox::from_bounds(x[0], x[1], y[0], y[1], z - 0.1, z);
+    SafeRegions::from_boxes(&[b], 0.0).unwrap().regions()[0].clone()
 }
 
 /// x-extent of a region's polygon, m.
@@ -26,9 +21,9 @@ fn x_range(r: &ConvexRegion) -> [f64; 2] {
 #[test]
 fn a_tread_below_a_landing_keeps_footholds_clear_of_the_riser() {
     let margin = 0.05;
-    let landing = rectangle([3.5, 5.0], [-1.5, 1.5], 0.27);
-    let tread = rectangle([5.0, 5.3], [-1.5, 1.5], 0.18);
-    let floor = rectangle([5.3, 7.0], [-1.5, 1.5], 0.18 - 0.09);
+    let landing = top([3.5, 5.0], [-1.5, 1.5], 0.27);
+    let tread = top([5.0, 5.3], [-1.5, 1.5], 0.18);
+    let floor = top([5.3, 7.0], [-1.5, 1.5], 0.18 - 0.09);
     let regions = SafeRegions::from_polygons(vec![landing, tread, floor], margin).unwrap();
     let [l, t, f] = [0, 1, 2].map(|i| x_range(&regions.regions()[i]));
     let near = |a: f64, b: f64| (a - b).abs() < 1e-9;
@@ -55,9 +50,9 @@ fn a_tread_below_a_landing_keeps_footholds_clear_of_the_riser() {
 #[test]
 fn a_tread_too_narrow_for_the_riser_clearance_keeps_the_plain_margin() {
     let margin = 0.05;
-    let landing = rectangle([3.5, 5.0], [-1.0, 1.0], 0.5);
+    let landing = top([3.5, 5.0], [-1.0, 1.0], 0.5);
     // 0.3 m deep under a 0.3 m riser: 0.05 + 0.3 + 0.05 leaves nothing.
-    let tread = rectangle([5.0, 5.3], [-1.0, 1.0], 0.2);
+    let tread = top([5.0, 5.3], [-1.0, 1.0], 0.2);
     let regions = SafeRegions::from_polygons(vec![landing, tread], margin).unwrap();
     assert_eq!(regions.len(), 2);
     let t = x_range(&regions.regions()[1]);
@@ -70,8 +65,8 @@ fn a_tread_too_narrow_for_the_riser_clearance_keeps_the_plain_margin() {
 #[test]
 fn stones_across_a_gap_are_no_risers() {
     // A higher stone 0.15 m away across a gap is not a riser: the shank swings over the gap.
-    let low = rectangle([0.0, 0.45], [-1.0, 1.0], 0.0);
-    let high = rectangle([0.6, 1.05], [-1.0, 1.0], 0.1);
+    let low = top([0.0, 0.45], [-1.0, 1.0], 0.0);
+    let high = top([0.6, 1.05], [-1.0, 1.0], 0.1);
     let regions = SafeRegions::from_polygons(vec![low, high], 0.05).unwrap();
     let x = x_range(&regions.regions()[0]);
     assert!((x[1] - 0.40).abs() < 1e-9, "{x:?}");
@@ -79,15 +74,15 @@ fn stones_across_a_gap_are_no_risers() {
 
 #[test]
 fn the_largest_riser_is_the_tallest_step_between_adjoining_surfaces() {
-    let landing = rectangle([3.5, 5.0], [-1.5, 1.5], 0.27);
-    let tread = rectangle([5.0, 5.3], [-1.5, 1.5], 0.18);
-    let floor = rectangle([5.3, 7.0], [-1.5, 1.5], 0.0);
+    let landing = top([3.5, 5.0], [-1.5, 1.5], 0.27);
+    let tread = top([5.0, 5.3], [-1.5, 1.5], 0.18);
+    let floor = top([5.3, 7.0], [-1.5, 1.5], 0.0);
     let stairs = [landing, tread, floor];
     assert!((largest_riser_m(&stairs) - 0.18).abs() < 1e-9);
     // Stones of equal height across gaps, or one floor: no riser.
     let stones = [
-        rectangle([0.0, 0.45], [-1.0, 1.0], 0.0),
-        rectangle([0.6, 1.05], [-1.0, 1.0], 0.0),
+        top([0.0, 0.45], [-1.0, 1.0], 0.0),
+        top([0.6, 1.05], [-1.0, 1.0], 0.0),
     ];
     assert_eq!(largest_riser_m(&stones), 0.0);
     assert_eq!(largest_riser_m(&stones[..1]), 0.0);
