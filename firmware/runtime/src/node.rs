@@ -11,7 +11,9 @@
 //!   with the planner's node reported dead, takes the robot to the safe stand
 //!   ([`RobotController::stand`]: finish the swings in progress, then stand);
 //! - `stand_s` after that, every motor goes to damping (latched until restart), and so does a
-//!   firmware that never got a first plan within `first_plan_timeout_s`.
+//!   firmware that never got a first plan within `first_plan_timeout_s`;
+//! - a fault the safety layer latched (it then sends only damping) puts the node in damping
+//!   too, so that the mode it reports is what the motors do.
 //!
 //! Nothing here allocates after [`FirmwareNode::new`], and nothing panics on input.
 
@@ -114,6 +116,13 @@ impl<H: Hal> FirmwareNode<H> {
     fn supervise(&mut self) {
         let t_s = self.sample_time_s();
         let s = &self.supervision;
+        if self.mode != FirmwareMode::Damping && !self.controller.safety().faults().is_empty() {
+            // The safety layer sends nothing but damping from a latched fault on: the node says
+            // so (in its state and diagnostics) rather than claim to track or stand.
+            self.controller.damp(s.damping_kd);
+            self.mode = FirmwareMode::Damping;
+            return;
+        }
         match self.mode {
             FirmwareMode::WaitingForPlan => {
                 if let Some(t0) = self.first_sample_s

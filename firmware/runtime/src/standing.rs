@@ -1,7 +1,8 @@
 //! A HAL of a robot standing still (the mock backend of the allocation test and of the latency
 //! profiler): each read is a new sample of the model's standing configuration, the IMU level
-//! and at rest (gravity on the accelerometer), stamped with `CLOCK_MONOTONIC`; each write is
-//! counted and otherwise dropped.
+//! and at rest (gravity on the accelerometer), stamped with `CLOCK_MONOTONIC`, unless it was
+//! told to stay silent for some reads ([`StandingHal::silent_for`]); each write is counted and
+//! otherwise dropped.
 
 use hal::{ErrorKind, Hal, MotorState, RobotCommand, RobotState};
 use quad_model::Model;
@@ -11,6 +12,8 @@ use crate::rt::now_ns;
 /// See the module docs.
 pub struct StandingHal {
     sample: RobotState,
+    reads: u64,
+    silent_reads: core::ops::Range<u64>,
     writes: u64,
     last_command: RobotCommand,
 }
@@ -32,9 +35,18 @@ impl StandingHal {
         sample.foot_force = [weight; 4];
         StandingHal {
             sample,
+            reads: 0,
+            silent_reads: 0..0,
             writes: 0,
             last_command: RobotCommand::default(),
         }
+    }
+
+    /// The same robot, silent for the reads numbered `reads` (0 is the first): each of them
+    /// fails with [`ErrorKind::Timeout`], as a robot not answering yet (or any more) does.
+    pub fn silent_for(mut self, reads: core::ops::Range<u64>) -> Self {
+        self.silent_reads = reads;
+        self
     }
 
     /// Commands written.
@@ -54,6 +66,11 @@ impl hal::ErrorType for StandingHal {
 
 impl Hal for StandingHal {
     fn read_state(&mut self, out: &mut RobotState) -> Result<(), ErrorKind> {
+        let read = self.reads;
+        self.reads += 1;
+        if self.silent_reads.contains(&read) {
+            return Err(ErrorKind::Timeout);
+        }
         let now = now_ns().max(self.sample.timestamp_ns + 1);
         self.sample.timestamp_ns = now;
         self.sample.tick += 1;

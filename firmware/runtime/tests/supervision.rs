@@ -1,7 +1,8 @@
 //! The firmware node's safety across processes, on the standing mock HAL (real clock, short
 //! settings): malformed plans of every kind are rejected and counted and leave the tracked plan
 //! alone; a plan gone stale, or the planner's node reported dead, takes the robot to the safe
-//! stand and then to damping; a fresh plan ends a stand but not damping.
+//! stand and then to damping; a fresh plan ends a stand but not damping; a robot that answers
+//! late at start-up is tracked as any other, one that goes silent is damped and says so.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -24,6 +25,13 @@ use terrain::{GaitParams, GaitSchedule};
 const ROBOT: u32 = 3;
 
 fn node(supervision: SupervisionConfig) -> (FirmwareNode<StandingHal>, Arc<AtomicBool>) {
+    node_on(supervision, StandingHal::new(&Model::go1(), 0.3))
+}
+
+fn node_on(
+    supervision: SupervisionConfig,
+    hal: StandingHal,
+) -> (FirmwareNode<StandingHal>, Arc<AtomicBool>) {
     let model = Model::go1();
     let gait = GaitSchedule::new(0.0, GaitParams::stand(0.5)).unwrap();
     let estimator = EstimatedState::new(
@@ -37,7 +45,7 @@ fn node(supervision: SupervisionConfig) -> (FirmwareNode<StandingHal>, Arc<Atomi
     let controller = RobotController::new(
         &model,
         WbcSettings::default(),
-        StandingHal::new(&model, 0.3),
+        hal,
         SafetyConfig::go1(),
         estimator,
         1.25e-3,
@@ -194,4 +202,43 @@ fn firmware_stands_when_the_plan_runs_out_or_the_planner_node_is_dead() {
     ticks(&mut node, 1);
     assert_eq!(node.mode(), FirmwareMode::SafeStand);
     assert_eq!(node.diagnostics().safe_stand_entries, 2);
+}
+
+#[test]
+fn a_robot_that_answers_late_is_tracked_and_one_that_goes_silent_is_damped_and_says_so() {
+    // Silent for the first 100 ticks (125 ms: a simulator waiting for a teammate's host), each
+    // tick a failed read and a blind write: twelve times what the armed watchdog tolerates.
+    let hal = StandingHal::new(&Model::go1(), 0.3).silent_for(0..100);
+    let (mut node, _) = node_on(SupervisionConfig::default(), hal);
+    ticks(&mut node, 110);
+    assert!(node.controller().safety().faults().is_empty());
+    assert_eq!(node.mode(), FirmwareMode::WaitingForPlan);
+    assert!(node.on_plan(&plan(1, 1.0), now_ns()));
+    ticks(&mut node, 2);
+    assert_eq!(node.mode(), FirmwareMode::Tracking);
+    assert_eq!(last_command(&node).motors[0].mode, MotorMode::Servo);
+
+    // Silent from its 20th read on: the watchdog latches, and the node reports damping, which
+    // is what the motors get, rather than tracking.
+    let hal = StandingHal::new(&Model::go1(), 0.3).silent_for(20..u64::MAX);
+    let (mut node, _) = node_on(SupervisionConfig::default(), hal);
+    ticks(&mut node, 2);
+    assert!(node.on_plan(&plan(1, 1.0), now_ns()));
+    ticks(&mut node, 2);
+    assert_eq!(node.mode(), FirmwareMode::Tracking);
+    tick_until(&mut node, FirmwareMode::Damping);
+    assert!(
+        node.controller()
+            .safety()
+            .faults()
+            .contains(hal::safety::Faults::WATCHDOG)
+    );
+    assert_eq!(node.diagnostics().safe_stand_entries, 0);
+    ticks(&mut node, 1);
+    assert!(
+        last_command(&node)
+            .motors
+            .iter()
+            .all(|m| m.mode == MotorMode::Damping)
+    );
 }

@@ -24,8 +24,13 @@
 //! [`SafetyConfig::max_sample_gap_ns`] (a loop that stopped calling and resumed), or, when the
 //! backend tells the time ([`Hal::sample_clock_ns`]), a failed read or a write that much after the last
 //! sample, trip it. The count of consecutive failed reads stays as a second check for backends
-//! that cannot tell the time of a failed read. A loop that stalls cannot damp itself: the
-//! `deadman` module (feature `std`) sends damping from another thread meanwhile.
+//! that cannot tell the time of a failed read. The watchdog guards a link that has delivered:
+//! until the first sample (after construction or [`SafetyLayer::clear_faults`]) failed reads and
+//! blind writes count nothing, since a robot that answers later than its host starts (a
+//! simulator waiting for a teammate's host, a bus still coming up) has not gone silent; before
+//! that sample the controller has no state to command from anyway. A loop that stalls cannot
+//! damp itself: the `deadman` module (feature `std`) sends damping from another thread
+//! meanwhile.
 //!
 //! Faults (e-stop, power limit, joint outside its range, watchdog, stale controller, non-finite
 //! command, motor fault, overheat, battery) are **latched**: from then on only damping (Kd only,
@@ -680,6 +685,10 @@ impl<H: Hal> SafetyLayer<H> {
     }
 
     fn miss(&mut self) {
+        if self.last_sample_ns.is_none() {
+            // Not armed yet (module docs): nothing has been heard that could have gone silent.
+            return;
+        }
         self.missed_reads = self.missed_reads.saturating_add(1);
         if self.missed_reads > self.config.max_missed_reads {
             self.faults.insert(Faults::WATCHDOG);

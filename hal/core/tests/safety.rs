@@ -237,6 +237,26 @@ fn missed_reads_trip_the_watchdog_into_damping() {
 }
 
 #[test]
+fn a_robot_that_answers_late_at_start_up_does_not_trip_the_watchdog() {
+    // A host up 50 ticks before its robot (a simulator waiting for a teammate's host): each
+    // tick a failed read and a blind write, five times what an armed watchdog tolerates.
+    let mut l = layer();
+    let s = standing();
+    let mut out = RobotState::default();
+    for _ in 0..50 {
+        assert!(l.read_state(&mut out).is_err());
+        l.write_command(&RobotCommand::damping(2.0)).unwrap();
+    }
+    assert!(l.faults().is_empty(), "{:?}", l.faults());
+    // The first sample arms it: commands pass, and a link that goes silent now trips it.
+    assert_eq!(tick(&mut l, s, &servo_hold(&s)), servo_hold(&s));
+    for _ in 0..9 {
+        let _ = l.read_state(&mut out);
+    }
+    assert!(l.faults().contains(Faults::WATCHDOG));
+}
+
+#[test]
 fn writing_without_fresh_reads_trips_the_watchdog() {
     let mut l = layer();
     let s = standing();
