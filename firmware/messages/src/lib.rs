@@ -28,11 +28,6 @@ pub fn team_plan_service(first_robot: u32) -> String {
     format!("mra/team/{first_robot}/plan")
 }
 
-/// `CLOCK_MONOTONIC` now, ns: the clock of every [`Header::stamp_ns`] (one clock for all the
-/// processes of a machine, never stepped by NTP). 0 if the clock cannot be read (it always can
-/// on Linux).
-pub fn monotonic_ns() -> u64 {
-    nix::time::clock_gettime(nix::time::ClockId::CLOCK_MONOTONIC)
-        .map(|t| t.tv_sec() as u64 * 1_000_000_000 + t.tv_nsec() as u64)
-        .unwrap_or(0)
-}
+/// The clock of every [`Header::stamp_ns`], of the firmware's samples and of every plan time:
+/// the machine's `CLOCK_MONOTONIC` (`hal::clock`).
+pub use hal::clock::monotonic_ns;

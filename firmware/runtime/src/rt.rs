@@ -10,9 +10,10 @@
 //! without it: a development machine still runs the firmware, and the report says plainly that
 //! its timing is not real-time.
 
+use hal::clock::monotonic_ns;
 use nix::sys::mman::{MlockAllFlags, mlockall};
 use nix::sys::time::TimeSpec;
-use nix::time::{ClockId, ClockNanosleepFlags, clock_gettime, clock_nanosleep};
+use nix::time::{ClockId, ClockNanosleepFlags, clock_nanosleep};
 
 /// What the real-time set-up achieved (each `Err` is the reason a step was not taken).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -117,15 +118,6 @@ pub fn current_policy() -> (&'static str, i32) {
     (name, param.sched_priority)
 }
 
-/// `CLOCK_MONOTONIC` now, ns.
-pub fn now_ns() -> u64 {
-    clock_gettime(ClockId::CLOCK_MONOTONIC).map_or(0, |t| timespec_ns(&t))
-}
-
-fn timespec_ns(t: &TimeSpec) -> u64 {
-    t.tv_sec() as u64 * 1_000_000_000 + t.tv_nsec() as u64
-}
-
 /// Sleeps until `deadline_ns` on `CLOCK_MONOTONIC` (absolute; returns at once if it has
 /// passed), retrying when a signal interrupts. Allocates nothing.
 pub fn sleep_until_ns(deadline_ns: u64) {
@@ -156,7 +148,7 @@ impl Periodic {
     pub fn new(period_ns: u64) -> Self {
         Periodic {
             period_ns,
-            next_ns: now_ns() + period_ns,
+            next_ns: monotonic_ns() + period_ns,
             overruns: 0,
             skipped: 0,
         }
@@ -167,7 +159,7 @@ impl Periodic {
     pub fn wait(&mut self) -> (u64, u64) {
         let deadline = self.next_ns;
         sleep_until_ns(deadline);
-        let woke = now_ns();
+        let woke = monotonic_ns();
         let late = woke.saturating_sub(deadline);
         self.next_ns = deadline + self.period_ns;
         if late >= self.period_ns {

@@ -21,7 +21,8 @@ use robot_messages::link::{self, Ipc, LinkError, PLANNER_NODE_PREFIX};
 use robot_messages::{DiagnosticsMsg, RobotPlanMsg, RobotStateMsg};
 
 use crate::node::FirmwareNode;
-use crate::rt::{Periodic, now_ns};
+use crate::rt::Periodic;
+use hal::clock::monotonic_ns;
 
 /// A message for the non-real-time thread to publish.
 #[derive(Clone, Copy, Debug)]
@@ -69,7 +70,7 @@ pub fn take_plans<H: Hal>(
     for _ in 0..4 {
         match plans.receive() {
             Ok(Some(sample)) => {
-                let now = now_ns();
+                let now = monotonic_ns();
                 if node.on_plan(&sample, now) {
                     latency = Some(node.diagnostics().plan_latency_last_ns);
                 }
@@ -89,11 +90,11 @@ pub fn iterate<H: Hal>(
     k: u64,
     timing: &mut TickTiming,
 ) {
-    let t0 = now_ns();
+    let t0 = monotonic_ns();
     timing.plan_latency_ns = take_plans(node, plans);
-    let t1 = now_ns();
+    let t1 = monotonic_ns();
     node.tick();
-    let t2 = now_ns();
+    let t2 = monotonic_ns();
     if k.is_multiple_of(STATE_EVERY_TICKS)
         && let Some(state) = node.state_message(t2)
     {
@@ -102,7 +103,7 @@ pub fn iterate<H: Hal>(
     if k.is_multiple_of(DIAGNOSTICS_EVERY_TICKS) {
         out.force_push(Outgoing::Diagnostics(node.diagnostics_message(t2)));
     }
-    let t3 = now_ns();
+    let t3 = monotonic_ns();
     timing.plans_ns = t1 - t0;
     timing.tick_ns = t2 - t1;
     timing.publish_ns = t3 - t2;

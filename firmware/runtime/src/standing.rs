@@ -7,7 +7,7 @@
 use hal::{ErrorKind, Hal, MotorState, RobotCommand, RobotState};
 use quad_model::Model;
 
-use crate::rt::now_ns;
+use hal::clock::monotonic_ns;
 
 /// See the module docs.
 pub struct StandingHal {
@@ -71,7 +71,7 @@ impl Hal for StandingHal {
         if self.silent_reads.contains(&read) {
             return Err(ErrorKind::Timeout);
         }
-        let now = now_ns().max(self.sample.timestamp_ns + 1);
+        let now = monotonic_ns().max(self.sample.timestamp_ns + 1);
         self.sample.timestamp_ns = now;
         self.sample.tick += 1;
         *out = self.sample;
@@ -89,7 +89,7 @@ impl Hal for StandingHal {
     }
 
     fn sample_clock_ns(&self) -> Option<u64> {
-        Some(now_ns().max(self.sample.timestamp_ns))
+        Some(monotonic_ns().max(self.sample.timestamp_ns))
     }
 }
 

@@ -10,9 +10,9 @@ use std::time::Duration;
 
 use firmware::config::SupervisionConfig;
 use firmware::node::FirmwareNode;
-use firmware::rt::now_ns;
 use firmware::standing::{StandingHal, standing_plan};
 use firmware::{EstimatedState, RobotController, Tracking};
+use hal::clock::monotonic_ns;
 use hal::safety::SafetyConfig;
 use hal::{MotorMode, RobotCommand};
 use mra_wbc::WbcSettings;
@@ -63,8 +63,8 @@ fn plan(seq: u64, horizon_s: f64) -> RobotPlanMsg {
     let model = Model::go1();
     let q = model.standing_configuration(0.3);
     RobotPlanMsg {
-        header: Header::new(ROBOT, seq, now_ns()),
-        plan: standing_plan(&model, &q, now_ns() as f64 * 1e-9, horizon_s, seq),
+        header: Header::new(ROBOT, seq, monotonic_ns()),
+        plan: standing_plan(&model, &q, monotonic_ns() as f64 * 1e-9, horizon_s, seq),
     }
 }
 
@@ -98,7 +98,7 @@ fn firmware_rejects_and_counts_every_kind_of_malformed_plan() {
     let (mut node, _) = node(SupervisionConfig::default());
     ticks(&mut node, 4);
     assert_eq!(node.mode(), FirmwareMode::WaitingForPlan);
-    assert!(node.on_plan(&plan(10, 1.0), now_ns()));
+    assert!(node.on_plan(&plan(10, 1.0), monotonic_ns()));
     ticks(&mut node, 2);
     assert_eq!(node.mode(), FirmwareMode::Tracking);
     let tracked = *node.controller().plan();
@@ -129,7 +129,7 @@ fn firmware_rejects_and_counts_every_kind_of_malformed_plan() {
     p.plan.node_count = 1000;
     bad.push(("node count", p));
     for (what, p) in &bad {
-        assert!(!node.on_plan(p, now_ns()), "{what} plan accepted");
+        assert!(!node.on_plan(p, monotonic_ns()), "{what} plan accepted");
     }
     assert_eq!(node.diagnostics().plans_rejected, bad.len() as u64);
     assert_eq!(node.diagnostics().plans_accepted, 1);
@@ -137,7 +137,7 @@ fn firmware_rejects_and_counts_every_kind_of_malformed_plan() {
     ticks(&mut node, 4);
     assert_eq!(node.mode(), FirmwareMode::Tracking);
     // The next valid plan goes through.
-    assert!(node.on_plan(&plan(19, 1.0), now_ns()));
+    assert!(node.on_plan(&plan(19, 1.0), monotonic_ns()));
 }
 
 #[test]
@@ -149,7 +149,7 @@ fn firmware_stands_on_a_stale_plan_then_damps() {
     };
     let (mut node, _) = node(supervision);
     ticks(&mut node, 2);
-    assert!(node.on_plan(&plan(1, 1.0), now_ns()));
+    assert!(node.on_plan(&plan(1, 1.0), monotonic_ns()));
     ticks(&mut node, 1);
     assert_eq!(node.mode(), FirmwareMode::Tracking);
     // No new plan for longer than max_plan_age_s: the stand, on the WBC's servo command.
@@ -161,7 +161,7 @@ fn firmware_stands_on_a_stale_plan_then_damps() {
     ));
     assert_eq!(last_command(&node).motors[0].mode, MotorMode::Servo);
     // A fresh plan ends the stand.
-    assert!(node.on_plan(&plan(2, 1.0), now_ns()));
+    assert!(node.on_plan(&plan(2, 1.0), monotonic_ns()));
     ticks(&mut node, 1);
     assert_eq!(node.mode(), FirmwareMode::Tracking);
     // Silence again: the stand, then, stand_s later, damping (latched: a plan no longer helps).
@@ -176,7 +176,7 @@ fn firmware_stands_on_a_stale_plan_then_damps() {
             .iter()
             .all(|m| m.mode == MotorMode::Damping)
     );
-    assert!(node.on_plan(&plan(3, 1.0), now_ns()));
+    assert!(node.on_plan(&plan(3, 1.0), monotonic_ns()));
     ticks(&mut node, 2);
     assert_eq!(node.mode(), FirmwareMode::Damping);
 }
@@ -191,11 +191,11 @@ fn firmware_stands_when_the_plan_runs_out_or_the_planner_node_is_dead() {
     let (mut node, dead) = node(supervision);
     ticks(&mut node, 2);
     // A plan whose last node is 10 ms away: past it the robot stands.
-    assert!(node.on_plan(&plan(1, 0.01), now_ns()));
+    assert!(node.on_plan(&plan(1, 0.01), monotonic_ns()));
     ticks(&mut node, 1);
     tick_until(&mut node, FirmwareMode::SafeStand);
     // A fresh plan, then the planner's node reported dead: stand at the next tick.
-    assert!(node.on_plan(&plan(2, 1.0), now_ns()));
+    assert!(node.on_plan(&plan(2, 1.0), monotonic_ns()));
     ticks(&mut node, 2);
     assert_eq!(node.mode(), FirmwareMode::Tracking);
     dead.store(true, Ordering::Relaxed);
@@ -213,7 +213,7 @@ fn a_robot_that_answers_late_is_tracked_and_one_that_goes_silent_is_damped_and_s
     ticks(&mut node, 110);
     assert!(node.controller().safety().faults().is_empty());
     assert_eq!(node.mode(), FirmwareMode::WaitingForPlan);
-    assert!(node.on_plan(&plan(1, 1.0), now_ns()));
+    assert!(node.on_plan(&plan(1, 1.0), monotonic_ns()));
     ticks(&mut node, 2);
     assert_eq!(node.mode(), FirmwareMode::Tracking);
     assert_eq!(last_command(&node).motors[0].mode, MotorMode::Servo);
@@ -223,7 +223,7 @@ fn a_robot_that_answers_late_is_tracked_and_one_that_goes_silent_is_damped_and_s
     let hal = StandingHal::new(&Model::go1(), 0.3).silent_for(20..u64::MAX);
     let (mut node, _) = node_on(SupervisionConfig::default(), hal);
     ticks(&mut node, 2);
-    assert!(node.on_plan(&plan(1, 1.0), now_ns()));
+    assert!(node.on_plan(&plan(1, 1.0), monotonic_ns()));
     ticks(&mut node, 2);
     assert_eq!(node.mode(), FirmwareMode::Tracking);
     tick_until(&mut node, FirmwareMode::Damping);

@@ -18,8 +18,6 @@ use socketcan::errors::{CAN_ERR_BUSOFF, CAN_ERR_CRTL};
 use socketcan::{CanErrorFrame, CanFrame, CanSocket, ErrorCause, Socket, SocketOptions};
 use std::io;
 use std::os::fd::AsFd;
-use std::sync::OnceLock;
-use std::time::Instant;
 
 /// A SocketCAN interface as a [`CanBus`].
 #[derive(Debug)]
@@ -184,11 +182,6 @@ impl std::error::Error for SocketCanHalError {
     }
 }
 
-fn monotonic_ns() -> u64 {
-    static EPOCH: OnceLock<Instant> = OnceLock::new();
-    EPOCH.get_or_init(Instant::now).elapsed().as_nanos() as u64
-}
-
 /// Opens `interfaces` (one per bus, e.g. `["can0", "can1", "can2", "can3"]`) and builds the
 /// backend. Sends nothing: call `enter_motor_mode` when ready.
 pub fn open_socketcan<const NB: usize>(
@@ -200,7 +193,7 @@ pub fn open_socketcan<const NB: usize>(
         *slot = Some(SocketCanBus::open(name).map_err(SocketCanHalError::Open)?);
     }
     let buses = buses.map(|b| b.expect("every slot was filled above or we returned"));
-    CanHal::new(buses, config, monotonic_ns).map_err(SocketCanHalError::Config)
+    CanHal::new(buses, config, hal::clock::monotonic_ns).map_err(SocketCanHalError::Config)
 }
 
 #[cfg(test)]

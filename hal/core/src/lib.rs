@@ -48,10 +48,13 @@
 #![no_std]
 #![warn(missing_docs)]
 
-// `std` adds `std::error::Error` impls and the dead-man thread; the firmware core never needs it.
+// `std` adds `std::error::Error` impls, the machine's clock and the dead-man thread; the firmware
+// core never needs it.
 #[cfg(feature = "std")]
 extern crate std;
 
+#[cfg(feature = "std")]
+pub mod clock;
 pub mod conformance;
 #[cfg(feature = "std")]
 pub mod deadman;

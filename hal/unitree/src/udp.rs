@@ -26,8 +26,9 @@
 //! tick says (one datagram with tick + 10⁶ ms was 17 minutes). A host that stalls, or a robot
 //! that was silent, is no problem: the host's clock ran on meanwhile.
 //!
-//! Time. Every accepted sample is stamped with the backend's monotonic clock at the moment its
-//! datagram was taken from the socket, and [`hal::Hal::sample_clock_ns`] reads that same clock,
+//! Time. Every accepted sample is stamped with the machine's `CLOCK_MONOTONIC`
+//! ([`hal::clock`], the clock every process of a team pairs states and plans on) at the moment
+//! its datagram was taken from the socket, and [`hal::Hal::sample_clock_ns`] reads that same clock,
 //! so the safety layer can tell how old the last sample is when a read fails or the loop writes
 //! without reading (its watchdog runs on time, not on a count of calls).
 //!
@@ -192,7 +193,6 @@ pub struct UnitreeUdp {
     cmd: LowCmd,
     tx: [u8; MAX_LOW_CMD_LEN],
     rx: [u8; MAX_LOW_STATE_LEN + 1],
-    epoch: Instant,
     clock: TickClock,
     foreign_datagrams: u64,
     ticks_ahead: u64,
@@ -249,7 +249,6 @@ impl UnitreeUdp {
             cmd: LowCmd::default(),
             tx: [0; MAX_LOW_CMD_LEN],
             rx: [0; MAX_LOW_STATE_LEN + 1],
-            epoch: Instant::now(),
             clock: TickClock::new(config.robot, config.max_tick_lead_ns),
             foreign_datagrams: 0,
             ticks_ahead: 0,
@@ -326,7 +325,7 @@ impl UnitreeUdp {
     }
 
     fn now_ns(&self) -> u64 {
-        self.epoch.elapsed().as_nanos() as u64
+        hal::clock::monotonic_ns()
     }
 }
 

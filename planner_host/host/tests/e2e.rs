@@ -568,18 +568,27 @@ fn e2e_go1_team_on_the_rod_trots_in_place_for_10_s_across_four_processes() {
         &["nice", "-n", "-10"],
     );
     let carried_kg = 0.5 * (PAYLOAD_KG + ROD_KG);
+    // The second firmware starts 0.2 s after the first and stops with it. The simulator steps
+    // the team in lockstep, so robot 0 answers only once both hosts send: its firmware runs
+    // 160 ticks unanswered, as a host that comes up before its robot does. (Its watchdog once
+    // latched damping there.)
+    let stagger_s = 0.2;
     let firmware: Vec<Child> = (0..2)
         .map(|i| {
+            if i > 0 {
+                std::thread::sleep(Duration::from_secs_f64(stagger_s));
+            }
             spawn(
                 &dir,
                 "firmware",
                 &words(&format!(
                     "--config {config} --robot-addr 127.0.0.1:{} --robot-index {} \
                      --start-xy {} --carried-kg {carried_kg} --carried-z-m {MOUNT_HEIGHT_M} \
-                     --duration-s 12",
+                     --duration-s {}",
                     port + i as u16,
                     robots[i],
-                    TEAM_START_XY[i]
+                    TEAM_START_XY[i],
+                    12.0 + stagger_s * (1 - i) as f64
                 )),
                 &[],
             )
