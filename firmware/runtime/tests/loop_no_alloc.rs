@@ -42,15 +42,14 @@ fn firmware_loop_allocates_nothing_after_start_up() {
     )
     .unwrap();
     let hal = StandingHal::new(&model, 0.3);
-    let controller = RobotController::new(
-        &model,
-        WbcSettings::default(),
-        hal,
-        SafetyConfig::go1(),
-        estimator,
-        dt,
-    )
-    .unwrap();
+    // This loop runs without SCHED_FIFO, beside the rest of the test run: a stall of more than
+    // the robot's 10 ms latched the watchdog, and the loop then counted the damping path, not
+    // the tracking one this test is about. (The watchdog has tests of its own.)
+    let mut safety = SafetyConfig::go1();
+    safety.max_sample_gap_ns = 200_000_000;
+    safety.max_missed_reads = 160;
+    let controller =
+        RobotController::new(&model, WbcSettings::default(), hal, safety, estimator, dt).unwrap();
     let dead = Arc::new(AtomicBool::new(false));
     let mut node = FirmwareNode::new(controller, robot, SupervisionConfig::default(), dead);
     let ipc = link::node(&format!("firmware_{robot}")).unwrap();
@@ -115,7 +114,12 @@ fn firmware_loop_allocates_nothing_after_start_up() {
         after.plans_rejected - before.plans_rejected > 5,
         "{after:?}"
     );
-    assert_eq!(node.mode(), FirmwareMode::Tracking);
+    assert_eq!(
+        node.mode(),
+        FirmwareMode::Tracking,
+        "safety faults {:?}",
+        node.controller().safety().faults()
+    );
     assert_eq!(after.degraded_wbc_ticks, 0, "{after:?}");
     assert_eq!(
         allocations, 0,

@@ -568,11 +568,13 @@ fn e2e_go1_team_on_the_rod_trots_in_place_for_10_s_across_four_processes() {
         &["nice", "-n", "-10"],
     );
     let carried_kg = 0.5 * (PAYLOAD_KG + ROD_KG);
-    // The second firmware starts 0.2 s after the first and stops with it. The simulator steps
-    // the team in lockstep, so robot 0 answers only once both hosts send: its firmware runs
-    // 160 ticks unanswered, as a host that comes up before its robot does. (Its watchdog once
-    // latched damping there.)
+    // The second firmware starts 0.2 s after the first. The simulator steps the team in
+    // lockstep, so robot 0 answers only once both hosts send: its firmware runs 160 ticks
+    // unanswered, as a host that comes up before its robot does. (Its watchdog once latched
+    // damping there.) Both stop on one SIGTERM: the first to stop freezes the lockstep world,
+    // and its teammate's watchdog rightly trips if that lasts 50 ms.
     let stagger_s = 0.2;
+    let started = std::time::Instant::now();
     let firmware: Vec<Child> = (0..2)
         .map(|i| {
             if i > 0 {
@@ -584,16 +586,18 @@ fn e2e_go1_team_on_the_rod_trots_in_place_for_10_s_across_four_processes() {
                 &words(&format!(
                     "--config {config} --robot-addr 127.0.0.1:{} --robot-index {} \
                      --start-xy {} --carried-kg {carried_kg} --carried-z-m {MOUNT_HEIGHT_M} \
-                     --duration-s {}",
+                     --duration-s 20",
                     port + i as u16,
                     robots[i],
                     TEAM_START_XY[i],
-                    12.0 + stagger_s * (1 - i) as f64
                 )),
                 &[],
             )
         })
         .collect();
+    std::thread::sleep(Duration::from_secs_f64(12.0 + stagger_s).saturating_sub(started.elapsed()));
+    let pids: Vec<String> = firmware.iter().map(|c| c.id().to_string()).collect();
+    let _ = Command::new("kill").arg("-TERM").args(&pids).status();
     let fw: Vec<(bool, String, String)> = firmware
         .into_iter()
         .map(|c| finish(c, Duration::from_secs(40)))
