@@ -417,12 +417,7 @@ fn uneven(regions: &SafeRegions) -> Option<SafeRegions> {
 /// at its point nearest to `p_xy` (a foot over a gap or a margin lands there); `None` without
 /// regions.
 fn ground_height(regions: &SafeRegions, p_xy: &nalgebra::Vector2<f64>) -> Option<f64> {
-    let over = regions
-        .regions()
-        .iter()
-        .filter(|r| r.contains(p_xy, 0.0))
-        .map(|r| r.height_at(p_xy))
-        .reduce(f64::max);
+    let over = terrain::highest_surface(regions.regions(), p_xy, 0.0).map(|r| r.height_at(p_xy));
     over.or_else(|| {
         regions
             .regions()

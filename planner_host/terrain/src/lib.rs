@@ -73,6 +73,7 @@ pub use gait::{Gait, GaitParams, GaitSchedule, N_LEGS, StancePhase, SwingPhase};
 pub use geometry::{ConvexRegion, HalfPlane};
 pub use height_map::{HeightMap, TerrainBox};
 pub use regions::{
-    SafeRegions, SegmentationSettings, StepLimits, largest_riser_m, riser_clearance_m,
+    SafeRegions, SegmentationSettings, StepLimits, highest_surface, largest_riser_m,
+    riser_clearance_m,
 };
 pub use swing::{SwingError, SwingSettings, SwingTrajectory};

@@ -381,7 +381,7 @@ impl SafeRegions {
                 .map(TerrainBox::top)
                 .reduce(f64::max),
             Source::Polygons(surfaces) => {
-                highest_surface(surfaces, p_xy).map(|s| s.height_at(p_xy))
+                highest_surface(surfaces, p_xy, 1e-12).map(|s| s.height_at(p_xy))
             }
         }
     }
@@ -391,7 +391,7 @@ impl SafeRegions {
         match &self.source {
             Source::Map { map, .. } => map.normal_at(p_xy),
             Source::Boxes(boxes) => boxes.iter().any(|b| b.contains_xy(p_xy)).then(Vector3::z),
-            Source::Polygons(surfaces) => highest_surface(surfaces, p_xy).map(|s| s.normal),
+            Source::Polygons(surfaces) => highest_surface(surfaces, p_xy, 1e-12).map(|s| s.normal),
         }
     }
 
@@ -489,13 +489,17 @@ impl SafeRegions {
     }
 }
 
-fn highest_surface<'a>(
+/// The highest of `surfaces` over `p_xy` (inside it, or within `tolerance_m` outside its
+/// edges, m), if any: the top a point stands on where surfaces overlap in plan (a stone over
+/// the gap's floor, a tread over the floor under the stairs).
+pub fn highest_surface<'a>(
     surfaces: &'a [ConvexRegion],
     p_xy: &Vector2<f64>,
+    tolerance_m: f64,
 ) -> Option<&'a ConvexRegion> {
     surfaces
         .iter()
-        .filter(|s| s.contains(p_xy, 1e-12))
+        .filter(|s| s.contains(p_xy, tolerance_m))
         .max_by(|a, b| a.height_at(p_xy).total_cmp(&b.height_at(p_xy)))
 }
 

@@ -155,11 +155,7 @@ const FOOTPRINT_SAMPLES: usize = 16;
 /// Height of the highest walkable surface right under `(x, y)`, m; `None` off every surface.
 pub fn surface_height_under(surfaces: &[ConvexRegion], x_m: f64, y_m: f64) -> Option<f64> {
     let p = Vector2::new(x_m, y_m);
-    surfaces
-        .iter()
-        .filter(|s| s.contains(&p, 1e-9))
-        .map(|s| s.height_at(&p))
-        .reduce(f64::max)
+    terrain::highest_surface(surfaces, &p, 1e-9).map(|s| s.height_at(&p))
 }
 
 /// How far around a point [`walking_surface_height`] looks for a walkable top, m: more than half
