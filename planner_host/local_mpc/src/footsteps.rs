@@ -14,6 +14,11 @@
 //! lands over the gap. A landing chosen at lift-off is reachable because the whole swing is
 //! planned towards it.
 //!
+//! Region lock: from lift-off on, a swing lands on the region it lifted off for; the velocity
+//! feedback still moves its landing point inside that region until the landing lock, but no
+//! longer to another stone (see [`terrain::FootholdPlanner::keep_regions`] for the fall this
+//! prevents). Only a region that went out of the leg's reach is given up.
+//!
 //! Fallback: a swing that is not yet locked and finds no foothold within reach, or whose path
 //! cannot clear the terrain, steps in place instead (it lands where it lifted off, projected
 //! onto the nearest safe region within [`STEP_IN_PLACE_REACH_M`]) and is counted
@@ -107,6 +112,9 @@ pub struct FootstepPlanner {
     phases: Vec<SwingPhase>,
     landing_lock_fraction: f64,
     locked: [Option<LockedLanding>; N_LEGS],
+    /// The region each swing in the air lands on: (touchdown time, region index).
+    region_locks: [Option<(f64, usize)>; N_LEGS],
+    region_lock: bool,
     fallbacks: u64,
 }
 
@@ -139,6 +147,8 @@ impl FootstepPlanner {
             phases: Vec::new(),
             landing_lock_fraction: DEFAULT_LANDING_LOCK_FRACTION,
             locked: [const { None }; N_LEGS],
+            region_locks: [None; N_LEGS],
+            region_lock: true,
             fallbacks: 0,
         })
     }
@@ -158,6 +168,18 @@ impl FootstepPlanner {
         }
         self.landing_lock_fraction = fraction;
         Some(())
+    }
+
+    /// Whether a swing keeps the region it lifted off for (module docs; default true).
+    pub fn region_lock(&self) -> bool {
+        self.region_lock
+    }
+
+    /// Turns the region lock on or off (off: a swing's region is re-chosen at every update until
+    /// the landing lock, as before the lock existed; for comparisons).
+    pub fn set_region_lock(&mut self, on: bool) {
+        self.region_lock = on;
+        self.region_locks = [None; N_LEGS];
     }
 
     /// The landing of `leg`'s swing `phase` if it is locked at `t_now_s`; drops a lock whose
@@ -227,6 +249,18 @@ impl FootstepPlanner {
                 self.last_stance[leg] = Some(input.feet[leg]);
             }
         }
+        // A swing in the air keeps the region it lifted off for (module docs).
+        for lock in self.region_locks.iter_mut() {
+            if lock.is_some_and(|(touchdown_s, _)| t0 >= touchdown_s) {
+                *lock = None;
+            }
+        }
+        self.footholds.keep_regions(
+            self.region_locks
+                .iter()
+                .enumerate()
+                .filter_map(|(leg, lock)| lock.map(|(td, region)| (leg, td, region))),
+        );
         // Footholds for every touchdown up to one gait period past the horizon, so a swing that
         // starts inside the horizon always knows where it lands.
         let extra = schedule.params_at(t1).period_s;
@@ -276,6 +310,10 @@ impl FootstepPlanner {
                         (touchdown, path)
                     }
                 };
+                let in_the_air = phase.liftoff_s <= t0 && t0 < phase.touchdown_s;
+                if self.region_lock && in_the_air && self.region_locks[leg].is_none() {
+                    self.region_locks[leg] = Some((phase.touchdown_s, touchdown.region));
+                }
                 let p_proj = touchdown.p_proj;
                 plan.swings[leg].push(Swing {
                     liftoff_s: phase.liftoff_s,

@@ -211,6 +211,9 @@ pub struct FootholdPlanner {
     stances: Vec<StancePhase>,
     /// (leg, touchdown time, region) of the previous horizon plan, for the hysteresis.
     previous: Vec<(usize, f64, usize)>,
+    /// (leg, touchdown time, region) whose region is kept whatever the costs
+    /// ([`Self::keep_regions`]).
+    kept: Vec<(usize, f64, usize)>,
 }
 
 impl FootholdPlanner {
@@ -222,6 +225,7 @@ impl FootholdPlanner {
             settings,
             stances: Vec::with_capacity(32),
             previous: Vec::with_capacity(64),
+            kept: Vec::with_capacity(N_LEGS),
         })
     }
 
@@ -235,6 +239,7 @@ impl FootholdPlanner {
         self.regions = regions;
         // Region indices of the old terrain mean nothing on the new one.
         self.previous.clear();
+        self.kept.clear();
     }
 
     /// Replaces the regions by the same regions seen from a moved frame (same count and order,
@@ -333,15 +338,68 @@ impl FootholdPlanner {
             }
         }
         let (i, q, cost, _) = best.ok_or(FootholdError::NoRegionInReach)?;
-        let region = &self.regions.regions()[i];
+        self.fill(leg, i, &q, cost, out);
+        Ok(())
+    }
+
+    /// Writes the foothold at `q` (x-y) on region `region` of cost `cost` into `out`.
+    fn fill(&self, leg: usize, region: usize, q: &Vector2<f64>, cost: f64, out: &mut Foothold) {
+        let r = &self.regions.regions()[region];
         out.leg = leg;
-        out.p_proj = region.lift(&q);
-        out.region = i;
+        out.p_proj = r.lift(q);
+        out.region = region;
         out.constraint.clear();
-        out.constraint.extend_from_slice(&region.half_planes);
-        out.normal = region.normal;
-        out.offset = region.offset;
+        out.constraint.extend_from_slice(&r.half_planes);
+        out.normal = r.normal;
+        out.offset = r.offset;
         out.cost = cost;
+    }
+
+    /// Touchdowns (leg, touchdown time s, region index) whose region the following
+    /// [`Self::plan_horizon`] calls keep: their foothold is the best point of that region, not of
+    /// the best region, as long as the region is in reach (else the usual choice). Replaces the
+    /// previous list; no allocation for up to one touchdown per leg.
+    ///
+    /// Why: a swing under way must not switch to another stone. The velocity feedback moves the
+    /// nominal foothold with every update; when it sits near the middle of a gap, a surge of the
+    /// base flips the best region to the next stone (0.3 m or more away) while the foot is in the
+    /// air, and what is left of the swing cannot get there: an Aliengo's hind foot lifted to step
+    /// on its bar again, was sent to the floor beyond the gap half way through the swing and came
+    /// down 0.11 m short, in the gap.
+    pub fn keep_regions(&mut self, kept: impl IntoIterator<Item = (usize, f64, usize)>) {
+        self.kept.clear();
+        self.kept.extend(kept);
+    }
+
+    /// The best point of region `region` alone for `p_nom` (see [`Self::project_preferring`]);
+    /// `NoRegionInReach` when that region is out of the leg's reach or does not exist.
+    pub fn project_onto(
+        &self,
+        leg: usize,
+        p_nom: &Vector3<f64>,
+        p_hip: &Vector3<f64>,
+        region: usize,
+        out: &mut Foothold,
+    ) -> Result<(), FootholdError> {
+        if leg >= N_LEGS || !p_nom.iter().chain(p_hip.iter()).all(|v| v.is_finite()) {
+            return Err(FootholdError::InvalidInput);
+        }
+        let r = self
+            .regions
+            .regions()
+            .get(region)
+            .ok_or(FootholdError::NoRegionInReach)?;
+        let limits = &self.settings.limits;
+        let (q, cost) = best_in_region(
+            r,
+            &p_nom.xy(),
+            p_hip,
+            limits,
+            self.settings.search_iterations,
+            f64::INFINITY,
+        )
+        .ok_or(FootholdError::NoRegionInReach)?;
+        self.fill(leg, region, &q, cost, out);
         Ok(())
     }
 
@@ -399,8 +457,23 @@ impl FootholdPlanner {
                     .iter()
                     .find(|(l, td, _)| *l == leg && (td - st.touchdown_s).abs() < 1e-6)
                     .map(|(_, _, region)| *region);
-                entry.status =
-                    self.project_preferring(leg, &p_nom, &p_hip, preferred, &mut entry.foothold);
+                let kept = self
+                    .kept
+                    .iter()
+                    .find(|(l, td, _)| *l == leg && (td - st.touchdown_s).abs() < 1e-6)
+                    .map(|(_, _, region)| *region);
+                entry.status = match kept {
+                    Some(region)
+                        if self
+                            .project_onto(leg, &p_nom, &p_hip, region, &mut entry.foothold)
+                            .is_ok() =>
+                    {
+                        Ok(())
+                    }
+                    _ => {
+                        self.project_preferring(leg, &p_nom, &p_hip, preferred, &mut entry.foothold)
+                    }
+                };
                 count += 1;
             }
         }

@@ -318,3 +318,65 @@ fn horizon_plan_keeps_its_region_across_updates() {
         "regions {steady:?}"
     );
 }
+
+#[test]
+fn a_kept_region_holds_a_touchdown_on_its_bar_as_the_nominal_foothold_crosses_the_gap() {
+    // Leg 0 is in the air for the touchdown at 0.25 s, kept on the bar it lifted off for; the
+    // base surges forward, so its nominal foothold moves past the middle of the gap and beyond.
+    // Kept, the touchdown stays on its bar (at the edge nearest the nominal); not kept, it goes
+    // to the next bar. A kept region out of the leg's reach is given up for the best one.
+    let planner = planner_on_map();
+    let regions = planner.regions();
+    let b = bars(true);
+    let region_of_bar = |k: usize| {
+        let (x0, x1, _, _) = b.bar_rect(k);
+        let c = Vector2::new(0.5 * (x0 + x1), 0.0);
+        regions
+            .regions()
+            .iter()
+            .position(|r| r.contains(&c, 0.0))
+            .unwrap()
+    };
+    let (bar_2, bar_3) = (region_of_bar(2), region_of_bar(3));
+    let (_, x1_of_2, _, _) = b.bar_rect(2);
+    let schedule = GaitSchedule::new(0.0, GaitParams::trot(0.5, 0.5)).unwrap();
+    let zero = Vector3::zeros();
+    let first_touchdown = |planner: &mut FootholdPlanner, x_hip: f64| {
+        let mut out = Vec::new();
+        let hip_at = |_: usize, _: f64| Vector3::new(x_hip, 0.0, HIP_Z);
+        planner.plan_horizon(
+            &schedule, 0.01, 1.0, hip_at, &zero, &zero, 0.38, 9.81, &mut out,
+        );
+        let first = out.iter().find(|p| p.leg == 0).unwrap().clone();
+        assert!(first.status.is_ok(), "{first:?}");
+        first
+    };
+    let mut kept = planner.clone();
+    let mut free = planner.clone();
+    let td = first_touchdown(&mut free.clone(), x1_of_2 - 0.05).touchdown_s;
+    kept.keep_regions([(0, td, bar_2)]);
+    for dx in [0.0, 0.05, 0.10, 0.15] {
+        let x_hip = x1_of_2 + dx;
+        let k = first_touchdown(&mut kept, x_hip);
+        assert_eq!(k.foothold.region, bar_2, "kept, hip at {x_hip}: {k:?}");
+        assert!(regions.regions()[bar_2].contains(&k.foothold.p_proj.xy(), 1e-9));
+        let f = first_touchdown(&mut free, x_hip);
+        if dx >= 0.10 {
+            assert_eq!(f.foothold.region, bar_3, "not kept, hip at {x_hip}: {f:?}");
+        }
+    }
+    // Far beyond the reach of the kept bar: the best region instead.
+    let far = first_touchdown(&mut kept, x1_of_2 + 1.5);
+    assert_ne!(far.foothold.region, bar_2, "{far:?}");
+    // A single region on its own; a region that does not exist is out of reach.
+    let mut out = terrain::Foothold::empty();
+    let hip = Vector3::new(x1_of_2 + 0.1, 0.0, HIP_Z);
+    planner
+        .project_onto(0, &hip, &hip, bar_2, &mut out)
+        .unwrap();
+    assert_eq!(out.region, bar_2);
+    assert_eq!(
+        planner.project_onto(0, &hip, &hip, usize::MAX, &mut out),
+        Err(FootholdError::NoRegionInReach)
+    );
+}
