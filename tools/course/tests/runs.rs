@@ -79,6 +79,45 @@ fn walk_course_a_the_paper_obstacle_course_reaches_its_goal_safely() {
 }
 
 #[test]
+fn walk_course_a_under_other_seeds_crosses_the_first_bars_without_drifting_off_them() {
+    // The first 20 s of course (a) under random forces the shipped file does not draw: the team
+    // walks onto the first row of bars towards the route's corner beside the block. Before the
+    // team members' Raibert feedback acted against the team plan's velocity (it acted against
+    // the plan's first state, which is the measured one), each of these seeds drifted sideways
+    // off the bars' end or fell: seed 2 at 13.3 s, 3 at 11.9 s, 4 at 18.8 s.
+    let text = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/a_paper_obstacle_course.toml"),
+    )
+    .unwrap();
+    assert!(text.contains("\nseed = 1\n"));
+    for seed in [2, 3, 4] {
+        let name = format!("a, seed {seed}");
+        let course = Course::from_toml(
+            &text.replace("\nseed = 1\n", &format!("\nseed = {seed}\n")),
+            &name,
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        let report = run(&course, Some(20.0));
+        assert_eq!(report.outcome, CourseOutcome::TimeLimit, "{name}");
+        for (i, r) in report.team.robots.iter().enumerate() {
+            assert!(
+                !r.fell,
+                "{name}: robot {i} fell at {:?}: {:?}",
+                r.fall_time_s, r.fall_cause
+            );
+            assert_eq!(r.non_foot_contact_ticks, 0, "{name}: robot {i}");
+            assert_eq!(r.touchdowns_outside_safe_regions, 0, "{name}: robot {i}");
+        }
+        // Past the bars (they end at x = 3.4 m; the goal is at x = 13.8 m).
+        assert!(
+            report.final_goal_distance_m < 10.4,
+            "{name}: {}",
+            report.final_goal_distance_m
+        );
+    }
+}
+
+#[test]
 fn walk_course_b_the_hardware_experiment_passes_under_the_hanging_box() {
     let course = load("b_hardware_hanging_box.toml");
     let report = run(&course, None);
