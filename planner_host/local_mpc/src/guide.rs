@@ -15,6 +15,20 @@ use nalgebra::Vector3;
 use crate::route::Route;
 use crate::target::{RobotTarget, robot_target};
 
+/// How far ahead of the update a team member reads the desired velocity of its Raibert feedback
+/// `√(z/g)·(v − v_des)` from its reference, s.
+///
+/// Why: the global MPC plans from the estimated payload state, so the team plan's first state
+/// moves at the measured velocity, and so does the reference at the update time; as `v_des` it
+/// cancelled the feedback exactly. The plan then brakes towards what the team is meant to do
+/// within its first nodes (0.1 s apart); 0.3 s on, the reference moves as the team should. With
+/// the feedback cancelled, the team of course (a) walking diagonally onto the bars drifted
+/// sideways at 0.15–0.25 m/s against plans that asked for none, its bases rolled 0.1 rad
+/// towards the drift with every foothold placed under where the plan wanted the hips, and it
+/// walked off the end of the bars (0.8 m beyond its route within 5 s). A robot on its own
+/// route has no such start (its reference's velocity now is the route's): its lookahead is 0.
+pub const TEAM_DESIRED_VELOCITY_LOOKAHEAD_S: f64 = 0.3;
+
 /// One robot's share of the team's payload plan.
 #[derive(Clone, Debug)]
 pub struct TeamShare {
@@ -105,6 +119,16 @@ impl Guide {
                 share.robot,
                 yaw_near,
             ),
+        }
+    }
+
+    /// How far after an update its desired velocity (the `v_des` of the Raibert feedback) is
+    /// read from the reference, s: 0 for a route, [`TEAM_DESIRED_VELOCITY_LOOKAHEAD_S`] for a
+    /// team share, whose plan starts at the measured state.
+    pub fn desired_velocity_lookahead_s(&self) -> f64 {
+        match self {
+            Guide::Route(_) => 0.0,
+            Guide::Team(_) => TEAM_DESIRED_VELOCITY_LOOKAHEAD_S,
         }
     }
 

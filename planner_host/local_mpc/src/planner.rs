@@ -281,10 +281,7 @@ impl RobotPlanner {
             horizon_s: self.mpc.settings().horizon_s,
             feet: &feet,
             v: x.fixed_rows::<3>(V).into_owned(),
-            v_des: match &self.guide {
-                Guide::Route(_) => target(t_s).v,
-                Guide::Team(_) => target(t_s + TEAM_DESIRED_VELOCITY_LOOKAHEAD_S).v,
-            },
+            v_des: target(t_s + self.guide.desired_velocity_lookahead_s()).v,
             z_des_m: self.base_height_m,
         };
         let contacts = match self.footsteps.plan(&self.gait, &input, |leg, t| {
@@ -430,20 +427,6 @@ fn ground_height(regions: &SafeRegions, p_xy: &nalgebra::Vector2<f64>) -> Option
             .map(|(_, r)| r.height_at(&r.closest_point(p_xy)))
     })
 }
-
-/// How far ahead of the update a team member reads the desired velocity of its Raibert feedback
-/// `√(z/g)·(v − v_des)` from its reference, s.
-///
-/// Why: the global MPC plans from the estimated payload state, so the team plan's first state
-/// moves at the measured velocity, and so does the reference at the update time; as `v_des` it
-/// cancelled the feedback exactly. The plan then brakes towards what the team is meant to do
-/// within its first nodes (0.1 s apart); 0.3 s on, the reference moves as the team should. With
-/// the feedback cancelled, the team of course (a) walking diagonally onto the bars drifted
-/// sideways at 0.15–0.25 m/s against plans that asked for none, its bases rolled 0.1 rad
-/// towards the drift with every foothold placed under where the plan wanted the hips, and it
-/// walked off the end of the bars (0.8 m beyond its route within 5 s). A robot on its own
-/// route has no such start: its reference's velocity now is the route's.
-pub const TEAM_DESIRED_VELOCITY_LOOKAHEAD_S: f64 = 0.3;
 
 /// The reference one update follows: the guide (a route, or the robot's share of the payload
 /// plan), approached from the measured base. Its planar

@@ -4,8 +4,8 @@
 use std::sync::Arc;
 
 use global_mpc::{PayloadState, PayloadTrajectory, TeamGeometry};
-use local_mpc::guide::TeamShare;
-use local_mpc::planner::{PlannerSettings, RobotPlanner, TEAM_DESIRED_VELOCITY_LOOKAHEAD_S};
+use local_mpc::guide::{TEAM_DESIRED_VELOCITY_LOOKAHEAD_S, TeamShare};
+use local_mpc::planner::{PlannerSettings, RobotPlanner};
 use nalgebra::{UnitQuaternion, Vector3};
 use quad_model::{RobotKind, TangentVector};
 use terrain::{GaitParams, GaitSchedule, SafeRegions, TerrainBox};
