@@ -309,9 +309,7 @@ impl FootholdPlanner {
         preferred: Option<usize>,
         out: &mut Foothold,
     ) -> Result<(), FootholdError> {
-        if leg >= N_LEGS || !p_nom.iter().chain(p_hip.iter()).all(|v| v.is_finite()) {
-            return Err(FootholdError::InvalidInput);
-        }
+        check_input(leg, p_nom, p_hip)?;
         let limits = &self.settings.limits;
         let (p_nom_xy, hip_xy) = (p_nom.xy(), p_hip.xy());
         let iterations = self.settings.search_iterations;
@@ -381,9 +379,7 @@ impl FootholdPlanner {
         region: usize,
         out: &mut Foothold,
     ) -> Result<(), FootholdError> {
-        if leg >= N_LEGS || !p_nom.iter().chain(p_hip.iter()).all(|v| v.is_finite()) {
-            return Err(FootholdError::InvalidInput);
-        }
+        check_input(leg, p_nom, p_hip)?;
         let r = self
             .regions
             .regions()
@@ -452,27 +448,15 @@ impl FootholdPlanner {
                 entry.touchdown_s = st.touchdown_s;
                 entry.nominal_time_s = t_nom;
                 entry.p_nom = p_nom;
-                let preferred = self
-                    .previous
-                    .iter()
-                    .find(|(l, td, _)| *l == leg && (td - st.touchdown_s).abs() < 1e-6)
-                    .map(|(_, _, region)| *region);
-                let kept = self
-                    .kept
-                    .iter()
-                    .find(|(l, td, _)| *l == leg && (td - st.touchdown_s).abs() < 1e-6)
-                    .map(|(_, _, region)| *region);
-                entry.status = match kept {
-                    Some(region)
-                        if self
-                            .project_onto(leg, &p_nom, &p_hip, region, &mut entry.foothold)
-                            .is_ok() =>
-                    {
-                        Ok(())
-                    }
-                    _ => {
-                        self.project_preferring(leg, &p_nom, &p_hip, preferred, &mut entry.foothold)
-                    }
+                let preferred = region_of(&self.previous, leg, st.touchdown_s);
+                let kept = region_of(&self.kept, leg, st.touchdown_s).is_some_and(|region| {
+                    self.project_onto(leg, &p_nom, &p_hip, region, &mut entry.foothold)
+                        .is_ok()
+                });
+                entry.status = if kept {
+                    Ok(())
+                } else {
+                    self.project_preferring(leg, &p_nom, &p_hip, preferred, &mut entry.foothold)
                 };
                 count += 1;
             }
@@ -487,6 +471,26 @@ impl FootholdPlanner {
         );
         count
     }
+}
+
+/// The region recorded for `leg`'s touchdown at `touchdown_s` in `list` of (leg, touchdown
+/// time s, region).
+fn region_of(list: &[(usize, f64, usize)], leg: usize, touchdown_s: f64) -> Option<usize> {
+    list.iter()
+        .find(|(l, td, _)| *l == leg && (td - touchdown_s).abs() < 1e-6)
+        .map(|(_, _, region)| *region)
+}
+
+/// `InvalidInput` for a leg index ≥ 4 or a non-finite nominal foothold or hip.
+fn check_input(
+    leg: usize,
+    p_nom: &Vector3<f64>,
+    p_hip: &Vector3<f64>,
+) -> Result<(), FootholdError> {
+    if leg >= N_LEGS || !p_nom.iter().chain(p_hip.iter()).all(|v| v.is_finite()) {
+        return Err(FootholdError::InvalidInput);
+    }
+    Ok(())
 }
 
 /// Golden-section minimum of a convex function on `[0, 1]`: `(argmin, min)`.
