@@ -323,10 +323,6 @@ impl UnitreeUdp {
             sent: 0,
         })
     }
-
-    fn now_ns(&self) -> u64 {
-        hal::clock::monotonic_ns()
-    }
 }
 
 /// Encodes `command` into `cmd`/`tx` and hands the datagram to the kernel: the one send path of
@@ -411,7 +407,7 @@ impl hal::Hal for UnitreeUdp {
                 self.foreign_datagrams += 1;
                 continue;
             }
-            let now = self.now_ns();
+            let now = hal::clock::monotonic_ns();
             // Accept on a copy, so a sample whose tick runs ahead leaves the baseline alone.
             let mut trial = self.receiver.clone();
             let mut sample = newest;
@@ -468,6 +464,6 @@ impl hal::Hal for UnitreeUdp {
     /// decreases and is never earlier than a returned sample's timestamp, which is this clock
     /// read when its datagram was taken (or the previous timestamp, whichever is later).
     fn sample_clock_ns(&self) -> Option<u64> {
-        Some(self.now_ns())
+        Some(hal::clock::monotonic_ns())
     }
 }
