@@ -93,6 +93,15 @@ fn last_command(node: &FirmwareNode<StandingHal>) -> RobotCommand {
     *node.controller().safety().inner().last_command()
 }
 
+fn assert_every_motor_damped(node: &FirmwareNode<StandingHal>) {
+    assert!(
+        last_command(node)
+            .motors
+            .iter()
+            .all(|m| m.mode == MotorMode::Damping)
+    );
+}
+
 #[test]
 fn firmware_rejects_and_counts_every_kind_of_malformed_plan() {
     let (mut node, _) = node(SupervisionConfig::default());
@@ -170,12 +179,7 @@ fn firmware_stands_on_a_stale_plan_then_damps() {
     assert!(stood >= 0.045, "damped after {stood} s of standing");
     assert_eq!(node.diagnostics().safe_stand_entries, 2);
     ticks(&mut node, 1);
-    assert!(
-        last_command(&node)
-            .motors
-            .iter()
-            .all(|m| m.mode == MotorMode::Damping)
-    );
+    assert_every_motor_damped(&node);
     assert!(node.on_plan(&plan(3, 1.0), monotonic_ns()));
     ticks(&mut node, 2);
     assert_eq!(node.mode(), FirmwareMode::Damping);
@@ -235,10 +239,5 @@ fn a_robot_that_answers_late_is_tracked_and_one_that_goes_silent_is_damped_and_s
     );
     assert_eq!(node.diagnostics().safe_stand_entries, 0);
     ticks(&mut node, 1);
-    assert!(
-        last_command(&node)
-            .motors
-            .iter()
-            .all(|m| m.mode == MotorMode::Damping)
-    );
+    assert_every_motor_damped(&node);
 }

@@ -59,8 +59,9 @@ fn a_team_member_pushed_sideways_steps_out_against_the_velocity_its_plan_wants()
     let share = TeamShare::new(Arc::new(plan.clone()), geometry, 0).unwrap();
     let floor = TerrainBox::from_bounds(-3.0, 3.0, -3.0, 3.0, -0.5, 0.0);
     let regions = SafeRegions::from_boxes(&[floor], 0.05).unwrap();
-    let gait = GaitSchedule::new(0.0, GaitParams::trot(0.5, 0.6)).unwrap();
-    let mut planner = RobotPlanner::new(&model, settings, regions, gait.clone(), share).unwrap();
+    let trot = GaitParams::trot(0.5, 0.6);
+    let gait = GaitSchedule::new(0.0, trot).unwrap();
+    let mut planner = RobotPlanner::new(&model, settings, regions, gait, share).unwrap();
     q[0] = p_robot.x;
     q[1] = p_robot.y;
     let mut v = TangentVector::zeros();
@@ -71,7 +72,7 @@ fn a_team_member_pushed_sideways_steps_out_against_the_velocity_its_plan_wants()
     // The diagonal pairs land together with mirrored hips: the mean of a pair's footholds is the
     // hips' mean under the reference at mid-stance plus the feedback √(z/g)·(v − v_des).
     let contacts = planner.mpc_mut().plan().unwrap().contacts.clone();
-    let stance_s = 0.5 * 0.6;
+    let stance_s = trot.period_s * trot.duty_factor;
     let gain = (base_height_m / 9.81).sqrt();
     let mut checked = 0;
     for (a, b) in [(0, 3), (1, 2)] {

@@ -7,11 +7,14 @@ use course::Course;
 use sim::walk::{CourseOutcome, TeamCourseReport, run_team_course};
 use std::path::PathBuf;
 
-fn load(name: &str) -> Course {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+fn scenario(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("scenarios")
-        .join(name);
-    course::load(path).unwrap_or_else(|e| panic!("{e}"))
+        .join(name)
+}
+
+fn load(name: &str) -> Course {
+    course::load(scenario(name)).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn run(course: &Course, time_limit_s: Option<f64>) -> TeamCourseReport {
@@ -85,10 +88,7 @@ fn walk_course_a_under_other_seeds_crosses_the_first_bars_without_drifting_off_t
     // team members' Raibert feedback acted against the team plan's velocity (it acted against
     // the plan's first state, which is the measured one), each of these seeds drifted sideways
     // off the bars' end or fell: seed 2 at 13.3 s, 3 at 11.9 s, 4 at 18.8 s.
-    let text = std::fs::read_to_string(
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/a_paper_obstacle_course.toml"),
-    )
-    .unwrap();
+    let text = std::fs::read_to_string(scenario("a_paper_obstacle_course.toml")).unwrap();
     assert!(text.contains("\nseed = 1\n"));
     for seed in [2, 3, 4] {
         let name = format!("a, seed {seed}");
