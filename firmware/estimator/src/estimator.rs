@@ -31,10 +31,18 @@
 //!
 //! Orientation and angular velocity come from the IMU's own attitude filter, so the remaining
 //! problem is linear and a plain Kalman filter is exact for it (no linearization); contact
-//! enters only through covariances, so the matrices keep one structure every tick. H has only
-//! ±1 entries, so its products are written as row and column differences. The covariance update
-//! is P − (HP)ᵀS⁻¹(HP), symmetrized every tick (the Joseph form costs twice as much for no
-//! difference seen in the tests). Everything is `SMatrix` inline storage: no allocation.
+//! enters only through covariances, so the matrices keep one structure every tick.
+//!
+//! The filter is three filters, one per world axis, and exactly so: A couples p and v of the
+//! same axis only, Q and R are diagonal, and every row of H reads one axis (the table above), so
+//! a P that starts block-diagonal by axis (the initial P is diagonal) stays so for ever. Each
+//! axis keeps its 6 states (p, v, four foot coordinates) and its 12 rows (relative positions,
+//! velocities, heights; the heights are dropped rows on x and y), and a tick solves three 12 × 12
+//! systems instead of one 28 × 28: the same estimate (a test checks it against the dense
+//! 18-state filter) at about a tenth of the arithmetic. H has only ±1 entries, so its products
+//! are row and column differences. The covariance update is P − (HP)ᵀS⁻¹(HP), symmetrized every
+//! tick (the Joseph form costs twice as much for no difference seen in the tests). Everything is
+//! `SMatrix` inline storage: no allocation.
 //!
 //! Not modelled: the IMU's offset from the base origin (its centripetal and tangential
 //! accelerations enter as acceleration noise) and accelerometer bias (vertical bias is what the
@@ -56,13 +64,35 @@ pub const NZ: usize = 7 * N_LEGS;
 const P_ROW: usize = 0;
 const V_ROW: usize = 3;
 const FOOT_ROW: usize = 6;
-const Z_VEL: usize = 3 * N_LEGS;
-const Z_HEIGHT: usize = 6 * N_LEGS;
+
+/// States of one axis's filter: base position, base velocity, the four feet's coordinates.
+const NA: usize = 2 + N_LEGS;
+/// Measurement rows of one axis's filter: relative positions, velocities, heights (one per leg
+/// each; the heights are dropped rows except on z).
+const NZA: usize = 3 * N_LEGS;
+/// Axis-filter state indices.
+const A_P: usize = 0;
+const A_V: usize = 1;
+const A_FOOT: usize = 2;
+/// Axis-filter measurement row offsets.
+const ZA_VEL: usize = N_LEGS;
+const ZA_HEIGHT: usize = 2 * N_LEGS;
+/// The vertical axis, the only one with height rows.
+const Z_AXIS: usize = 2;
 
 /// The filter state x (18).
 pub type StateVector = SVector<f64, NX>;
 /// The state covariance P (18 × 18).
 pub type StateCovariance = SMatrix<f64, NX, NX>;
+
+/// Index in x (18) of state `local` of axis `axis`'s filter.
+const fn global_state(axis: usize, local: usize) -> usize {
+    match local {
+        A_P => P_ROW + axis,
+        A_V => V_ROW + axis,
+        foot => FOOT_ROW + 3 * (foot - A_FOOT) + axis,
+    }
+}
 
 /// Largest accepted accelerometer reading per axis, m/s² (≈ 30 g): far beyond a walking robot's
 /// IMU range, so only garbage is refused.
@@ -202,10 +232,8 @@ pub struct StateEstimator {
     data: Data,
     settings: EstimatorSettings,
     initialized: bool,
-    /// x: base position, base velocity, foot positions (world).
-    x: StateVector,
-    /// P: covariance of x.
-    p: StateCovariance,
+    /// The filters of the world x, y and z axes; together x (18) and its block-diagonal P.
+    axes: [AxisFilter; 3],
     /// World ← base rotation of the last accepted sample.
     r_wb: Matrix3<f64>,
     quaternion_xyzw: [f64; 4],
@@ -216,21 +244,12 @@ pub struct StateEstimator {
     /// Velocity of each foot-sphere centre when the sphere rolls on the ground without slipping,
     /// ω_calf × (r·ẑ) (world), m/s: what a stance foot point moves at (see [`Self::rolling`]).
     rolling_velocity: [Vector3<f64>; N_LEGS],
-    // Work buffers of the update (inline storage, kept here so a tick's stack stays small).
-    h_rows: [HRow; NZ],
-    z: SVector<f64, NZ>,
-    r_diag: SVector<f64, NZ>,
-    innovation: SVector<f64, NZ>,
-    /// H·P.
-    hp: SMatrix<f64, NZ, NX>,
-    /// S = H·P·Hᵀ + R.
-    s: SMatrix<f64, NZ, NZ>,
-    /// `S⁻¹·H·P`, solved in place: Kᵀ.
-    kt: SMatrix<f64, NZ, NX>,
+    /// This tick's measurement rows of each axis.
+    measurements: [AxisMeasurements; 3],
 }
 
-/// One row of the measurement matrix H: +1 on state `plus`, −1 on state `minus`, zero elsewhere
-/// (both `None`: a dropped row).
+/// One row of the measurement matrix H of an axis filter: +1 on state `plus`, −1 on state
+/// `minus`, zero elsewhere (both `None`: a dropped row).
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct HRow {
     plus: Option<usize>,
@@ -264,6 +283,104 @@ impl HRow {
     }
 }
 
+/// The measurement rows of one axis filter for a tick: H, z and the diagonal of R.
+#[derive(Clone, Copy, Debug)]
+struct AxisMeasurements {
+    h: [HRow; NZA],
+    z: SVector<f64, NZA>,
+    r_diag: SVector<f64, NZA>,
+}
+
+impl AxisMeasurements {
+    const EMPTY: AxisMeasurements = AxisMeasurements {
+        h: [HRow::NONE; NZA],
+        z: SVector::from_array_storage(nalgebra::ArrayStorage([[0.0; NZA]; 1])),
+        // A dropped row's variance only has to keep S positive definite.
+        r_diag: SVector::from_array_storage(nalgebra::ArrayStorage([[1.0; NZA]; 1])),
+    };
+}
+
+/// The Kalman filter of one world axis: base position, base velocity and the four feet's
+/// coordinates along it (indices `A_P`, `A_V`, `A_FOOT + i`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct AxisFilter {
+    x: SVector<f64, NA>,
+    p: SMatrix<f64, NA, NA>,
+}
+
+impl AxisFilter {
+    /// Prediction with this axis's acceleration `a` (world, gravity included), the foot points'
+    /// rolling velocities `foot_velocity` and the process noise: `q_p`, `q_v` on the base
+    /// position and velocity, `q_foot[i]` on foot i (variances over this tick).
+    fn predict(
+        &mut self,
+        a: f64,
+        foot_velocity: [f64; N_LEGS],
+        dt: f64,
+        (q_p, q_v, q_foot): (f64, f64, [f64; N_LEGS]),
+    ) {
+        self.x[A_P] += dt * self.x[A_V] + 0.5 * dt * dt * a;
+        self.x[A_V] += dt * a;
+        for (i, u) in foot_velocity.iter().enumerate() {
+            self.x[A_FOOT + i] += dt * u;
+        }
+        // P ← A·P·Aᵀ with A = I + dt·E (E: v into p), written out: only the p row and column
+        // change, P_p· += dt·P_v·, then P_·p += dt·P_·v.
+        for c in 0..NA {
+            self.p[(A_P, c)] += dt * self.p[(A_V, c)];
+        }
+        for r in 0..NA {
+            self.p[(r, A_P)] += dt * self.p[(r, A_V)];
+        }
+        self.p[(A_P, A_P)] += q_p;
+        self.p[(A_V, A_V)] += q_v;
+        for (i, q) in q_foot.iter().enumerate() {
+            self.p[(A_FOOT + i, A_FOOT + i)] += q;
+        }
+    }
+
+    /// The Kalman correction with `m`; false if S is not positive definite (then x and P are
+    /// unchanged).
+    fn correct(&mut self, m: &AxisMeasurements) -> bool {
+        let mut hp = SMatrix::<f64, NZA, NA>::zeros();
+        for (r, row) in m.h.iter().enumerate() {
+            for c in 0..NA {
+                hp[(r, c)] = row.apply(|k| self.p[(k, c)]);
+            }
+        }
+        let mut s = SMatrix::<f64, NZA, NZA>::zeros();
+        for (c, col) in m.h.iter().enumerate() {
+            for r in 0..NZA {
+                s[(r, c)] = col.apply(|k| hp[(r, k)]);
+            }
+            s[(c, c)] += m.r_diag[c];
+        }
+        let Some(chol) = Cholesky::new(s) else {
+            return false;
+        };
+        // Kᵀ = S⁻¹·H·P (P and S symmetric).
+        let mut kt = hp;
+        chol.solve_mut(&mut kt);
+        let innovation = SVector::<f64, NZA>::from_fn(|r, _| m.z[r] - m.h[r].apply(|k| self.x[k]));
+        self.x += kt.tr_mul(&innovation);
+        // P ← P − K·H·P = P − (H·P)ᵀ·S⁻¹·(H·P), symmetric by construction; averaged with its
+        // transpose so round-off cannot make it drift apart over millions of ticks.
+        self.p -= hp.tr_mul(&kt);
+        for r in 0..NA {
+            for c in r + 1..NA {
+                let mean = 0.5 * (self.p[(r, c)] + self.p[(c, r)]);
+                self.p[(r, c)] = mean;
+                self.p[(c, r)] = mean;
+            }
+        }
+        true
+    }
+
+    fn is_finite(&self) -> bool {
+        self.x.iter().chain(self.p.iter()).all(|c| c.is_finite())
+    }
+}
+
 impl StateEstimator {
     /// An estimator for `model` (only its kinematics and gravity are used) with `settings`,
     /// checked once. The state is uninitialized until the first valid [`Self::update`].
@@ -274,23 +391,19 @@ impl StateEstimator {
             data: Data::new(model),
             settings,
             initialized: false,
-            x: StateVector::zeros(),
-            p: StateCovariance::zeros(),
+            axes: [AxisFilter {
+                x: SVector::zeros(),
+                p: SMatrix::zeros(),
+            }; 3],
             r_wb: Matrix3::identity(),
             quaternion_xyzw: [0.0, 0.0, 0.0, 1.0],
             omega_base: Vector3::zeros(),
             joint_q: [0.0; NJ],
             joint_dq: [0.0; NJ],
             rolling_velocity: [Vector3::zeros(); N_LEGS],
-            h_rows: [HRow::NONE; NZ],
-            z: SVector::zeros(),
-            r_diag: SVector::zeros(),
-            innovation: SVector::zeros(),
-            hp: SMatrix::zeros(),
-            s: SMatrix::zeros(),
-            kt: SMatrix::zeros(),
+            measurements: [AxisMeasurements::EMPTY; 3],
         };
-        estimator.p = estimator.initial_covariance();
+        estimator.reset_covariance();
         Ok(estimator)
     }
 
@@ -303,7 +416,7 @@ impl StateEstimator {
     /// initializes the state again.
     pub fn reset(&mut self) {
         self.initialized = false;
-        self.p = self.initial_covariance();
+        self.reset_covariance();
     }
 
     /// Moves the estimated base to `position_m` (world), the feet with it, covariance unchanged:
@@ -311,30 +424,22 @@ impl StateEstimator {
     /// the first sample it sets the horizontal start; the height is then taken from the feet.
     pub fn set_base_position(&mut self, position_m: Vector3<f64>) {
         let shift = position_m - self.base_position();
-        for k in 0..=N_LEGS {
-            let row = if k == 0 {
-                P_ROW
-            } else {
-                FOOT_ROW + 3 * (k - 1)
-            };
-            for a in 0..3 {
-                self.x[row + a] += shift[a];
+        for (axis, filter) in self.axes.iter_mut().enumerate() {
+            filter.x[A_P] += shift[axis];
+            for i in 0..N_LEGS {
+                filter.x[A_FOOT + i] += shift[axis];
             }
         }
     }
 
-    fn initial_covariance(&self) -> StateCovariance {
+    /// P ← its initial value: diagonal, so block-diagonal by axis as the filter needs.
+    fn reset_covariance(&mut self) {
         let sp2 = self.settings.initial_position_std_m * self.settings.initial_position_std_m;
         let sv2 = self.settings.initial_velocity_std_mps * self.settings.initial_velocity_std_mps;
-        let mut p = StateCovariance::zeros();
-        for i in 0..NX {
-            p[(i, i)] = if (V_ROW..V_ROW + 3).contains(&i) {
-                sv2
-            } else {
-                sp2
-            };
+        for filter in &mut self.axes {
+            filter.p = SMatrix::from_diagonal_element(sp2);
+            filter.p[(A_V, A_V)] = sv2;
         }
-        p
     }
 
     /// One tick: the HAL `state` (IMU and encoders), each leg's contact trust ∈ [0, 1] from the
@@ -370,16 +475,18 @@ impl StateEstimator {
             self.initialize(&contact_trust, &terrain_height_at_feet);
             return EstimatorStatus::Initialized;
         }
-        let x_before = self.x;
+        let before = self.axes;
         self.predict(&sample.accel, &contact_trust, dt_s);
         self.build_measurements(&v_rel, &contact_trust, &terrain_height_at_feet);
-        let corrected = self.correct();
-        if corrected && self.x.iter().all(|c| c.is_finite()) && self.p.iter().all(|c| c.is_finite())
-        {
+        let mut ok = true;
+        for (filter, m) in self.axes.iter_mut().zip(&self.measurements) {
+            ok = ok && filter.correct(m) && filter.is_finite();
+        }
+        if ok {
             EstimatorStatus::Ok
         } else {
-            self.x = x_before;
-            self.p = self.initial_covariance();
+            self.axes = before;
+            self.reset_covariance();
             EstimatorStatus::NumericalFailure
         }
     }
@@ -445,17 +552,15 @@ impl StateEstimator {
             }
         }
         if n > 0.0 {
-            self.x[P_ROW + 2] = sum / n;
+            self.axes[Z_AXIS].x[A_P] = sum / n;
         }
-        for a in 0..3 {
-            self.x[V_ROW + a] = 0.0;
-        }
-        for i in 0..N_LEGS {
-            for a in 0..3 {
-                self.x[FOOT_ROW + 3 * i + a] = self.x[P_ROW + a] + self.data.foot_position[i][a];
+        for (axis, filter) in self.axes.iter_mut().enumerate() {
+            filter.x[A_V] = 0.0;
+            for i in 0..N_LEGS {
+                filter.x[A_FOOT + i] = filter.x[A_P] + self.data.foot_position[i][axis];
             }
         }
-        self.p = self.initial_covariance();
+        self.reset_covariance();
         self.initialized = true;
     }
 
@@ -466,41 +571,16 @@ impl StateEstimator {
 
     fn predict(&mut self, accel_body: &Vector3<f64>, contact_trust: &[f64; N_LEGS], dt: f64) {
         let a = self.r_wb * accel_body + self.model.gravity();
-        for k in 0..3 {
-            self.x[P_ROW + k] += dt * self.x[V_ROW + k] + 0.5 * dt * dt * a[k];
-            self.x[V_ROW + k] += dt * a[k];
-        }
-        // P ← A·P·Aᵀ with A = I + dt·E (E: v into p), written out: only the p rows and columns
-        // change, P_p· += dt·P_v·, then P_·p += dt·P_·v.
-        for r in 0..3 {
-            for c in 0..NX {
-                self.p[(P_ROW + r, c)] += dt * self.p[(V_ROW + r, c)];
-            }
-        }
-        for c in 0..3 {
-            for r in 0..NX {
-                self.p[(r, P_ROW + c)] += dt * self.p[(r, V_ROW + c)];
-            }
-        }
         let s = &self.settings;
         let q_p = s.base_position_walk_m_per_sqrt_s * s.base_position_walk_m_per_sqrt_s * dt;
         let q_v = s.acceleration_walk_mps_per_sqrt_s * s.acceleration_walk_mps_per_sqrt_s * dt;
         let q_f = s.foot_position_walk_m_per_sqrt_s * s.foot_position_walk_m_per_sqrt_s * dt;
-        for k in 0..3 {
-            self.p[(P_ROW + k, P_ROW + k)] += q_p;
-            self.p[(V_ROW + k, V_ROW + k)] += q_v;
-        }
-        for (i, t) in contact_trust.iter().enumerate() {
+        let q_foot = contact_trust.map(|t| q_f * self.suspicion(t));
+        for (axis, filter) in self.axes.iter_mut().enumerate() {
             // A stance foot point rolls with its sphere; a swing foot's state is not held to
             // anything and takes the same small motion harmlessly.
-            for k in 0..3 {
-                self.x[FOOT_ROW + 3 * i + k] += dt * self.rolling_velocity[i][k];
-            }
-            let q_i = q_f * self.suspicion(*t);
-            for k in 0..3 {
-                let r = FOOT_ROW + 3 * i + k;
-                self.p[(r, r)] += q_i;
-            }
+            let rolling = core::array::from_fn(|i| self.rolling_velocity[i][axis]);
+            filter.predict(a[axis], rolling, dt, (q_p, q_v, q_foot));
         }
     }
 
@@ -514,75 +594,37 @@ impl StateEstimator {
         let var_fk = s.foot_position_std_m * s.foot_position_std_m;
         let var_v = s.foot_velocity_std_mps * s.foot_velocity_std_mps;
         let var_h = s.foot_height_std_m * s.foot_height_std_m;
+        let foot_height = self.foot_height_over_terrain();
         for i in 0..N_LEGS {
             let scale = self.suspicion(contact_trust[i]);
             let foot_velocity = self.data.foot_jacobian[i] * v_rel;
-            for k in 0..3 {
+            for (axis, m) in self.measurements.iter_mut().enumerate() {
                 // Relative position: z = p_i − p (+1 on the foot, −1 on the base).
-                let row = 3 * i + k;
-                self.h_rows[row] = HRow::difference(FOOT_ROW + 3 * i + k, P_ROW + k);
-                self.z[row] = self.data.foot_position[i][k];
-                self.r_diag[row] = var_fk;
+                m.h[i] = HRow::difference(A_FOOT + i, A_P);
+                m.z[i] = self.data.foot_position[i][axis];
+                m.r_diag[i] = var_fk;
                 // Stance foot at rest: z = v.
-                let row = Z_VEL + 3 * i + k;
-                self.h_rows[row] = HRow::single(V_ROW + k);
-                self.z[row] = self.rolling_velocity[i][k] - foot_velocity[k];
-                self.r_diag[row] = var_v * scale;
+                let row = ZA_VEL + i;
+                m.h[row] = HRow::single(A_V);
+                m.z[row] = self.rolling_velocity[i][axis] - foot_velocity[axis];
+                m.r_diag[row] = var_v * scale;
             }
-            let row = Z_HEIGHT + i;
-            self.r_diag[row] = var_h * scale;
+            // Height: the vertical axis only; a dropped row (zero in H, zero innovation) carries
+            // no information, as do the other axes' height rows (left as `EMPTY` made them).
+            let m = &mut self.measurements[Z_AXIS];
+            let row = ZA_HEIGHT + i;
+            m.r_diag[row] = var_h * scale;
             match terrain_height_at_feet[i] {
                 Some(h) => {
-                    self.h_rows[row] = HRow::single(FOOT_ROW + 3 * i + 2);
-                    self.z[row] = h + self.foot_height_over_terrain();
+                    m.h[row] = HRow::single(A_FOOT + i);
+                    m.z[row] = h + foot_height;
                 }
-                // Dropped: a zero row with zero innovation carries no information.
                 None => {
-                    self.h_rows[row] = HRow::NONE;
-                    self.z[row] = 0.0;
+                    m.h[row] = HRow::NONE;
+                    m.z[row] = 0.0;
                 }
             }
         }
-    }
-
-    /// The Kalman correction with the rows in `h_rows`, `z`, `r_diag`; false if S is not
-    /// positive definite (then x and P are unchanged).
-    ///
-    /// Every row of H is +1 on one state and −1 on at most one other, so H·P, H·P·Hᵀ and H·x are
-    /// row and column differences, not matrix products (a third of the dense cost).
-    fn correct(&mut self) -> bool {
-        for (r, row) in self.h_rows.iter().enumerate() {
-            for c in 0..NX {
-                self.hp[(r, c)] = row.apply(|k| self.p[(k, c)]);
-            }
-        }
-        for (c, col) in self.h_rows.iter().enumerate() {
-            for r in 0..NZ {
-                self.s[(r, c)] = col.apply(|k| self.hp[(r, k)]);
-            }
-            self.s[(c, c)] += self.r_diag[c];
-        }
-        let Some(chol) = Cholesky::new(self.s) else {
-            return false;
-        };
-        // Kᵀ = S⁻¹·H·P (P and S symmetric).
-        self.kt = self.hp;
-        chol.solve_mut(&mut self.kt);
-        for (r, row) in self.h_rows.iter().enumerate() {
-            self.innovation[r] = self.z[r] - row.apply(|k| self.x[k]);
-        }
-        self.x += self.kt.tr_mul(&self.innovation);
-        // P ← P − K·H·P = P − (H·P)ᵀ·S⁻¹·(H·P), symmetric by construction; averaged with its
-        // transpose so round-off cannot make it drift apart over millions of ticks.
-        self.p -= self.hp.tr_mul(&self.kt);
-        for r in 0..NX {
-            for c in r + 1..NX {
-                let m = 0.5 * (self.p[(r, c)] + self.p[(c, r)]);
-                self.p[(r, c)] = m;
-                self.p[(c, r)] = m;
-            }
-        }
-        true
     }
 
     /// Whether the state has been initialized from a valid sample.
@@ -591,23 +633,37 @@ impl StateEstimator {
     }
 
     /// The filter state x (see the module docs for its layout).
-    pub fn state(&self) -> &StateVector {
-        &self.x
+    pub fn state(&self) -> StateVector {
+        let mut x = StateVector::zeros();
+        for (axis, filter) in self.axes.iter().enumerate() {
+            for local in 0..NA {
+                x[global_state(axis, local)] = filter.x[local];
+            }
+        }
+        x
     }
 
-    /// The state covariance P.
-    pub fn covariance(&self) -> &StateCovariance {
-        &self.p
+    /// The state covariance P (block-diagonal by axis, see the module docs).
+    pub fn covariance(&self) -> StateCovariance {
+        let mut p = StateCovariance::zeros();
+        for (axis, filter) in self.axes.iter().enumerate() {
+            for r in 0..NA {
+                for c in 0..NA {
+                    p[(global_state(axis, r), global_state(axis, c))] = filter.p[(r, c)];
+                }
+            }
+        }
+        p
     }
 
     /// Base origin position in the world, m.
     pub fn base_position(&self) -> Vector3<f64> {
-        self.x.fixed_rows::<3>(P_ROW).into()
+        Vector3::from_fn(|axis, _| self.axes[axis].x[A_P])
     }
 
     /// Base origin velocity in the world frame, m/s.
     pub fn base_velocity_world(&self) -> Vector3<f64> {
-        self.x.fixed_rows::<3>(V_ROW).into()
+        Vector3::from_fn(|axis, _| self.axes[axis].x[A_V])
     }
 
     /// Base origin velocity in the base frame, m/s (`v[0..3]` of the Pinocchio convention).
@@ -632,7 +688,7 @@ impl StateEstimator {
 
     /// Estimated foot points (foot-sphere centres) in the world, m, Unitree order.
     pub fn foot_positions(&self) -> [Vector3<f64>; N_LEGS] {
-        core::array::from_fn(|i| self.x.fixed_rows::<3>(FOOT_ROW + 3 * i).into())
+        core::array::from_fn(|i| Vector3::from_fn(|axis, _| self.axes[axis].x[A_FOOT + i]))
     }
 
     /// Pinocchio-convention configuration: [base position (world), quaternion (x, y, z, w),
@@ -665,5 +721,123 @@ impl StateEstimator {
             v[6 + j] = self.joint_dq[j];
         }
         v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The three axis filters against the dense 18-state filter of the module table.
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Rows of the dense model: each axis's 12 rows in turn (x and y with their dropped heights).
+    const NZ_DENSE: usize = 3 * NZA;
+
+    /// A standing Go1's state with joints, IMU and rates disturbed by `rng` (only the filter's
+    /// algebra is under test here, so the motion need not be consistent).
+    fn noisy_state(model: &Model, rng: &mut ChaCha8Rng) -> RobotState {
+        let q = model.standing_configuration(0.30);
+        let mut state = RobotState::default();
+        for (m, qj) in state.motors.iter_mut().zip(q.iter().skip(7)) {
+            m.q = (*qj + rng.random_range(-0.2..0.2)) as f32;
+            m.dq = rng.random_range(-3.0..3.0);
+        }
+        let half: f64 = rng.random_range(-0.1..0.1);
+        state.imu.quaternion_xyzw = [half.sin() as f32, 0.0, 0.0, half.cos() as f32];
+        state.imu.gyroscope = [0.3, -0.2, 0.5];
+        state.imu.accelerometer = [
+            rng.random_range(-2.0..2.0),
+            rng.random_range(-2.0..2.0),
+            rng.random_range(8.0..11.0),
+        ];
+        state
+    }
+
+    /// The dense H row of axis `axis`'s row `row`, from the module table (not from `HRow`).
+    fn dense_row(axis: usize, row: usize, height_known: bool) -> SVector<f64, NX> {
+        let mut h = SVector::<f64, NX>::zeros();
+        let leg = row % N_LEGS;
+        match row / N_LEGS {
+            0 => {
+                h[FOOT_ROW + 3 * leg + axis] = 1.0;
+                h[P_ROW + axis] = -1.0;
+            }
+            1 => h[V_ROW + axis] = 1.0,
+            _ => {
+                if axis == Z_AXIS && height_known {
+                    h[FOOT_ROW + 3 * leg + 2] = 1.0;
+                }
+            }
+        }
+        h
+    }
+
+    #[test]
+    fn the_three_axis_filters_give_the_dense_18_state_filter() {
+        let model = Model::go1();
+        let mut est = StateEstimator::new(&model, EstimatorSettings::default()).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let dt = 1.0 / 800.0;
+        let first = noisy_state(&model, &mut rng);
+        assert!(est.update(&first, [1.0; 4], [Some(0.0); 4], dt).is_ok());
+        let mut worst = 0.0_f64;
+        for tick in 0..400 {
+            let (x0, p0) = (est.state(), est.covariance());
+            let state = noisy_state(&model, &mut rng);
+            let trust: [f64; 4] = core::array::from_fn(|_| rng.random_range(0.0..=1.0));
+            let terrain: [Option<f64>; 4] =
+                core::array::from_fn(|i| (tick % 7 != i).then(|| rng.random_range(-0.05..0.05)));
+            assert_eq!(est.update(&state, trust, terrain, dt), EstimatorStatus::Ok);
+
+            // Dense prediction: x ← A·x + u, P ← A·P·Aᵀ + Q.
+            let mut a_mat = SMatrix::<f64, NX, NX>::identity();
+            let accel =
+                est.r_wb * Vector3::from(state.imu.accelerometer.map(f64::from)) + model.gravity();
+            let mut u = StateVector::zeros();
+            let s = est.settings;
+            let mut q = StateVector::zeros();
+            for k in 0..3 {
+                a_mat[(P_ROW + k, V_ROW + k)] = dt;
+                u[P_ROW + k] = 0.5 * dt * dt * accel[k];
+                u[V_ROW + k] = dt * accel[k];
+                q[P_ROW + k] = s.base_position_walk_m_per_sqrt_s.powi(2) * dt;
+                q[V_ROW + k] = s.acceleration_walk_mps_per_sqrt_s.powi(2) * dt;
+                for i in 0..N_LEGS {
+                    u[FOOT_ROW + 3 * i + k] = dt * est.rolling_velocity[i][k];
+                    q[FOOT_ROW + 3 * i + k] = s.foot_position_walk_m_per_sqrt_s.powi(2)
+                        * dt
+                        * (1.0 + (1.0 - trust[i]) * s.untrusted_contact_scale);
+                }
+            }
+            let x = a_mat * x0 + u;
+            let p = a_mat * p0 * a_mat.transpose() + SMatrix::from_diagonal(&q);
+
+            // Dense correction over all 36 rows.
+            let mut h = SMatrix::<f64, NZ_DENSE, NX>::zeros();
+            let mut z = SVector::<f64, NZ_DENSE>::zeros();
+            let mut r = SMatrix::<f64, NZ_DENSE, NZ_DENSE>::zeros();
+            for axis in 0..3 {
+                for row in 0..NZA {
+                    let k = axis * NZA + row;
+                    let known = terrain[row % N_LEGS].is_some();
+                    h.set_row(k, &dense_row(axis, row, known).transpose());
+                    z[k] = est.measurements[axis].z[row];
+                    r[(k, k)] = est.measurements[axis].r_diag[row];
+                }
+            }
+            let s_mat = h * p * h.transpose() + r;
+            let k_gain = p * h.transpose() * s_mat.try_inverse().unwrap();
+            let x_dense = x + k_gain * (z - h * x);
+            let p_dense = (SMatrix::<f64, NX, NX>::identity() - k_gain * h) * p;
+
+            let dx = (est.state() - x_dense).amax() / x_dense.amax();
+            let dp = (est.covariance() - p_dense).amax() / p_dense.amax();
+            worst = worst.max(dx).max(dp);
+        }
+        assert!(
+            worst < 1e-9,
+            "largest relative difference to the dense filter: {worst:e}"
+        );
     }
 }

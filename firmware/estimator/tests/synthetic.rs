@@ -181,7 +181,7 @@ fn nan_input_is_rejected_without_poisoning_the_state() {
         let s = robot.state();
         assert!(est.update(&s, [1.0; 4], FLAT, DT).is_ok());
     }
-    let (x, p) = (*est.state(), *est.covariance());
+    let (x, p) = (est.state(), est.covariance());
     let (q, v) = (est.q(), est.v());
     let good = robot.state();
     let mut cases: Vec<RefusedCase> = Vec::new();
@@ -227,8 +227,8 @@ fn nan_input_is_rejected_without_poisoning_the_state() {
             "case {k}"
         );
         // Bit for bit nothing changed (NaN != NaN would fail these too).
-        assert_eq!(est.state(), &x, "case {k}");
-        assert_eq!(est.covariance(), &p, "case {k}");
+        assert_eq!(est.state(), x, "case {k}");
+        assert_eq!(est.covariance(), p, "case {k}");
         assert_eq!((est.q(), est.v()), (q, v), "case {k}");
     }
     // Good samples continue the estimate.
