@@ -37,19 +37,20 @@
 //! same axis only, Q and R are diagonal, and every row of H reads one axis (the table above), so
 //! a P that starts block-diagonal by axis (the initial P is diagonal) stays so for ever. Each
 //! axis keeps its 6 states (p, v, four foot coordinates) and its 12 rows (relative positions,
-//! velocities, heights; the heights are dropped rows on x and y), and a tick solves three 12 × 12
-//! systems instead of one 28 × 28: the same estimate (a test checks it against the dense
-//! 18-state filter) at about a tenth of the arithmetic. H has only ±1 entries, so its products
-//! are row and column differences. The covariance update is P − (HP)ᵀS⁻¹(HP), symmetrized every
-//! tick (the Joseph form costs twice as much for no difference seen in the tests). Everything is
-//! `SMatrix` inline storage: no allocation.
+//! velocities, heights; the heights are dropped rows on x and y). R is diagonal, so each axis
+//! takes its rows one at a time as scalar updates ([`AxisFilter::correct`]): no factorization
+//! and no solve, where the 18-state filter factorized a 28 × 28 S every tick; the same estimate
+//! (a test checks it against the dense 18-state filter). H has only ±1 entries, so its products
+//! are row and column differences. The covariance update is the plain P − k·(Ph)ᵀ (the Joseph
+//! form costs twice as much for no difference seen in the tests), exactly symmetric as
+//! computed. Everything is `SMatrix` inline storage: no allocation.
 //!
 //! Not modelled: the IMU's offset from the base origin (its centripetal and tangential
 //! accelerations enter as acceleration noise) and accelerometer bias (vertical bias is what the
 //! foot height rows observe; horizontal position and yaw are unobservable and drift).
 
 use hal::RobotState;
-use nalgebra::{Cholesky, Matrix3, SMatrix, SVector, Vector3};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use quad_model::{
     ConfigVector, Data, Leg, Model, N_LEGS, NJ, TangentVector, compute_foot_jacobians,
 };
@@ -137,7 +138,7 @@ pub enum EstimatorStatus {
     Initialized,
     /// The input was refused; nothing changed.
     InvalidInput(InputFault),
-    /// The innovation covariance was not positive definite or the result was not finite: the
+    /// An innovation variance was not positive or the result was not finite: the
     /// state was kept as before the tick and the covariance reset to its initial value, so the
     /// next valid tick starts afresh.
     NumericalFailure,
@@ -339,38 +340,32 @@ impl AxisFilter {
         }
     }
 
-    /// The Kalman correction with `m`; false if S is not positive definite (then x and P are
-    /// unchanged).
+    /// The Kalman correction with `m`, one row at a time; false if a row's innovation variance
+    /// is not positive (then x and P are partly updated: the caller restores them).
+    ///
+    /// Why row by row: R is diagonal, so the rows are independent measurements, and their
+    /// sequential scalar updates are the batch update (equal in exact arithmetic; the test
+    /// against the dense filter sees 1e-15) with no factorization or solve: a row costs one
+    /// rank-one update of the 6 × 6 P. A dropped row is skipped. P stays exactly symmetric:
+    /// its update subtracts ph_r·ph_c/s, the same product in either order.
     fn correct(&mut self, m: &AxisMeasurements) -> bool {
-        let mut hp = SMatrix::<f64, NZA, NA>::zeros();
         for (r, row) in m.h.iter().enumerate() {
+            if *row == HRow::NONE {
+                continue;
+            }
+            // P·hᵀ, and s = h·P·hᵀ + R_rr.
+            let ph = SVector::<f64, NA>::from_fn(|i, _| row.apply(|k| self.p[(i, k)]));
+            let s = row.apply(|k| ph[k]) + m.r_diag[r];
+            if s.is_nan() || s <= 0.0 {
+                return false;
+            }
+            let inv_s = 1.0 / s;
+            let innovation = m.z[r] - row.apply(|k| self.x[k]);
+            self.x += ph * (innovation * inv_s);
             for c in 0..NA {
-                hp[(r, c)] = row.apply(|k| self.p[(k, c)]);
-            }
-        }
-        let mut s = SMatrix::<f64, NZA, NZA>::zeros();
-        for (c, col) in m.h.iter().enumerate() {
-            for r in 0..NZA {
-                s[(r, c)] = col.apply(|k| hp[(r, k)]);
-            }
-            s[(c, c)] += m.r_diag[c];
-        }
-        let Some(chol) = Cholesky::new(s) else {
-            return false;
-        };
-        // Kᵀ = S⁻¹·H·P (P and S symmetric).
-        let mut kt = hp;
-        chol.solve_mut(&mut kt);
-        let innovation = SVector::<f64, NZA>::from_fn(|r, _| m.z[r] - m.h[r].apply(|k| self.x[k]));
-        self.x += kt.tr_mul(&innovation);
-        // P ← P − K·H·P = P − (H·P)ᵀ·S⁻¹·(H·P), symmetric by construction; averaged with its
-        // transpose so round-off cannot make it drift apart over millions of ticks.
-        self.p -= hp.tr_mul(&kt);
-        for r in 0..NA {
-            for c in r + 1..NA {
-                let mean = 0.5 * (self.p[(r, c)] + self.p[(c, r)]);
-                self.p[(r, c)] = mean;
-                self.p[(c, r)] = mean;
+                for i in 0..NA {
+                    self.p[(i, c)] -= ph[i] * ph[c] * inv_s;
+                }
             }
         }
         true
