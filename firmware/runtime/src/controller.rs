@@ -11,7 +11,7 @@
 
 use hal::safety::{SafetyConfig, SafetyConfigError, SafetyLayer};
 use hal::{Hal, RobotCommand, RobotState};
-use mra_wbc::{MraWbc, WbcError, WbcOutput, WbcReference, WbcSettings, WbcStatus};
+use mra_wbc::{MraWbc, WbcError, WbcOutput, WbcReference, WbcSettings, WbcStageNs, WbcStatus};
 use nalgebra::Vector3;
 use quad_model::{ConfigVector, Model, N_LEGS, TangentVector};
 use robot_plan::PlanMessage;
@@ -85,16 +85,20 @@ pub enum Tracking {
     },
 }
 
-/// Wall time of each stage of the last tick, ns (`std::time::Instant`; reading the clock four
+/// Wall time of each stage of the last tick, ns (`std::time::Instant`; reading the clock five
 /// times costs well under a microsecond, and allocates nothing).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct StageNs {
     /// HAL read through the safety layer.
     pub read_ns: u64,
+    /// The plan evaluated at the tick's time (the WBC's reference).
+    pub reference_ns: u64,
     /// The state source (the estimator).
     pub estimate_ns: u64,
-    /// Plan sample and MRA-WBC (reference model, WBC QP build and solve, adaptation).
+    /// MRA-WBC (reference model, WBC QP build and solve, adaptation, command).
     pub wbc_ns: u64,
+    /// The MRA-WBC's stages within `wbc_ns`.
+    pub wbc: WbcStageNs,
     /// HAL write through the safety layer (shaping included).
     pub write_ns: u64,
 }
@@ -149,7 +153,8 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
         state_source: S,
         dt_s: f64,
     ) -> Result<Self, ControllerError> {
-        let wbc = MraWbc::new(model, wbc_settings).map_err(ControllerError::Wbc)?;
+        let mut wbc = MraWbc::new(model, wbc_settings).map_err(ControllerError::Wbc)?;
+        wbc.set_stage_clock(Some(hal::clock::monotonic_ns));
         let damping = RobotCommand::damping(safety.damping_kd);
         let safety = SafetyLayer::new(hal, safety).map_err(ControllerError::Safety)?;
         Ok(Self {
@@ -299,6 +304,7 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
             })),
             Tracking::FirstPose | Tracking::Damping { .. } => self.hold,
         };
+        self.stages.reference_ns = lap(&mut since);
         let (contact, footholds) = reference
             .map_or(([true; N_LEGS], [Vector3::zeros(); N_LEGS]), |r| {
                 (r.contact, r.p_proj)
@@ -348,6 +354,7 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
             WbcStatus::Ok | WbcStatus::ClfRelaxed
         );
         let command = out.command;
+        self.stages.wbc = *self.wbc.stage_ns();
         self.last_command = command;
         if !solved {
             self.counters.degraded_wbc_ticks += 1;

@@ -54,6 +54,56 @@ pub struct MraWbc {
     adaptation: Adaptation,
     adaptation_on: bool,
     output: WbcOutput,
+    /// Clock of the stage times, if any (see [`MraWbc::set_stage_clock`]).
+    stage_clock: Option<StageClock>,
+    stage_ns: WbcStageNs,
+}
+
+/// A monotonic clock in ns (e.g. `hal::clock::monotonic_ns`): the `no_std` controller cannot
+/// read one itself.
+pub type StageClock = fn() -> u64;
+
+/// Wall time of each stage of the last tick, ns, read with the clock given to
+/// [`MraWbc::set_stage_clock`] (all zero without one, and on rejected input).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct WbcStageNs {
+    /// Kinematics and dynamics of the nominal model at the measured state (CRBA, RNEA, foot
+    /// Jacobians and bias accelerations), and the tracking error η.
+    pub model_ns: u64,
+    /// The reference model's tick: its own kinematics and dynamics, reference WBC QP build and
+    /// solve, η̃.
+    pub reference_ns: u64,
+    /// Formulation of the WBC QP.
+    pub build_ns: u64,
+    /// Solve of the WBC QP.
+    pub qp_ns: u64,
+    /// The adaptation laws and the reference model's step.
+    pub adaptation_ns: u64,
+    /// Diagnostics and the hybrid command from the solution.
+    pub command_ns: u64,
+}
+
+/// Successive readings of an optional clock: each [`Lap::next`] is the time since the last.
+struct Lap {
+    clock: Option<StageClock>,
+    last_ns: u64,
+}
+
+impl Lap {
+    fn start(clock: Option<StageClock>) -> Self {
+        let last_ns = clock.map_or(0, |c| c());
+        Lap { clock, last_ns }
+    }
+
+    fn next(&mut self) -> u64 {
+        let Some(clock) = self.clock else {
+            return 0;
+        };
+        let now = clock();
+        let lap = now.saturating_sub(self.last_ns);
+        self.last_ns = now;
+        lap
+    }
 }
 
 impl MraWbc {
@@ -86,6 +136,8 @@ impl MraWbc {
             adaptation,
             adaptation_on,
             output,
+            stage_clock: None,
+            stage_ns: WbcStageNs::default(),
         })
     }
 
@@ -199,9 +251,11 @@ impl MraWbc {
         reference: &WbcReference,
         dt_s: f64,
     ) -> &WbcOutput {
+        self.stage_ns = WbcStageNs::default();
         let Some((q_unit, reference_unit)) = validate_inputs(q, v, reference, dt_s) else {
             return self.reject_input(&reference.q_opt);
         };
+        let mut lap = Lap::start(self.stage_clock);
         // The nominal model at the measured state, once per tick: the adaptive WBC's QP below
         // is built on it, and the stance legs' planned joint rates are made consistent with
         // their contact on it (see [`crate::stance`]).
@@ -216,18 +270,31 @@ impl MraWbc {
         let eta = Self::tracking_error(q, v, reference);
         let eta_norm = eta.norm();
         let clf = ClfTerms::from_blocks(&self.law.p_blocks, &eta);
+        self.stage_ns.model_ns = lap.next();
 
         let tracking = if self.adaptation_on {
             self.reference_model.track(&self.law, q, v, reference, &eta)
         } else {
             ReferenceTracking::off()
         };
+        self.stage_ns.reference_ns = lap.next();
         let theta_hat = if self.adaptation_on {
             self.adaptation.theta_hat(eta_norm)
         } else {
             Vector6::zeros()
         };
-        let info = self.solve_adaptive_wbc(reference, &clf, &theta_hat);
+        // The WBC QP at the measured state around ν̈_ff = ν̈_d + μ_adapt, μ_adapt = −θ̂ on the
+        // floating-base rows. The stance joints' rows that keep the feet still under that base
+        // acceleration are the stage's to form
+        // ([`crate::stance::stance_consistent_acceleration`]), once, for the whole of ν̈_ff.
+        let mut vdot_ff = reference.vdot_d;
+        for k in 0..6 {
+            vdot_ff[k] -= theta_hat[k];
+        }
+        self.real.formulate(&self.law, reference, &vdot_ff, &clf);
+        self.stage_ns.build_ns = lap.next();
+        let info = self.real.solve_formulated();
+        self.stage_ns.qp_ns = lap.next();
 
         // Adaptation laws (before deciding the command, so a failed QP still adapts the
         // estimates only from valid signals; the law does not depend on the QP).
@@ -236,26 +303,23 @@ impl MraWbc {
             self.reference_model
                 .advance(&tracking.vdot_ff, &tracking.mu_hat, dt_s);
         }
+        self.stage_ns.adaptation_ns = lap.next();
 
         self.report_tick(info, &tracking, &clf, eta_norm, &theta_hat, reference);
-        self.apply_solution(info, reference, &clf)
+        self.apply_solution(info, reference, &clf);
+        self.stage_ns.command_ns = lap.next();
+        &self.output
     }
 
-    /// The WBC QP at the measured state (the model already updated there by the tick) around
-    /// ν̈_ff = ν̈_d + μ_adapt, μ_adapt = −θ̂ on the floating-base rows. The stance joints' rows
-    /// that keep the feet still under that base acceleration are the stage's to form
-    /// ([`crate::stance::stance_consistent_acceleration`]), once, for the whole of ν̈_ff.
-    fn solve_adaptive_wbc(
-        &mut self,
-        reference: &WbcReference,
-        clf: &ClfTerms,
-        theta_hat: &Vector6,
-    ) -> QpInfo {
-        let mut vdot_ff = reference.vdot_d;
-        for k in 0..6 {
-            vdot_ff[k] -= theta_hat[k];
-        }
-        self.real.solve(&self.law, reference, &vdot_ff, clf)
+    /// Times the stages of every following tick with `clock` ([`Self::stage_ns`]); `None`
+    /// stops it (the default: no clock is read).
+    pub fn set_stage_clock(&mut self, clock: Option<StageClock>) {
+        self.stage_clock = clock;
+    }
+
+    /// Wall time of each stage of the last tick (zero without a stage clock).
+    pub fn stage_ns(&self) -> &WbcStageNs {
+        &self.stage_ns
     }
 
     /// One step of the adaptation laws from η̃.

@@ -70,7 +70,7 @@ pub mod stance;
 #[cfg(feature = "testbed")]
 pub mod testbed;
 
-pub use controller::MraWbc;
+pub use controller::{MraWbc, StageClock, WbcStageNs};
 pub use messages::{WbcDiagnostics, WbcError, WbcOutput, WbcReference, WbcStatus};
 pub use settings::{ClfMode, ClfRate, WbcSettings};
 

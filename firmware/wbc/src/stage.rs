@@ -77,6 +77,18 @@ impl WbcStage {
         vdot_ff: &TangentVector,
         clf: &ClfTerms,
     ) -> QpInfo {
+        self.formulate(law, reference, vdot_ff, clf);
+        self.solve_formulated()
+    }
+
+    /// The first half of [`Self::solve`]: the QP, without solving it.
+    pub fn formulate(
+        &mut self,
+        law: &ControlLaw,
+        reference: &WbcReference,
+        vdot_ff: &TangentVector,
+        clf: &ClfTerms,
+    ) {
         self.vdot_ff = stance_consistent_acceleration(&self.data, &reference.contact, vdot_ff);
         let targets = TaskTargets {
             vdot_feedforward: &self.vdot_ff,
@@ -97,6 +109,10 @@ impl WbcStage {
             law.lambda,
             &law.tau_max,
         );
+    }
+
+    /// The second half of [`Self::solve`]: the QP of the last [`Self::formulate`], solved.
+    pub fn solve_formulated(&mut self) -> QpInfo {
         if self.reduction.singular_leg.is_some() {
             return QpInfo {
                 status: QpStatus::InvalidInput,

@@ -7,8 +7,8 @@
 //! [--duration-s S] [--priority P] [--cpu N] [--period-us U] [--vs-cyclictest] [--plot FILE]`
 //!
 //! Reports, as HdrHistogram percentiles (µs): wake-up lateness, each stage of the tick (HAL read,
-//! estimation, plan sample + MRA-WBC — reference model, QP build and solve, adaptation —, HAL
-//! write), the plans' receipt, the whole iteration, and planner → firmware latency: the plan's
+//! plan sample, estimation, MRA-WBC and its stages — model, reference model, QP build, QP solve,
+//! adaptation, command —, HAL write), the plans' receipt, the whole iteration, and planner → firmware latency: the plan's
 //! publication stamp to its receipt by the loop (`plan_latency`, which includes waiting up to a
 //! period for the next tick) and by a busy-polling subscriber (`plan_transport`, the link alone:
 //! a SCHED_FIFO subscriber busy-polling on the loop's CPU, measured before the loop), `CLOCK_MONOTONIC` both. `--vs-cyclictest` first runs
@@ -111,13 +111,38 @@ fn histogram() -> Histogram<u64> {
     Histogram::new_with_bounds(1, 10_000_000_000, 3).expect("valid bounds")
 }
 
+/// The MRA-WBC's stages as reported (`mra_wbc::WbcStageNs`), with their row names.
+const WBC_STAGES: [&str; 6] = [
+    "wbc_model",
+    "wbc_reference",
+    "wbc_build",
+    "wbc_qp",
+    "wbc_adaptation",
+    "wbc_command",
+];
+
+/// `stages`' values in the order of [`WBC_STAGES`].
+fn wbc_stage_values(stages: &mra_wbc::WbcStageNs) -> [u64; WBC_STAGES.len()] {
+    [
+        stages.model_ns,
+        stages.reference_ns,
+        stages.build_ns,
+        stages.qp_ns,
+        stages.adaptation_ns,
+        stages.command_ns,
+    ]
+}
+
 /// The histograms of one run.
 struct Profile {
     late: Histogram<u64>,
     plans: Histogram<u64>,
     read: Histogram<u64>,
+    reference: Histogram<u64>,
     estimate: Histogram<u64>,
     wbc: Histogram<u64>,
+    /// The WBC's stages, in the order of [`WBC_STAGES`].
+    wbc_stages: [Histogram<u64>; WBC_STAGES.len()],
     write: Histogram<u64>,
     tick: Histogram<u64>,
     iteration: Histogram<u64>,
@@ -130,8 +155,10 @@ impl Profile {
             late: histogram(),
             plans: histogram(),
             read: histogram(),
+            reference: histogram(),
             estimate: histogram(),
             wbc: histogram(),
+            wbc_stages: core::array::from_fn(|_| histogram()),
             write: histogram(),
             tick: histogram(),
             iteration: histogram(),
@@ -283,11 +310,17 @@ fn profile_with<H: Hal>(
                 .iteration
                 .record((t.plans_ns + t.tick_ns + t.publish_ns).max(1));
             let _ = p.read.record(stages.read_ns.max(1));
+            if stages.reference_ns > 0 {
+                let _ = p.reference.record(stages.reference_ns);
+            }
             if stages.estimate_ns > 0 {
                 let _ = p.estimate.record(stages.estimate_ns);
             }
             if stages.wbc_ns > 0 {
                 let _ = p.wbc.record(stages.wbc_ns);
+                for (h, ns) in p.wbc_stages.iter_mut().zip(wbc_stage_values(&stages.wbc)) {
+                    let _ = h.record(ns.max(1));
+                }
             }
             if stages.write_ns > 0 {
                 let _ = p.write.record(stages.write_ns);
@@ -576,18 +609,22 @@ fn main() {
     if let (serde_json::Value::Object(m), serde_json::Value::Object(i)) = (&mut json, info) {
         m.extend(i);
     }
-    let rows: [(&str, &Histogram<u64>); 10] = [
+    let mut rows: Vec<(&str, &Histogram<u64>)> = vec![
         ("wakeup_late", &p.late),
         ("plans_receive", &p.plans),
         ("hal_read", &p.read),
+        ("reference", &p.reference),
         ("estimate", &p.estimate),
         ("wbc", &p.wbc),
+    ];
+    rows.extend(WBC_STAGES.iter().copied().zip(&p.wbc_stages));
+    rows.extend([
         ("hal_write", &p.write),
         ("tick", &p.tick),
         ("iteration", &p.iteration),
         ("plan_latency", &p.plan_latency),
         ("plan_transport", &transport),
-    ];
+    ]);
     println!(
         "{:<14} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}   (µs)",
         "stage", "samples", "p50", "p99", "p99.9", "p99.99", "max"
