@@ -235,25 +235,38 @@ impl Reduction {
     /// Maps the linear function a_μᵀμ + b_Fᵀ F + c over the full (μ, F) onto x: returns the row r
     /// and constant c' with a_μᵀμ + b_Fᵀ F + c = rᵀx + c'.
     pub fn reduce(&self, a_mu: &[f64; NV], b_f: &[f64; 3 * N_LEGS], c: f64) -> (ReducedRow, f64) {
+        self.reduce_entries(|k| a_mu[k], |k| b_f[k], c)
+    }
+
+    /// [`Reduction::reduce`] with the entries a_μ[k], b_F[k] read through functions, so a row of
+    /// M or of a Jacobian is reduced in place instead of being copied into arrays first.
+    fn reduce_entries(
+        &self,
+        a_mu: impl Fn(usize) -> f64,
+        b_f: impl Fn(usize) -> f64,
+        c: f64,
+    ) -> (ReducedRow, f64) {
         let mut row = ReducedRow::zeros();
         let mut constant = c;
-        row.fixed_rows_mut::<6>(X_BASE).copy_from_slice(&a_mu[..6]);
+        for k in 0..6 {
+            row[X_BASE + k] = a_mu(k);
+        }
         for i in 0..N_LEGS {
             let slot = X_LEG + 3 * i;
             if self.contact[i] {
                 for a in 0..3 {
-                    let al = a_mu[6 + 3 * i + a];
+                    let al = a_mu(6 + 3 * i + a);
                     if al != 0.0 {
                         for k in 0..6 {
                             row[X_BASE + k] += al * self.k_mat[i][(a, k)];
                         }
                         constant += al * self.k_vec[i][a];
                     }
-                    row[slot + a] = b_f[3 * i + a];
+                    row[slot + a] = b_f(3 * i + a);
                 }
             } else {
                 for a in 0..3 {
-                    row[slot + a] = a_mu[6 + 3 * i + a];
+                    row[slot + a] = a_mu(6 + 3 * i + a);
                 }
             }
         }
@@ -378,41 +391,50 @@ pub fn formulate_contact(terms: &RigidBodyTerms, targets: &TaskTargets) -> Reduc
 pub fn formulate_mu_cost(qp: &mut WbcQp, settings: &WbcSettings, red: &Reduction) {
     // μ_k in x is a unit row (base rows, swing joints) or, for a stance joint, row a of K_i on
     // μ_b plus k_i[a]. Those rows are added directly instead of through `reduce` and
-    // `add_squared` (18 rows of 19 built and scanned every tick): the same products, added to
-    // the same entries in the same order, so H and g are bit-identical.
+    // `add_squared`, and each entry of the 6 × 6 base block is summed in a register over the
+    // stance rows (36 independent sums instead of 432 read-modify-writes of H in memory). Each
+    // entry gets the same products in the same order (k ascending) as with one rank-one update
+    // per row, so H and g are bit-identical to those updates. Products with a zero entry of K_i
+    // are added rather than skipped: for finite K_i they are ±0, and an entry that starts at +0
+    // (after `formulate_clear`) or a positive weight is not changed by adding ±0.
     let h = qp.h.as_mut_slice();
-    for k in 0..NV {
-        let w2 = 2.0 * settings.w_mu[k];
-        let unit_slot = if k < 6 {
-            Some(X_BASE + k)
+    for k in 0..6 {
+        h[(X_BASE + k) * N_X + X_BASE + k] += 2.0 * settings.w_mu[k];
+    }
+    // The stance joints' rows: weight 2w_μ,k, row a of K_i, constant k_i[a].
+    let mut weight = [0.0; NV - 6];
+    let mut k_row = [[0.0; 6]; NV - 6];
+    let mut k_const = [0.0; NV - 6];
+    let mut n_rows = 0;
+    for k in 6..NV {
+        let (i, a) = ((k - 6) / 3, (k - 6) % 3);
+        if red.contact[i] {
+            weight[n_rows] = 2.0 * settings.w_mu[k];
+            k_row[n_rows] = core::array::from_fn(|p| red.k_mat[i][(a, p)]);
+            k_const[n_rows] = red.k_vec[i][a];
+            n_rows += 1;
         } else {
-            let (i, a) = ((k - 6) / 3, (k - 6) % 3);
-            if red.contact[i] {
-                let k_row = &red.k_mat[i];
-                let c = red.k_vec[i][a];
-                for p in 0..6 {
-                    let ri = k_row[(a, p)];
-                    if ri == 0.0 {
-                        continue;
-                    }
-                    for q in 0..6 {
-                        let rj = k_row[(a, q)];
-                        if rj != 0.0 {
-                            h[(X_BASE + q) * N_X + X_BASE + p] += w2 * ri * rj;
-                        }
-                    }
-                    qp.g[X_BASE + p] += w2 * c * ri;
-                }
-                None
-            } else {
-                Some(X_LEG + 3 * i + a)
-            }
-        };
-        if let Some(s) = unit_slot {
-            // Base rows keep their weight; a unit slot past them is a swing leg's joint.
-            let w2 = if k < 6 { w2 } else { 2.0 * settings.w_mu_swing };
-            h[s * N_X + s] += w2;
+            // A swing leg's joint: a unit row on its slot.
+            let s = X_LEG + 3 * i + a;
+            h[s * N_X + s] += 2.0 * settings.w_mu_swing;
         }
+    }
+    for q in 0..6 {
+        for p in 0..6 {
+            let entry = &mut h[(X_BASE + q) * N_X + X_BASE + p];
+            let mut s = *entry;
+            for n in 0..n_rows {
+                s += weight[n] * k_row[n][p] * k_row[n][q];
+            }
+            *entry = s;
+        }
+    }
+    for p in 0..6 {
+        let mut s = qp.g[X_BASE + p];
+        for n in 0..n_rows {
+            s += weight[n] * k_const[n] * k_row[n][p];
+        }
+        qp.g[X_BASE + p] = s;
     }
 }
 
@@ -489,18 +511,23 @@ pub fn formulate_torque_limits(
     red: &Reduction,
     tau_max: &[f64; NJ],
 ) {
+    // Row r of M and of −Σ J_iᵀF_i are reduced in place (12 rows a tick) and written into C
+    // directly: the same entries as `reduce` of the copied rows, without the copies.
+    let c_in = qp.c_in.as_mut_slice();
     for jnt in 0..NJ {
         let r = 6 + jnt;
-        let (row, c0) = red.reduce(
-            &mass_row(terms, r),
-            &minus_jacobian_column(terms, r),
+        let (row, c0) = red.reduce_entries(
+            |k| terms.mass_matrix[(r, k)],
+            |k| -terms.foot_jacobian[k / 3][(k % 3, r)],
             red.tau0[jnt],
         );
         let (up, lo) = (2 * jnt, 2 * jnt + 1);
         // τ = rᵀx + c₀: τ ≤ τ_max ⇔ −rᵀx ≥ c₀ − τ_max; τ ≥ −τ_max ⇔ rᵀx ≥ −τ_max − c₀.
-        qp.c_in.set_column(up, &(-row));
+        for k in 0..N_X {
+            c_in[up * N_X + k] = -row[k];
+            c_in[lo * N_X + k] = row[k];
+        }
         qp.d_in[up] = c0 - tau_max[jnt];
-        qp.c_in.set_column(lo, &row);
         qp.d_in[lo] = -tau_max[jnt] - c0;
     }
 }

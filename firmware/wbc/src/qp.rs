@@ -286,39 +286,66 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
     }
 
     fn data_is_finite(qp: &QpProblem<N, ME, MI>) -> bool {
-        // A value is NaN or ±∞ iff all its exponent bits are set. OR-ing that test over the
-        // slice without an early exit is integer work the compiler vectorizes (an early-exit
-        // search, or a float sum with its serial dependency, costs several times more here).
-        fn all_finite(values: &[f64]) -> bool {
-            const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
-            !values
-                .iter()
-                .fold(false, |bad, v| bad | (v.to_bits() & EXPONENT == EXPONENT))
+        // v·0 is ±0 for a finite v and NaN for NaN or ±∞, so a sum of such products is zero iff
+        // every value is finite. Eight independent sums without an early exit vectorize (an
+        // early-exit search, a single serial sum, or a test of the exponent bits costs more).
+        fn add_zero_products(values: &[f64], acc: &mut [f64; 8]) {
+            let mut chunks = values.chunks_exact(8);
+            for chunk in &mut chunks {
+                for l in 0..8 {
+                    acc[l] += chunk[l] * 0.0;
+                }
+            }
+            for (l, v) in chunks.remainder().iter().enumerate() {
+                acc[l] += v * 0.0;
+            }
         }
-        all_finite(qp.h.as_slice())
-            && all_finite(qp.g.as_slice())
-            && all_finite(qp.a_eq.as_slice())
-            && all_finite(qp.b_eq.as_slice())
-            && all_finite(qp.c_in.as_slice())
-            && qp.d_in.iter().all(|v| !v.is_nan() && *v != f64::INFINITY)
+        let mut acc = [0.0; 8];
+        for values in [
+            qp.h.as_slice(),
+            qp.g.as_slice(),
+            qp.a_eq.as_slice(),
+            qp.b_eq.as_slice(),
+            qp.c_in.as_slice(),
+        ] {
+            add_zero_products(values, &mut acc);
+        }
+        acc.iter().sum::<f64>() == 0.0 && qp.d_in.iter().all(|v| !v.is_nan() && *v != f64::INFINITY)
     }
 
     /// Cholesky H = UᵀU (U = Lᵀ upper triangular, built in `r_mat`'s storage), then
-    /// J = L⁻ᵀ = U⁻¹. False if H is not positive definite.
+    /// J = L⁻ᵀ = U⁻¹. False if H is not positive definite. Leaves `r_mat` zero, as R must start.
     ///
-    /// Column-oriented on the column-major storage, so every inner loop runs over contiguous
-    /// memory (this factorization is a fifth of the solve at this size).
+    /// Envelope (skyline) form: column j of U is zero above top_j, the first nonzero row of
+    /// column j of H (a Cholesky factor has no fill outside the envelope), and the WBC Hessian is
+    /// a 6 × 6 base block, the swing legs' 3-slots coupled to it, and a diagonal for the forces
+    /// and δ, so most of the dense algorithm's products are exact zeros. Each entry inside the
+    /// envelope is still computed as by the dense algorithm, subtracting the same terms in the
+    /// same order; the terms left out are ±0 and do not change a sum, so U and J are
+    /// bit-identical to the dense factorization's. The back substitution skips the zero entries
+    /// of U⁻¹ for the same reason. Column-oriented on the column-major storage, so every inner
+    /// loop runs over contiguous memory.
     fn factor(&mut self, h: &SMatrix<f64, N, N>) -> bool {
         let hs = h.as_slice();
         let u = self.r_mat.as_mut_slice();
         u.fill(0.0);
+        // top[j] ≤ j: H[k, j] = 0 (hence U[k, j] = 0) for k < top[j]; only H's upper triangle
+        // is read.
+        let mut top = [0; N];
+        for j in 0..N {
+            top[j] = hs[j * N..j * N + j]
+                .iter()
+                .position(|&v| v != 0.0)
+                .unwrap_or(j);
+        }
         let mut col_j = [0.0; N];
         let mut inv_diag = [0.0; N];
         for j in 0..N {
-            col_j[..j].copy_from_slice(&u[j * N..j * N + j]);
+            let t_j = top[j];
+            col_j[t_j..j].copy_from_slice(&u[j * N + t_j..j * N + j]);
             let h_jj = hs[j * N + j];
             let mut s = h_jj;
-            for k in 0..j {
+            for k in t_j..j {
                 s -= col_j[k] * col_j[k];
             }
             // The pivot is judged against its own diagonal entry, not against the largest one:
@@ -335,9 +362,14 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
             let inv = 1.0 / ujj;
             inv_diag[j] = inv;
             for i in (j + 1)..N {
+                let t_i = top[i];
+                if t_i > j {
+                    // U[j, i] lies above column i's envelope: it stays 0.
+                    continue;
+                }
                 let col_i = &mut u[i * N..i * N + j + 1];
                 let mut s = hs[i * N + j];
-                for k in 0..j {
+                for k in t_j.max(t_i)..j {
                     s -= col_j[k] * col_i[k];
                 }
                 col_i[j] = s * inv;
@@ -350,10 +382,13 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
             let x = &mut js[c * N..(c + 1) * N];
             x[c] = 1.0;
             for k in (0..=c).rev() {
-                let col_k = &u[k * N..k * N + k + 1];
                 x[k] *= inv_diag[k];
                 let xk = x[k];
-                for i in 0..k {
+                if xk == 0.0 {
+                    continue;
+                }
+                let col_k = &u[k * N..k * N + k];
+                for i in top[k]..k {
                     x[i] -= xk * col_k[i];
                 }
             }
@@ -363,25 +398,31 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
     }
 
     /// d = Jᵀ n, z = J₂ d₂ (columns q..N), r = R⁻¹ d₁ (first q).
+    ///
+    /// d is accumulated over the rows of J (i outer): each d_k still sums J_ik n_i in ascending
+    /// i from 0, as the column dot product does, so the values are the same, but the N sums are
+    /// independent chains instead of N serial ones. d and z are summed in local arrays, which
+    /// stay in registers, rather than through `self`.
     fn directions(&mut self, n: &[f64]) {
         let q = self.q;
         let js = self.j_mat.as_slice();
-        for k in 0..N {
-            let col = &js[k * N..(k + 1) * N];
-            let mut s = 0.0;
-            for i in 0..N {
-                s += col[i] * n[i];
+        let mut d = [0.0; N];
+        for i in 0..N {
+            let n_i = n[i];
+            for k in 0..N {
+                d[k] += js[k * N + i] * n_i;
             }
-            self.d[k] = s;
         }
-        self.z.as_mut_slice().fill(0.0);
+        let mut z = [0.0; N];
         for k in q..N {
-            let dk = self.d[k];
+            let dk = d[k];
             let col = &js[k * N..(k + 1) * N];
             for i in 0..N {
-                self.z[i] += col[i] * dk;
+                z[i] += col[i] * dk;
             }
         }
+        self.d.as_mut_slice().copy_from_slice(&d);
+        self.z.as_mut_slice().copy_from_slice(&z);
         for i in (0..q).rev() {
             let mut s = self.d[i];
             for k in (i + 1)..q {
@@ -499,7 +540,7 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
         self.active = [NONE; N];
         self.u = [0.0; N];
         self.is_active = [false; MI];
-        self.r_mat.as_mut_slice().fill(0.0);
+        // R needs no reset here: `factor` zeroes it, and nothing reads it before.
         if !Self::data_is_finite(qp) {
             return self.finish(QpStatus::InvalidInput, 0, qp);
         }
