@@ -549,7 +549,11 @@ impl Course {
             .reduce(|a, b| core::array::from_fn(|i| a[i].max(b[i])))
             .unwrap_or([0.0; 3]);
         let counts = size.map(|s| (s / ROBOT_SPHERE_CELL_M).ceil().max(1.0) as usize);
-        global_mpc::BodySphere::covering_box_grid(size, 0.0, [counts[0], counts[1], 1])
+        global_mpc::BodySphere::covering_box_grid(
+            size,
+            ROBOT_TRACKING_MARGIN_M,
+            [counts[0], counts[1], 1],
+        )
     }
 
     /// The payload's collision spheres for the global MPC: a grid of cells of at most
@@ -569,6 +573,10 @@ impl Course {
 
 /// Largest cell of the grid of a robot's collision spheres, along its length and width (m).
 pub const ROBOT_SPHERE_CELL_M: f64 = 0.13;
+
+/// How far each robot's collision spheres reach beyond its body box (m): what a walking robot's
+/// trunk strays from the plan's (the trot's bounce, its pitch and roll, the tracking error).
+pub const ROBOT_TRACKING_MARGIN_M: f64 = 0.01;
 
 /// Largest cell of the grid of the payload's collision spheres (m).
 pub const PAYLOAD_SPHERE_CELL_M: f64 = 0.1;

@@ -133,6 +133,26 @@ fn walk_course_b_the_hardware_experiment_passes_under_the_hanging_box() {
 }
 
 #[test]
+fn walk_course_b_with_the_box_1_cm_higher_still_passes_under_it_clear_of_the_box() {
+    // The plan kept the robots' collision spheres exactly clear of the box (the barrier's 5 mm
+    // back-off aside) and the walking trunks strayed by more: with the box at 0.297 m the team
+    // passed 1 mm clear, and at 0.31 m a Go1's hip touched the box's leading edge at 5.6 s.
+    // The robots' spheres now reach `ROBOT_TRACKING_MARGIN_M` beyond their body boxes.
+    let text = std::fs::read_to_string(scenario("b_hardware_hanging_box.toml")).unwrap();
+    let shipped = "min_m = [2.0, -1.0, 0.297]";
+    assert!(text.contains(shipped));
+    let course = Course::from_toml(
+        &text.replace(shipped, "min_m = [2.0, -1.0, 0.31]"),
+        "b, box 1.3 cm higher",
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let report = run(&course, None);
+    assert_reached_safely("b, box at 0.31 m", &course, &report);
+    let margin = report.clearance.min_m().unwrap();
+    assert!(margin > 0.005, "b, box at 0.31 m: clearance {margin} m");
+}
+
+#[test]
 fn walk_course_d_stepping_stones_reaches_its_goal_safely() {
     let course = load("d_stepping_stones.toml");
     let report = run(&course, None);
