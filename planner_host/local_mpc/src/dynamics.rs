@@ -124,23 +124,54 @@ pub fn forces(contact: &[bool; N_LEGS], u: &ReducedInput) -> [Vector3<f64>; N_LE
     })
 }
 
-/// `x_{k+1} = Φ(x_k, u_k)` with explicit foot positions `h` (base frame) and leg-Jacobian inverses.
-/// Also returns the joint velocities the interval used (the full `q̇_j` of `u_r`).
+/// What an interval's step takes from the Euler angles Θ alone: computed once per
+/// linearization and shared by every finite difference that leaves Θ alone (all but 6 of the
+/// 73 steps), which halves the linearization's time with the same numbers.
+struct Attitude {
+    /// World ← base rotation R(Θ).
+    r: Matrix3<f64>,
+    /// R·c, the CoM offset in the world frame, m.
+    com_w: Vector3<f64>,
+    /// R·I·Rᵀ and its inverse.
+    inertia_w: Matrix3<f64>,
+    inertia_w_inv: Matrix3<f64>,
+    /// E(Θ)⁻¹: world angular velocity → Euler-angle rates.
+    euler_rate: Matrix3<f64>,
+}
+
+impl Attitude {
+    fn of(m: &IntervalModel<'_>, x: &StateVector) -> Self {
+        let th = x.fixed_rows::<3>(TH).into_owned();
+        let r = rotation_zyx(&th);
+        Attitude {
+            r,
+            com_w: r * m.params.com_base,
+            inertia_w: r * m.params.inertia_base * r.transpose(),
+            inertia_w_inv: r * m.params.inertia_base_inv * r.transpose(),
+            euler_rate: omega_world_to_euler_rate(&th),
+        }
+    }
+}
+
+/// `x_{k+1} = Φ(x_k, u_k)` with explicit foot positions `h` (base frame) and leg-Jacobian inverses,
+/// `attitude` that of `x`'s Θ. Also returns the joint velocities the interval used (the full
+/// `q̇_j` of `u_r`).
 fn step_impl(
     m: &IntervalModel<'_>,
     x: &StateVector,
     u: &ReducedInput,
     h: &[Vector3<f64>; N_LEGS],
     jac_inv: &[Matrix3<f64>; N_LEGS],
+    attitude: &Attitude,
 ) -> (StateVector, SVector<f64, 12>) {
     let dt = m.dt_s;
     let p = x.fixed_rows::<3>(P).into_owned();
     let th = x.fixed_rows::<3>(TH).into_owned();
     let v = x.fixed_rows::<3>(V).into_owned();
     let w = x.fixed_rows::<3>(W).into_owned();
-    let r = rotation_zyx(&th);
+    let r = attitude.r;
     let f = forces(&m.contact, u);
-    let com_w = r * m.params.com_base;
+    let com_w = attitude.com_w;
 
     let mut f_sum = Vector3::zeros();
     let mut tau = Vector3::zeros();
@@ -149,8 +180,7 @@ fn step_impl(
         tau += (r * h[i] - com_w).cross(&f[i]);
     }
     let a = f_sum / m.params.mass_kg + GRAVITY;
-    let i_w = r * m.params.inertia_base * r.transpose();
-    let i_w_inv = r * m.params.inertia_base_inv * r.transpose();
+    let (i_w, i_w_inv) = (attitude.inertia_w, attitude.inertia_w_inv);
     let alpha = i_w_inv * (tau - w.cross(&(i_w * w)));
 
     let v_mid = v + 0.5 * dt * a;
@@ -173,7 +203,7 @@ fn step_impl(
     xn.fixed_rows_mut::<3>(V).copy_from(&(v + dt * a));
     xn.fixed_rows_mut::<3>(W).copy_from(&(w + dt * alpha));
     xn.fixed_rows_mut::<3>(TH)
-        .copy_from(&(th + dt * omega_world_to_euler_rate(&th) * w_mid));
+        .copy_from(&(th + dt * attitude.euler_rate * w_mid));
     let q_next = x.fixed_rows::<12>(QJ) + dt * qd;
     xn.fixed_rows_mut::<12>(QJ).copy_from(&q_next);
     (xn, qd)
@@ -186,7 +216,7 @@ pub fn step(
     u: &ReducedInput,
     kin: &LegKinematics,
 ) -> (StateVector, SVector<f64, 12>) {
-    step_impl(m, x, u, &kin.h, &kin.jac_inv)
+    step_impl(m, x, u, &kin.h, &kin.jac_inv, &Attitude::of(m, x))
 }
 
 /// Linearization of one interval at `(x̄, ū)`: `x_{k+1} ≈ Φ̄ + A (x − x̄) + B (u − ū)`.
@@ -214,7 +244,8 @@ pub fn linearize(
     u: &ReducedInput,
     kin: &LegKinematics,
 ) -> Linearization {
-    let (x_next, qd) = step_impl(m, x, u, &kin.h, &kin.jac_inv);
+    let attitude = Attitude::of(m, x);
+    let (x_next, qd) = step_impl(m, x, u, &kin.h, &kin.jac_inv, &attitude);
     let mut a = SMatrix::<f64, NX, NX>::zeros();
     let mut b = SMatrix::<f64, NX, NU>::zeros();
     // Base state columns (p, Θ, v, ω); q_j enters only through h (below) and the identity.
@@ -224,9 +255,15 @@ pub fn linearize(
         let mut xm = *x;
         xp[j] += e;
         xm[j] -= e;
-        let d = (step_impl(m, &xp, u, &kin.h, &kin.jac_inv).0
-            - step_impl(m, &xm, u, &kin.h, &kin.jac_inv).0)
-            / (2.0 * e);
+        let d = if (TH..TH + 3).contains(&j) {
+            (step_impl(m, &xp, u, &kin.h, &kin.jac_inv, &Attitude::of(m, &xp)).0
+                - step_impl(m, &xm, u, &kin.h, &kin.jac_inv, &Attitude::of(m, &xm)).0)
+                / (2.0 * e)
+        } else {
+            (step_impl(m, &xp, u, &kin.h, &kin.jac_inv, &attitude).0
+                - step_impl(m, &xm, u, &kin.h, &kin.jac_inv, &attitude).0)
+                / (2.0 * e)
+        };
         a.set_column(j, &d);
     }
     for j in 0..NU {
@@ -235,8 +272,8 @@ pub fn linearize(
         let mut um = *u;
         up[j] += e;
         um[j] -= e;
-        let d = (step_impl(m, x, &up, &kin.h, &kin.jac_inv).0
-            - step_impl(m, x, &um, &kin.h, &kin.jac_inv).0)
+        let d = (step_impl(m, x, &up, &kin.h, &kin.jac_inv, &attitude).0
+            - step_impl(m, x, &um, &kin.h, &kin.jac_inv, &attitude).0)
             / (2.0 * e);
         b.set_column(j, &d);
     }
@@ -252,8 +289,8 @@ pub fn linearize(
             let mut hm = kin.h;
             hp[leg][c] += e;
             hm[leg][c] -= e;
-            let d = (step_impl(m, x, u, &hp, &kin.jac_inv).0
-                - step_impl(m, x, u, &hm, &kin.jac_inv).0)
+            let d = (step_impl(m, x, u, &hp, &kin.jac_inv, &attitude).0
+                - step_impl(m, x, u, &hm, &kin.jac_inv, &attitude).0)
                 / (2.0 * e);
             d_h.set_column(c, &d);
         }
