@@ -38,15 +38,32 @@ fn main() {
     // loop), several rounds on a fresh controller each.
     let (nominal, _) = payload_models();
     let mut samples = Vec::with_capacity(RECORDED * ROUNDS);
+    // Each stage's time as the controller reports it (`MraWbc::set_stage_clock`), so the hot
+    // loop here and the firmware's 800 Hz loop (`latency_profile`) compare stage by stage.
+    let mut stage_samples: [Vec<f64>; 6] =
+        core::array::from_fn(|_| Vec::with_capacity(RECORDED * ROUNDS));
     let mut allocations = 0u64;
     let mut iterations = 0usize;
     let mut solved = 0usize;
     for _ in 0..ROUNDS {
         let mut wbc = MraWbc::new(&nominal, WbcSettings::default()).expect("default settings");
+        wbc.set_stage_clock(Some(hal::clock::monotonic_ns));
         for (q, v, r) in &states {
             let t0 = Instant::now();
             let (out, n) = count_allocations(|| *wbc.tick(q, v, r, DT));
             samples.push(t0.elapsed().as_secs_f64() * 1e6);
+            let st = wbc.stage_ns();
+            let stage_ns = [
+                st.model_ns,
+                st.reference_ns,
+                st.build_ns,
+                st.qp_ns,
+                st.adaptation_ns,
+                st.command_ns,
+            ];
+            for (v, ns) in stage_samples.iter_mut().zip(stage_ns) {
+                v.push(ns as f64 * 1e-3);
+            }
             allocations += n;
             iterations += out.diagnostics.qp.iterations + out.diagnostics.reference_qp.iterations;
             solved += matches!(
@@ -58,6 +75,11 @@ fn main() {
     }
     let ticks = samples.len();
     let tick = LatencyStats::from_samples_us(&mut samples);
+    const STAGES: [&str; 6] = ["model", "reference", "build", "qp", "adaptation", "command"];
+    let stages: Vec<LatencyStats> = stage_samples
+        .iter_mut()
+        .map(|v| LatencyStats::from_samples_us(v))
+        .collect();
 
     // The WBC QP alone.
     let mut warm = QpSolver::<N_X, N_EQ, N_IN>::new(QpSettings::default());
@@ -91,6 +113,9 @@ fn main() {
         "MRA-WBC tick on {RECORDED} recorded states x {ROUNDS} rounds ({solved}/{ticks} solved)"
     );
     println!("{}", tick.describe("full tick"));
+    for (name, st) in STAGES.iter().zip(&stages) {
+        println!("{}", st.describe(&format!("  stage {name}")));
+    }
     println!("{}", qp_warm.describe("WBC QP alone (warm)"));
     println!("{}", qp_cold.describe("WBC QP alone (cold)"));
     let solves = (ROUNDS * problems.len()) as f64;
@@ -108,6 +133,18 @@ fn main() {
             "wbc",
             &[
                 ("tick", format!("{{{}}}", tick.json_fields())),
+                (
+                    "stages",
+                    format!(
+                        "{{{}}}",
+                        STAGES
+                            .iter()
+                            .zip(&stages)
+                            .map(|(n, st)| format!("\"{n}\":{{{}}}", st.json_fields()))
+                            .collect::<Vec<_>>()
+                            .join(",")
+                    )
+                ),
                 ("qp_warm", format!("{{{}}}", qp_warm.json_fields())),
                 ("qp_cold", format!("{{{}}}", qp_cold.json_fields())),
                 ("allocations_per_tick", format!("{allocations_per_tick}")),
