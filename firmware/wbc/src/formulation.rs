@@ -61,6 +61,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use nalgebra::{SMatrix, SVector, Vector3};
+use quad_model::Data;
 
 use crate::qp::QpProblem;
 use crate::settings::{ClfMode, NV, WbcSettings};
@@ -119,6 +120,20 @@ pub struct RigidBodyTerms<'a> {
     pub foot_position: &'a [Vector3<f64>; N_LEGS],
     /// Foot velocities (world).
     pub foot_velocity: &'a [Vector3<f64>; N_LEGS],
+}
+
+impl<'a> RigidBodyTerms<'a> {
+    /// The terms a model's `Data` holds after `quad_model::compute_all_terms`.
+    pub fn of(data: &'a Data) -> Self {
+        RigidBodyTerms {
+            mass_matrix: &data.m,
+            nle: &data.nle,
+            foot_jacobian: &data.foot_jacobian,
+            foot_bias_acceleration: &data.foot_bias_acceleration,
+            foot_position: &data.foot_position,
+            foot_velocity: &data.foot_velocity,
+        }
+    }
 }
 
 /// What the QP is asked to track this tick (a subset of [`crate::WbcReference`]).

@@ -63,7 +63,7 @@ impl WbcStage {
 
     /// The rigid-body terms `update_model` computed.
     pub fn terms(&self) -> RigidBodyTerms<'_> {
-        rigid_body_terms(&self.data)
+        RigidBodyTerms::of(&self.data)
     }
 
     /// Formulates the QP around the feed-forward acceleration `vdot_ff`, its stance legs' joint
@@ -99,7 +99,7 @@ impl WbcStage {
             a_foot_d: &reference.a_foot_d,
         };
         // A borrow of `data` alone, so `qp` can be borrowed mutably beside it.
-        let terms = rigid_body_terms(&self.data);
+        let terms = RigidBodyTerms::of(&self.data);
         self.reduction = formulate_wbc(
             &mut self.qp,
             &law.settings,
@@ -149,18 +149,5 @@ impl WbcStage {
     /// ‖p_foot − p_proj‖ per leg (m) at the state of `update_model`.
     pub fn foothold_error(&self, p_proj: &[Vector3<f64>; N_LEGS]) -> [f64; N_LEGS] {
         core::array::from_fn(|i| (self.data.foot_position[i] - p_proj[i]).norm())
-    }
-}
-
-/// The rigid-body terms of the WBC formulation, read from a model's `Data` after
-/// `update_model` filled it.
-fn rigid_body_terms(data: &Data) -> RigidBodyTerms<'_> {
-    RigidBodyTerms {
-        mass_matrix: &data.m,
-        nle: &data.nle,
-        foot_jacobian: &data.foot_jacobian,
-        foot_bias_acceleration: &data.foot_bias_acceleration,
-        foot_position: &data.foot_position,
-        foot_velocity: &data.foot_velocity,
     }
 }

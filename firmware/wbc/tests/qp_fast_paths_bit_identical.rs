@@ -826,28 +826,19 @@ fn formulate_torque_limits_reference(
 }
 
 fn assert_same_qp(a: &WbcQp, b: &WbcQp, what: &str) {
-    assert_eq!(bits(a.h.as_slice()), bits(b.h.as_slice()), "{what}: H");
-    assert_eq!(bits(a.g.as_slice()), bits(b.g.as_slice()), "{what}: g");
-    assert_eq!(
-        bits(a.a_eq.as_slice()),
-        bits(b.a_eq.as_slice()),
-        "{what}: A"
-    );
-    assert_eq!(
-        bits(a.b_eq.as_slice()),
-        bits(b.b_eq.as_slice()),
-        "{what}: b"
-    );
-    assert_eq!(
-        bits(a.c_in.as_slice()),
-        bits(b.c_in.as_slice()),
-        "{what}: C"
-    );
-    assert_eq!(
-        bits(a.d_in.as_slice()),
-        bits(b.d_in.as_slice()),
-        "{what}: d"
-    );
+    let parts = |qp: &WbcQp| {
+        [
+            ("H", bits(qp.h.as_slice())),
+            ("g", bits(qp.g.as_slice())),
+            ("A", bits(qp.a_eq.as_slice())),
+            ("b", bits(qp.b_eq.as_slice())),
+            ("C", bits(qp.c_in.as_slice())),
+            ("d", bits(qp.d_in.as_slice())),
+        ]
+    };
+    for ((name, x), (_, y)) in parts(a).into_iter().zip(parts(b)) {
+        assert_eq!(x, y, "{what}: {name}");
+    }
 }
 
 /// The whole QP with the new functions and with the replaced ones in their place.
@@ -909,14 +900,7 @@ fn the_formulation_is_bit_identical_on_closed_loop_states() {
         s.step();
         compute_all_terms(&nominal, &mut data, &s.plant.q, &s.plant.v);
         let r = &s.reference;
-        let terms = RigidBodyTerms {
-            mass_matrix: &data.m,
-            nle: &data.nle,
-            foot_jacobian: &data.foot_jacobian,
-            foot_bias_acceleration: &data.foot_bias_acceleration,
-            foot_position: &data.foot_position,
-            foot_velocity: &data.foot_velocity,
-        };
+        let terms = RigidBodyTerms::of(&data);
         // Every contact pattern, not just the scenario's.
         let contact: [bool; 4] = core::array::from_fn(|i| (t >> i) & 1 == 0);
         let targets = TaskTargets {
