@@ -83,6 +83,24 @@ pub struct WbcStageNs {
     pub command_ns: u64,
 }
 
+impl WbcStageNs {
+    /// Short names of the stages, in the order of [`Self::values`] (for reports).
+    pub const NAMES: [&'static str; 6] =
+        ["model", "reference", "build", "qp", "adaptation", "command"];
+
+    /// The stage times in the order of [`Self::NAMES`], ns.
+    pub fn values(&self) -> [u64; 6] {
+        [
+            self.model_ns,
+            self.reference_ns,
+            self.build_ns,
+            self.qp_ns,
+            self.adaptation_ns,
+            self.command_ns,
+        ]
+    }
+}
+
 /// Successive readings of an optional clock: each [`Lap::next`] is the time since the last.
 struct Lap {
     clock: Option<StageClock>,

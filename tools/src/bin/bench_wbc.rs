@@ -12,7 +12,7 @@ use alloc_counter::{CountingAllocator, count_allocations};
 use mra_wbc::formulation::{N_EQ, N_IN, N_X, WbcQp};
 use mra_wbc::qp::{QpSettings, QpSolver};
 use mra_wbc::testbed::{DT, Scenario, payload_models};
-use mra_wbc::{MraWbc, WbcSettings, WbcStatus};
+use mra_wbc::{MraWbc, WbcSettings, WbcStageNs, WbcStatus};
 use tools::{LatencyStats, json_line};
 
 #[global_allocator]
@@ -40,7 +40,7 @@ fn main() {
     let mut samples = Vec::with_capacity(RECORDED * ROUNDS);
     // Each stage's time as the controller reports it (`MraWbc::set_stage_clock`), so the hot
     // loop here and the firmware's 800 Hz loop (`latency_profile`) compare stage by stage.
-    let mut stage_samples: [Vec<f64>; 6] =
+    let mut stage_samples: [Vec<f64>; WbcStageNs::NAMES.len()] =
         core::array::from_fn(|_| Vec::with_capacity(RECORDED * ROUNDS));
     let mut allocations = 0u64;
     let mut iterations = 0usize;
@@ -52,16 +52,7 @@ fn main() {
             let t0 = Instant::now();
             let (out, n) = count_allocations(|| *wbc.tick(q, v, r, DT));
             samples.push(t0.elapsed().as_secs_f64() * 1e6);
-            let st = wbc.stage_ns();
-            let stage_ns = [
-                st.model_ns,
-                st.reference_ns,
-                st.build_ns,
-                st.qp_ns,
-                st.adaptation_ns,
-                st.command_ns,
-            ];
-            for (v, ns) in stage_samples.iter_mut().zip(stage_ns) {
+            for (v, ns) in stage_samples.iter_mut().zip(wbc.stage_ns().values()) {
                 v.push(ns as f64 * 1e-3);
             }
             allocations += n;
@@ -75,7 +66,6 @@ fn main() {
     }
     let ticks = samples.len();
     let tick = LatencyStats::from_samples_us(&mut samples);
-    const STAGES: [&str; 6] = ["model", "reference", "build", "qp", "adaptation", "command"];
     let stages: Vec<LatencyStats> = stage_samples
         .iter_mut()
         .map(|v| LatencyStats::from_samples_us(v))
@@ -113,7 +103,7 @@ fn main() {
         "MRA-WBC tick on {RECORDED} recorded states x {ROUNDS} rounds ({solved}/{ticks} solved)"
     );
     println!("{}", tick.describe("full tick"));
-    for (name, st) in STAGES.iter().zip(&stages) {
+    for (name, st) in WbcStageNs::NAMES.iter().zip(&stages) {
         println!("{}", st.describe(&format!("  stage {name}")));
     }
     println!("{}", qp_warm.describe("WBC QP alone (warm)"));
@@ -137,7 +127,7 @@ fn main() {
                     "stages",
                     format!(
                         "{{{}}}",
-                        STAGES
+                        WbcStageNs::NAMES
                             .iter()
                             .zip(&stages)
                             .map(|(n, st)| format!("\"{n}\":{{{}}}", st.json_fields()))

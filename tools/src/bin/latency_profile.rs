@@ -31,6 +31,7 @@ use firmware::standing::{StandingHal, standing_plan};
 use firmware::{EstimatedState, RobotController};
 use hal::Hal;
 use hdrhistogram::Histogram;
+use mra_wbc::WbcStageNs;
 use robot_messages::link;
 use robot_messages::{Header, RobotPlanMsg, monotonic_ns};
 
@@ -111,28 +112,6 @@ fn histogram() -> Histogram<u64> {
     Histogram::new_with_bounds(1, 10_000_000_000, 3).expect("valid bounds")
 }
 
-/// The MRA-WBC's stages as reported (`mra_wbc::WbcStageNs`), with their row names.
-const WBC_STAGES: [&str; 6] = [
-    "wbc_model",
-    "wbc_reference",
-    "wbc_build",
-    "wbc_qp",
-    "wbc_adaptation",
-    "wbc_command",
-];
-
-/// `stages`' values in the order of [`WBC_STAGES`].
-fn wbc_stage_values(stages: &mra_wbc::WbcStageNs) -> [u64; WBC_STAGES.len()] {
-    [
-        stages.model_ns,
-        stages.reference_ns,
-        stages.build_ns,
-        stages.qp_ns,
-        stages.adaptation_ns,
-        stages.command_ns,
-    ]
-}
-
 /// The histograms of one run.
 struct Profile {
     late: Histogram<u64>,
@@ -141,8 +120,8 @@ struct Profile {
     reference: Histogram<u64>,
     estimate: Histogram<u64>,
     wbc: Histogram<u64>,
-    /// The WBC's stages, in the order of [`WBC_STAGES`].
-    wbc_stages: [Histogram<u64>; WBC_STAGES.len()],
+    /// The WBC's stages, in the order of `mra_wbc::WbcStageNs::NAMES`.
+    wbc_stages: [Histogram<u64>; WbcStageNs::NAMES.len()],
     write: Histogram<u64>,
     tick: Histogram<u64>,
     iteration: Histogram<u64>,
@@ -318,7 +297,7 @@ fn profile_with<H: Hal>(
             }
             if stages.wbc_ns > 0 {
                 let _ = p.wbc.record(stages.wbc_ns);
-                for (h, ns) in p.wbc_stages.iter_mut().zip(wbc_stage_values(&stages.wbc)) {
+                for (h, ns) in p.wbc_stages.iter_mut().zip(stages.wbc.values()) {
                     let _ = h.record(ns.max(1));
                 }
             }
@@ -609,22 +588,32 @@ fn main() {
     if let (serde_json::Value::Object(m), serde_json::Value::Object(i)) = (&mut json, info) {
         m.extend(i);
     }
-    let mut rows: Vec<(&str, &Histogram<u64>)> = vec![
+    let mut rows: Vec<(String, &Histogram<u64>)> = [
         ("wakeup_late", &p.late),
         ("plans_receive", &p.plans),
         ("hal_read", &p.read),
         ("reference", &p.reference),
         ("estimate", &p.estimate),
         ("wbc", &p.wbc),
-    ];
-    rows.extend(WBC_STAGES.iter().copied().zip(&p.wbc_stages));
-    rows.extend([
-        ("hal_write", &p.write),
-        ("tick", &p.tick),
-        ("iteration", &p.iteration),
-        ("plan_latency", &p.plan_latency),
-        ("plan_transport", &transport),
-    ]);
+    ]
+    .map(|(n, h)| (n.to_string(), h))
+    .into();
+    rows.extend(
+        WbcStageNs::NAMES
+            .iter()
+            .zip(&p.wbc_stages)
+            .map(|(n, h)| (format!("wbc_{n}"), h)),
+    );
+    rows.extend(
+        [
+            ("hal_write", &p.write),
+            ("tick", &p.tick),
+            ("iteration", &p.iteration),
+            ("plan_latency", &p.plan_latency),
+            ("plan_transport", &transport),
+        ]
+        .map(|(n, h)| (n.to_string(), h)),
+    );
     println!(
         "{:<14} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}   (µs)",
         "stage", "samples", "p50", "p99", "p99.9", "p99.99", "max"
