@@ -85,8 +85,9 @@ pub enum Tracking {
     },
 }
 
-/// Wall time of each stage of the last tick, ns (`std::time::Instant`; reading the clock five
-/// times costs well under a microsecond, and allocates nothing).
+/// Wall time of each stage of the last tick, ns (`hal::clock::monotonic_ns`, the clock the
+/// MRA-WBC's stages are timed with too; reading it a dozen times a tick costs well under a
+/// microsecond, and allocates nothing).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct StageNs {
     /// HAL read through the safety layer.
@@ -280,13 +281,13 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
 
     /// One tick: read → estimate → plan sample → WBC → safety → write.
     pub fn tick(&mut self) -> Result<&WbcOutput, TickError> {
-        let lap = |since: &mut std::time::Instant| {
-            let now = std::time::Instant::now();
-            let ns = now.duration_since(*since).as_nanos() as u64;
-            *since = now;
+        let lap = |since_ns: &mut u64| {
+            let now_ns = hal::clock::monotonic_ns();
+            let ns = now_ns.saturating_sub(*since_ns);
+            *since_ns = now_ns;
             ns
         };
-        let mut since = std::time::Instant::now();
+        let mut since = hal::clock::monotonic_ns();
         self.stages = StageNs::default();
         let read = self.safety.read_state(&mut self.sample);
         self.stages.read_ns = lap(&mut since);
