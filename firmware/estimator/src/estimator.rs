@@ -293,12 +293,14 @@ struct AxisMeasurements {
 }
 
 impl AxisMeasurements {
-    const EMPTY: AxisMeasurements = AxisMeasurements {
-        h: [HRow::NONE; NZA],
-        z: SVector::from_array_storage(nalgebra::ArrayStorage([[0.0; NZA]; 1])),
-        // A dropped row's variance only has to keep S positive definite.
-        r_diag: SVector::from_array_storage(nalgebra::ArrayStorage([[1.0; NZA]; 1])),
-    };
+    /// Every row dropped (the update skips a dropped row, whatever its z and variance).
+    fn empty() -> Self {
+        AxisMeasurements {
+            h: [HRow::NONE; NZA],
+            z: SVector::zeros(),
+            r_diag: SVector::zeros(),
+        }
+    }
 }
 
 /// The Kalman filter of one world axis: base position, base velocity and the four feet's
@@ -396,7 +398,7 @@ impl StateEstimator {
             joint_q: [0.0; NJ],
             joint_dq: [0.0; NJ],
             rolling_velocity: [Vector3::zeros(); N_LEGS],
-            measurements: [AxisMeasurements::EMPTY; 3],
+            measurements: [AxisMeasurements::empty(); 3],
         };
         estimator.reset_covariance();
         Ok(estimator)
@@ -605,7 +607,7 @@ impl StateEstimator {
                 m.r_diag[row] = var_v * scale;
             }
             // Height: the vertical axis only; a dropped row (zero in H, zero innovation) carries
-            // no information, as do the other axes' height rows (left as `EMPTY` made them).
+            // no information, as do the other axes' height rows (left as `empty` made them).
             let m = &mut self.measurements[Z_AXIS];
             let row = ZA_HEIGHT + i;
             m.r_diag[row] = var_h * scale;
@@ -816,9 +818,16 @@ mod tests {
                 for row in 0..NZA {
                     let k = axis * NZA + row;
                     let known = terrain[row % N_LEGS].is_some();
-                    h.set_row(k, &dense_row(axis, row, known).transpose());
+                    let h_row = dense_row(axis, row, known);
+                    h.set_row(k, &h_row.transpose());
                     z[k] = est.measurements[axis].z[row];
-                    r[(k, k)] = est.measurements[axis].r_diag[row];
+                    // A dropped row (zero in H) gets a unit variance, so S stays invertible
+                    // and the row carries no information, as in the filter.
+                    r[(k, k)] = if h_row.iter().all(|e| *e == 0.0) {
+                        1.0
+                    } else {
+                        est.measurements[axis].r_diag[row]
+                    };
                 }
             }
             let s_mat = h * p * h.transpose() + r;

@@ -534,7 +534,8 @@ impl Course {
     /// Each robot's collision spheres for the global MPC: a grid of cells of at most
     /// [`ROBOT_SPHERE_CELL_M`] over the body box of the larger of the two robots (trunk and
     /// standing feet, [`sim::robot::body_box`]), each cell in the sphere of its half-diagonal.
-    /// The union holds the box exactly; the barrier's own margin keeps it clear.
+    /// The union holds the box grown by [`ROBOT_TRACKING_MARGIN_M`], for what a walking trunk
+    /// strays from its plan.
     ///
     /// Why a grid rather than a few spheres along the body: a sphere is as tall as it is wide, so
     /// two spheres over an A1 reach 0.19 m above its base where the trunk reaches 0.06 m; under
