@@ -174,8 +174,9 @@ pub struct QpSolver<const N: usize, const ME: usize, const MI: usize> {
     /// Whether inequality i is active (by id), and the previous solve's set for warm start.
     is_active: [bool; MI],
     hint: [bool; MI],
-    /// 1/‖c_i‖ to rank violations in units of x.
+    /// 1/‖c_i‖ to rank violations in units of x, where `norm_known` (this solve).
     inv_norm: [f64; MI],
+    norm_known: [bool; MI],
     eq_multipliers: SVector<f64, ME>,
     in_multipliers: SVector<f64, MI>,
     info: QpInfo,
@@ -204,6 +205,7 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
             is_active: [false; MI],
             hint: [false; MI],
             inv_norm: [0.0; MI],
+            norm_known: [false; MI],
             eq_multipliers: SVector::zeros(),
             in_multipliers: SVector::zeros(),
             info: QpInfo::UNSOLVED,
@@ -580,15 +582,9 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
             }
         }
 
-        for i in 0..MI {
-            // Disabled rows are never ranked: skip their norms.
-            let nn = if qp.d_in[i].is_finite() {
-                qp.c_in.column(i).norm()
-            } else {
-                0.0
-            };
-            self.inv_norm[i] = if nn > 0.0 { 1.0 / nn } else { 0.0 };
-        }
+        // 1/‖c_i‖ is needed only for rows found violated (most never are), so each is computed
+        // the first time its row is, and kept for the rest of the solve.
+        self.norm_known = [false; MI];
         let warm = self.settings.warm_start;
 
         loop {
@@ -600,7 +596,17 @@ impl<const N: usize, const ME: usize, const MI: usize> QpSolver<N, ME, MI> {
                 if self.is_active[i] || !qp.d_in[i].is_finite() {
                     continue;
                 }
-                let s = (qp.c_in.column(i).dot(&self.x) - qp.d_in[i]) * self.inv_norm[i];
+                let residual = qp.c_in.column(i).dot(&self.x) - qp.d_in[i];
+                if residual >= 0.0 {
+                    // Satisfied whatever the row's norm (a zero row with d ≤ 0 included).
+                    continue;
+                }
+                if !self.norm_known[i] {
+                    let nn = qp.c_in.column(i).norm();
+                    self.inv_norm[i] = if nn > 0.0 { 1.0 / nn } else { 0.0 };
+                    self.norm_known[i] = true;
+                }
+                let s = residual * self.inv_norm[i];
                 let degenerate_row = self.inv_norm[i] == 0.0;
                 if degenerate_row {
                     // 0ᵀx ≥ d: infeasible iff d > 0.
