@@ -210,13 +210,13 @@ impl MraWbc {
 
     /// The solution x of the last WBC QP (layout in [`crate::formulation`]) and its summary.
     pub fn last_qp_solution(&self) -> (&SVector<f64, N_X>, &QpInfo) {
-        (self.real.solver.solution(), self.real.solver.info())
+        (self.real.solution(), self.real.info())
     }
 
     /// The solution of the last reference WBC QP and its summary.
     pub fn last_reference_qp_solution(&self) -> (&SVector<f64, N_X>, &QpInfo) {
-        let solver = &self.reference_model.stage.solver;
-        (solver.solution(), solver.info())
+        let stage = &self.reference_model.stage;
+        (stage.solution(), stage.info())
     }
 
     /// The reference WBC QP of the last tick.
@@ -388,7 +388,7 @@ impl MraWbc {
             }
             _ => return self.fail(WbcStatus::QpFailed, &reference.q_opt),
         };
-        let x = *self.real.solver.solution();
+        let x = *self.real.solution();
         let mut tau = joint_torques(&self.real.terms(), &self.real.reduction, &x);
         if status == WbcStatus::MaxIterations {
             for (t, m) in tau.iter_mut().zip(&self.law.tau_max) {

@@ -28,6 +28,10 @@
 //!   from a straight knee; a singular stance leg is reported, see [`Reduction::singular_leg`]);
 //! - swing legs: F_i = 0, so their slot carries their joint accelerations instead.
 //!
+//! The QP is built in this form, which reads like the paper; before the solve a fourth exact
+//! elimination solves its six equalities for μ_b ([`crate::elimination`]), so the solver is
+//! given 13 variables and no equality.
+//!
 //! Every quantity that is linear in (μ, F) is built as a row over the full (μ, F) and mapped to x
 //! by [`Reduction::reduce`], so each `formulate_*` reads like the paper's equation.
 //!

@@ -7,6 +7,7 @@
 //! |---|---|
 //! | [`lyapunov`] | A_m from K_P, K_D; P from A_mᵀP + PA_m = −Q_L |
 //! | [`formulation`] | the WBC QP, one `formulate_*` per physical requirement; decision layout |
+//! | [`elimination`] | the floating-base equalities solved for μ_b: the QP the solver is given (13 variables, no equality) |
 //! | [`qp`] | the dense Goldfarb–Idnani QP solver (fixed-size, warm start, status) |
 //! | [`adaptation`] | θ̂ = α̂‖η‖ + β̂ with the projected adaptation laws |
 //! | [`messages`] | what a tick takes and returns: [`WbcReference`], [`WbcOutput`], [`WbcDiagnostics`], [`WbcStatus`], [`WbcError`] |
@@ -21,8 +22,10 @@
 //!   the orientation error is a rotation vector), ė = v − v_opt. Swing-leg joints are left out of
 //!   η; the swing-foot task steers them (the planner plans feet, not swing-leg joint angles).
 //! - **QP size**: τ, the stance legs' joint accelerations and the swing legs' forces are
-//!   eliminated exactly, leaving 19 variables and 6 equalities (see [`formulation`]); stance feet
-//!   are therefore held by a hard constraint, and torque limits remain exact inequalities.
+//!   eliminated exactly, leaving 19 variables and 6 equalities (see [`formulation`]), and the six
+//!   floating-base equalities are then solved for μ_b, so the solver sees 13 variables and no
+//!   equality ([`elimination`]); stance feet are therefore held by a hard constraint, and torque
+//!   limits remain exact inequalities.
 //! - **Friction**: 4-sided pyramid inscribed in the cone (μ/√2), plus min/max normal force.
 //! - **CLF infeasibility**: by default Ψ_clf ≤ δ with a penalized slack δ ≥ 0 (status
 //!   [`WbcStatus::ClfRelaxed`]); [`ClfMode::Hard`] makes an unattainable CLF an infeasible QP.
@@ -33,8 +36,9 @@
 //!   μ-cost would cancel it. The reference model is the nominal robot's *state*, driven by the
 //!   reference WBC and integrated at the loop rate, so jumps of the plan do not appear as η̃.
 //! - **Solver**: Goldfarb–Idnani dual active set on inline storage; the warm start orders the
-//!   additions by the previous tick's active set (on the recorded problems it saves little:
-//!   8.5 vs 8.6 iterations per solve, most of them the 6 equalities).
+//!   additions by the previous tick's active set (on the recorded problems of `bench_wbc` it
+//!   saves little: 8.32 vs 8.44 iterations per solve of the 19-variable form, 6 of them the
+//!   equalities; the eliminated form takes 2.32).
 //!
 //! ```
 //! use mra_wbc::{MraWbc, WbcReference, WbcSettings, WbcStatus};
@@ -58,6 +62,7 @@ extern crate std;
 pub mod adaptation;
 mod command;
 pub mod controller;
+pub mod elimination;
 pub mod formulation;
 mod law;
 pub mod lyapunov;

@@ -115,7 +115,7 @@ impl ReferenceModel {
         let mut mu_hat = TangentVector::zeros();
         match info.status {
             QpStatus::Solved | QpStatus::MaxIterations => {
-                mu_hat = self.stage.reduction.full_mu(self.stage.solver.solution());
+                mu_hat = self.stage.reduction.full_mu(self.stage.solution());
             }
             _ => {
                 // The reference robot follows the PD law when its QP has no answer.

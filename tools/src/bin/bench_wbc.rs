@@ -1,7 +1,9 @@
 //! Latency of the MRA-WBC tick (kinematics and dynamics twice, the reference WBC QP, the WBC QP,
 //! adaptation, reference-model step, hybrid command) on recorded closed-loop states: a Go1 with
 //! a 10 kg payload the controller believes is 7 kg, pushed by ±15 N, lifting its front-right leg.
-//! Also the WBC QP solve alone (warm, as in the loop, and cold) on the same problems.
+//! Also the WBC QP solve alone on the same problems: with its six equalities (warm, as in the
+//! loop, and cold), and as the controller solves it, the equalities eliminated first
+//! (`mra_wbc::elimination`, elimination included in the time).
 //!
 //! Run: `cargo run --release -p tools --no-default-features --features wbc --bin bench_wbc`
 
@@ -9,6 +11,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use alloc_counter::{CountingAllocator, count_allocations};
+use mra_wbc::elimination::{BaseElimination, EliminatedQp, N_Y};
 use mra_wbc::formulation::{N_EQ, N_IN, N_X, WbcQp};
 use mra_wbc::qp::{QpSettings, QpSolver};
 use mra_wbc::testbed::{DT, Scenario, payload_models};
@@ -94,8 +97,25 @@ fn main() {
             cold_iterations += info.iterations;
         }
     }
+    // As the controller solves it: the equalities eliminated, then the warm-started solve.
+    let mut eliminated_solver = QpSolver::<N_Y, 0, N_IN>::new(QpSettings::default());
+    let mut eliminated_qp = EliminatedQp::new();
+    let mut eliminated_us = Vec::new();
+    let mut eliminated_iterations = 0usize;
+    for _ in 0..ROUNDS {
+        for qp in &problems {
+            let t0 = Instant::now();
+            let elimination = BaseElimination::of(black_box(qp)).expect("A_b invertible");
+            elimination.eliminate(qp, &mut eliminated_qp);
+            let info = black_box(eliminated_solver.solve(&eliminated_qp));
+            black_box(elimination.expand(eliminated_solver.solution()));
+            eliminated_us.push(t0.elapsed().as_secs_f64() * 1e6);
+            eliminated_iterations += info.iterations;
+        }
+    }
     let qp_warm = LatencyStats::from_samples_us(&mut warm_us);
     let qp_cold = LatencyStats::from_samples_us(&mut cold_us);
+    let qp_eliminated = LatencyStats::from_samples_us(&mut eliminated_us);
 
     let allocations_per_tick = allocations as f64 / ticks as f64;
     let mean_iterations = iterations as f64 / ticks as f64;
@@ -108,11 +128,13 @@ fn main() {
     }
     println!("{}", qp_warm.describe("WBC QP alone (warm)"));
     println!("{}", qp_cold.describe("WBC QP alone (cold)"));
+    println!("{}", qp_eliminated.describe("WBC QP eliminated (warm)"));
     let solves = (ROUNDS * problems.len()) as f64;
     println!(
-        "WBC QP iterations per solve: warm {:.2}, cold {:.2}",
+        "WBC QP iterations per solve: warm {:.2}, cold {:.2}, eliminated {:.2}",
         warm_iterations as f64 / solves,
-        cold_iterations as f64 / solves
+        cold_iterations as f64 / solves,
+        eliminated_iterations as f64 / solves
     );
     println!(
         "allocations per tick {allocations_per_tick}, QP iterations per tick (both QPs) {mean_iterations:.1}"
@@ -137,6 +159,10 @@ fn main() {
                 ),
                 ("qp_warm", format!("{{{}}}", qp_warm.json_fields())),
                 ("qp_cold", format!("{{{}}}", qp_cold.json_fields())),
+                (
+                    "qp_eliminated",
+                    format!("{{{}}}", qp_eliminated.json_fields())
+                ),
                 ("allocations_per_tick", format!("{allocations_per_tick}")),
                 ("qp_iterations_per_tick", format!("{mean_iterations:.2}")),
                 (
