@@ -1,7 +1,9 @@
 //! The per-robot 800 Hz part of the walking loop, written against the HAL only, so that a
 //! firmware binary can run it unchanged: read the state through the [`SafetyLayer`] → estimate
-//! the base state ([`StateSource`]) → sample the newest plan at the sample's time → MRA-WBC →
-//! write the hybrid command through the [`SafetyLayer`].
+//! the base state ([`StateSource`]) → sample the newest plan at the sample's time → MRA-WBC's
+//! command → write the hybrid command through the [`SafetyLayer`] → MRA-WBC's reference model
+//! and adaptation laws. The last step needs nothing of the command and changes only the next
+//! tick's θ̂, so it runs after the write: the command leaves that much sooner after the read.
 //!
 //! The plan arrives as the firmware's plan message ([`robot_plan::PlanMessage`], handed over by
 //! the caller through [`RobotController::install_plan`], which validates it); the controller
@@ -96,12 +98,22 @@ pub struct StageNs {
     pub reference_ns: u64,
     /// The state source (the estimator).
     pub estimate_ns: u64,
-    /// MRA-WBC (reference model, WBC QP build and solve, adaptation, command).
+    /// MRA-WBC's command (model, WBC QP build and solve, hybrid command).
     pub wbc_ns: u64,
-    /// The MRA-WBC's stages within `wbc_ns`.
+    /// The MRA-WBC's stages, those of `wbc_ns` and of `adaptation_ns`.
     pub wbc: WbcStageNs,
     /// HAL write through the safety layer (shaping included).
     pub write_ns: u64,
+    /// MRA-WBC's reference model and adaptation laws, after the write.
+    pub adaptation_ns: u64,
+}
+
+impl StageNs {
+    /// From the start of the read to the end of the write: how long after the state was read
+    /// the command went out.
+    pub fn sense_to_command_ns(&self) -> u64 {
+        self.read_ns + self.reference_ns + self.estimate_ns + self.wbc_ns + self.write_ns
+    }
 }
 
 /// Why a controller could not be built.
@@ -279,7 +291,8 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
         &self.sample
     }
 
-    /// One tick: read → estimate → plan sample → WBC → safety → write.
+    /// One tick: read → estimate → plan sample → WBC command → safety → write → reference model
+    /// and adaptation.
     pub fn tick(&mut self) -> Result<&WbcOutput, TickError> {
         let lap = |since_ns: &mut u64| {
             let now_ns = hal::clock::monotonic_ns();
@@ -348,14 +361,13 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
         if self.tracking == Tracking::FirstPose {
             self.counters.ticks_without_plan += 1;
         }
-        let out = self.wbc.tick(&q, &v, &reference, self.dt_s);
+        let out = self.wbc.compute_command(&q, &v, &reference, self.dt_s);
         self.stages.wbc_ns = lap(&mut since);
         let solved = matches!(
             out.diagnostics.status,
             WbcStatus::Ok | WbcStatus::ClfRelaxed
         );
         let command = out.command;
-        self.stages.wbc = *self.wbc.stage_ns();
         self.last_command = command;
         if !solved {
             self.counters.degraded_wbc_ticks += 1;
@@ -368,6 +380,9 @@ impl<H: Hal, S: StateSource> RobotController<H, S> {
             self.counters.refused_writes += 1;
         }
         self.stages.write_ns = lap(&mut since);
+        self.wbc.update_adaptation();
+        self.stages.adaptation_ns = lap(&mut since);
+        self.stages.wbc = *self.wbc.stage_ns();
         self.counters.ticks += 1;
         Ok(self.wbc.output())
     }

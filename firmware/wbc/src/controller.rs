@@ -19,6 +19,11 @@
 //!    ν̈̂ = ν̈_ff + μ̂_nom (ν̈_ff of the reference WBC; semi-implicit Euler on the Lie group);
 //! 7. the per-motor hybrid command (q_opt, q̇_opt, τ, Kp, Kd) in f32 (`command`).
 //!
+//! [`MraWbc::tick`] runs them all; a loop that wants its command out as early as possible calls
+//! [`MraWbc::compute_command`] (1, 2, 4, 5, 7), sends the command, then
+//! [`MraWbc::update_adaptation`] (3, 6): the command uses θ̂ of the estimates so far and
+//! nothing else of the reference model, so the order does not change a single value.
+//!
 //! The types the tick takes and returns live in [`crate::messages`] and are re-exported here and
 //! at the crate root.
 
@@ -57,6 +62,22 @@ pub struct MraWbc {
     /// Clock of the stage times, if any (see [`MraWbc::set_stage_clock`]).
     stage_clock: Option<StageClock>,
     stage_ns: WbcStageNs,
+    /// What [`MraWbc::update_adaptation`] needs of the tick whose command was computed last.
+    pending: Option<PendingAdaptation>,
+}
+
+/// The signals of one tick the reference model and the adaptation laws run on.
+#[derive(Clone, Copy, Debug)]
+struct PendingAdaptation {
+    /// The measured state (unit quaternion).
+    q: ConfigVector,
+    v: TangentVector,
+    /// The plan, stance legs' joint rates made contact-consistent.
+    reference: WbcReference,
+    /// η and ‖η‖.
+    eta: EtaVector,
+    eta_norm: f64,
+    dt_s: f64,
 }
 
 /// A monotonic clock in ns (e.g. `hal::clock::monotonic_ns`): the `no_std` controller cannot
@@ -156,6 +177,7 @@ impl MraWbc {
             output,
             stage_clock: None,
             stage_ns: WbcStageNs::default(),
+            pending: None,
         })
     }
 
@@ -166,6 +188,7 @@ impl MraWbc {
         if on != self.adaptation_on {
             self.adaptation.reset();
             self.reference_model.invalidate();
+            self.pending = None;
         }
         self.adaptation_on = on;
     }
@@ -180,6 +203,7 @@ impl MraWbc {
     pub fn reset(&mut self) {
         self.adaptation.reset();
         self.reference_model.invalidate();
+        self.pending = None;
         self.real.solver.reset_warm_start();
     }
 
@@ -262,6 +286,8 @@ impl MraWbc {
     /// time since the previous tick (1/800 s nominally), used to integrate the reference model
     /// and the adaptation laws. Never panics, never allocates, never returns NaN: on bad input
     /// or a failed QP the output holds the safe command and a status saying why.
+    ///
+    /// The same as [`Self::compute_command`] followed by [`Self::update_adaptation`].
     pub fn tick(
         &mut self,
         q: &ConfigVector,
@@ -269,7 +295,25 @@ impl MraWbc {
         reference: &WbcReference,
         dt_s: f64,
     ) -> &WbcOutput {
+        self.compute_command(q, v, reference, dt_s);
+        self.update_adaptation();
+        &self.output
+    }
+
+    /// The first half of [`Self::tick`]: the command (steps 1, 2, 4, 5 and 7 of the module
+    /// docs). The adaptive WBC uses θ̂ of the estimates so far, and nothing of this tick's
+    /// reference model, so the command can go out before the reference model and the
+    /// adaptation laws run ([`Self::update_adaptation`], which must follow before the next
+    /// tick; the output's reference-model diagnostics and α̂, β̂ are filled in there).
+    pub fn compute_command(
+        &mut self,
+        q: &ConfigVector,
+        v: &TangentVector,
+        reference: &WbcReference,
+        dt_s: f64,
+    ) -> &WbcOutput {
         self.stage_ns = WbcStageNs::default();
+        self.pending = None;
         let Some((q_unit, reference_unit)) = validate_inputs(q, v, reference, dt_s) else {
             return self.reject_input(&reference.q_opt);
         };
@@ -290,12 +334,6 @@ impl MraWbc {
         let clf = ClfTerms::from_blocks(&self.law.p_blocks, &eta);
         self.stage_ns.model_ns = lap.next();
 
-        let tracking = if self.adaptation_on {
-            self.reference_model.track(&self.law, q, v, reference, &eta)
-        } else {
-            ReferenceTracking::off()
-        };
-        self.stage_ns.reference_ns = lap.next();
         let theta_hat = if self.adaptation_on {
             self.adaptation.theta_hat(eta_norm)
         } else {
@@ -314,19 +352,49 @@ impl MraWbc {
         let info = self.real.solve_formulated();
         self.stage_ns.qp_ns = lap.next();
 
-        // Adaptation laws (before deciding the command, so a failed QP still adapts the
-        // estimates only from valid signals; the law does not depend on the QP).
-        if self.adaptation_on {
-            self.adapt(&tracking.eta_tilde, eta_norm, dt_s);
-            self.reference_model
-                .advance(&tracking.vdot_ff, &tracking.mu_hat, dt_s);
-        }
-        self.stage_ns.adaptation_ns = lap.next();
-
-        self.report_tick(info, &tracking, &clf, eta_norm, &theta_hat, reference);
+        self.report_tick(info, &clf, eta_norm, &theta_hat, reference);
         self.apply_solution(info, reference, &clf);
         self.stage_ns.command_ns = lap.next();
+        // Whatever the QP's outcome, the adaptation learns from this tick's valid signals.
+        self.pending = Some(PendingAdaptation {
+            q: q_unit,
+            v: *v,
+            reference: reference_unit,
+            eta,
+            eta_norm,
+            dt_s,
+        });
         &self.output
+    }
+
+    /// The second half of [`Self::tick`] (steps 3 and 6): the reference model and its WBC at
+    /// (q̂, v̂), η̃, the adaptation laws and the reference model's step, for the tick of the last
+    /// [`Self::compute_command`]. Does nothing when that tick's input was rejected, when it has
+    /// run already, or with adaptation off.
+    pub fn update_adaptation(&mut self) {
+        let Some(p) = self.pending.take() else {
+            return;
+        };
+        let mut lap = Lap::start(self.stage_clock);
+        let tracking = if self.adaptation_on {
+            self.reference_model
+                .track(&self.law, &p.q, &p.v, &p.reference, &p.eta)
+        } else {
+            ReferenceTracking::off()
+        };
+        self.stage_ns.reference_ns = lap.next();
+        if self.adaptation_on {
+            self.adapt(&tracking.eta_tilde, p.eta_norm, p.dt_s);
+            self.reference_model
+                .advance(&tracking.vdot_ff, &tracking.mu_hat, p.dt_s);
+        }
+        let d = &mut self.output.diagnostics;
+        d.reference_qp = tracking.info;
+        d.eta_tilde_norm = tracking.eta_tilde.norm();
+        d.reference_reset = tracking.reset;
+        d.alpha_hat = self.adaptation.alpha_hat.into();
+        d.beta_hat = self.adaptation.beta_hat.into();
+        self.stage_ns.adaptation_ns = lap.next();
     }
 
     /// Times the stages of every following tick with `clock` ([`Self::stage_ns`]); `None`
@@ -348,11 +416,11 @@ impl MraWbc {
         self.adaptation.update(&gt_p_base, eta_norm, dt_s);
     }
 
-    /// Diagnostics common to every outcome of a tick whose input was usable.
+    /// Diagnostics of the adaptive WBC common to every outcome of a tick whose input was
+    /// usable (the reference model's are [`Self::update_adaptation`]'s).
     fn report_tick(
         &mut self,
         info: QpInfo,
-        tracking: &ReferenceTracking,
         clf: &ClfTerms,
         eta_norm: f64,
         theta_hat: &Vector6,
@@ -360,15 +428,10 @@ impl MraWbc {
     ) {
         let d = &mut self.output.diagnostics;
         d.qp = info;
-        d.reference_qp = tracking.info;
         d.v_clf = clf.v;
         d.clf_rate = self.law.lambda;
         d.eta_norm = eta_norm;
-        d.eta_tilde_norm = tracking.eta_tilde.norm();
         d.theta_hat = (*theta_hat).into();
-        d.alpha_hat = self.adaptation.alpha_hat.into();
-        d.beta_hat = self.adaptation.beta_hat.into();
-        d.reference_reset = tracking.reset;
         d.foothold_error = self.real.foothold_error(&reference.p_proj);
     }
 

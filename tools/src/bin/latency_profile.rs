@@ -7,8 +7,10 @@
 //! [--duration-s S] [--priority P] [--cpu N] [--period-us U] [--vs-cyclictest] [--plot FILE]`
 //!
 //! Reports, as HdrHistogram percentiles (µs): wake-up lateness, each stage of the tick (HAL read,
-//! plan sample, estimation, MRA-WBC and its stages — model, reference model, QP build, QP solve,
-//! adaptation, command —, HAL write), the plans' receipt, the whole iteration, and planner → firmware latency: the plan's
+//! plan sample, estimation, the MRA-WBC's command, HAL write, then the MRA-WBC's reference model
+//! and adaptation laws; the MRA-WBC's stages — model, reference model, QP build, QP solve,
+//! adaptation, command), `sense_to_command` (start of the read to end of the write), the whole
+//! tick, the plans' receipt, the whole iteration, and planner → firmware latency: the plan's
 //! publication stamp to its receipt by the loop (`plan_latency`, which includes waiting up to a
 //! period for the next tick) and by a busy-polling subscriber (`plan_transport`, the link alone:
 //! a SCHED_FIFO subscriber busy-polling on the loop's CPU, measured before the loop), `CLOCK_MONOTONIC` both. `--vs-cyclictest` first runs
@@ -123,6 +125,10 @@ struct Profile {
     /// The WBC's stages, in the order of `mra_wbc::WbcStageNs::NAMES`.
     wbc_stages: [Histogram<u64>; WbcStageNs::NAMES.len()],
     write: Histogram<u64>,
+    /// The reference model and adaptation laws, after the write.
+    adaptation: Histogram<u64>,
+    /// Start of the read to end of the write.
+    sense_to_command: Histogram<u64>,
     tick: Histogram<u64>,
     iteration: Histogram<u64>,
     plan_latency: Histogram<u64>,
@@ -139,6 +145,8 @@ impl Profile {
             wbc: histogram(),
             wbc_stages: core::array::from_fn(|_| histogram()),
             write: histogram(),
+            adaptation: histogram(),
+            sense_to_command: histogram(),
             tick: histogram(),
             iteration: histogram(),
             plan_latency: histogram(),
@@ -303,6 +311,10 @@ fn profile_with<H: Hal>(
             }
             if stages.write_ns > 0 {
                 let _ = p.write.record(stages.write_ns);
+                let _ = p.sense_to_command.record(stages.sense_to_command_ns());
+            }
+            if stages.adaptation_ns > 0 {
+                let _ = p.adaptation.record(stages.adaptation_ns);
             }
             if let Some(l) = t.plan_latency_ns {
                 let _ = p.plan_latency.record(l.max(1));
@@ -607,6 +619,8 @@ fn main() {
     rows.extend(
         [
             ("hal_write", &p.write),
+            ("adaptation", &p.adaptation),
+            ("sense_to_command", &p.sense_to_command),
             ("tick", &p.tick),
             ("iteration", &p.iteration),
             ("plan_latency", &p.plan_latency),
@@ -615,11 +629,11 @@ fn main() {
         .map(|(n, h)| (n.to_string(), h)),
     );
     println!(
-        "{:<14} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}   (µs)",
+        "{:<16} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}   (µs)",
         "stage", "samples", "p50", "p99", "p99.9", "p99.99", "max"
     );
     for (name, h) in rows {
-        print!("{name:<14} {:>9}", h.len());
+        print!("{name:<16} {:>9}", h.len());
         for (key, q) in QUANTILES {
             let v = us(h, q);
             print!(" {v:>9.1}");
@@ -628,7 +642,7 @@ fn main() {
         println!();
     }
     if let Some(c) = &reference {
-        print!("{:<14} {:>9}", "cyclictest", c.len());
+        print!("{:<16} {:>9}", "cyclictest", c.len());
         for (key, q) in QUANTILES {
             let v = us(c, q);
             print!(" {v:>9.1}");
@@ -637,7 +651,7 @@ fn main() {
                 serde_json::json!(((us(&p.late, q) / v.max(1e-3)) * 100.0).round() / 100.0);
         }
         println!();
-        print!("{:<14} {:>9}", "ratio", "");
+        print!("{:<16} {:>9}", "ratio", "");
         for (_, q) in QUANTILES {
             print!(" {:>9.2}", us(&p.late, q) / us(c, q).max(1e-3));
         }
