@@ -27,6 +27,8 @@ fn main() {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let update_only = args.iter().any(|a| a == "--update-only");
     args.retain(|a| a != "--update-only");
+    // Irrefutable when `global_mpc` is built without its `clarabel` backend.
+    #[allow(irrefutable_let_patterns)]
     if let global_mpc::QpBackend::Ocp(qp) = &mut settings.backend {
         let mut i = 0;
         while i < args.len() {
