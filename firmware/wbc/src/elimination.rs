@@ -27,7 +27,7 @@
 use nalgebra::{Matrix6, SMatrix, SVector, Vector6};
 
 use crate::formulation::{N_EQ, N_IN, N_X, WbcQp, X_BASE};
-use crate::qp::QpProblem;
+use crate::qp::{QpInfo, QpProblem, QpSettings, QpSolver, QpStatus};
 
 /// Variables of the eliminated QP: x without μ_b.
 pub const N_Y: usize = N_X - N_EQ;
@@ -115,9 +115,7 @@ impl BaseElimination {
             }
         }
         let mut h_e_g = [0.0; N_EQ];
-        for p in 0..N_EQ {
-            h_e_g[p] = qp.g[p];
-        }
+        h_e_g.copy_from_slice(&qp.g.as_slice()[..N_EQ]);
         for k in 0..N_EQ {
             let h_col_k = &h[k * N_X..k * N_X + N_EQ];
             for p in 0..N_EQ {
@@ -189,6 +187,77 @@ impl BaseElimination {
         x.fixed_rows_mut::<N_EQ>(X_BASE).copy_from(&mu_b);
         x.fixed_rows_mut::<N_Y>(N_EQ).copy_from(y);
         x
+    }
+}
+
+/// The WBC QP's solver: the equalities eliminated ([`BaseElimination`]), the QP over y solved
+/// (warm-started by the previous solve's active set), the solution and its objective reported
+/// over x. Inequality indices are the same over x and y.
+#[derive(Clone, Debug)]
+pub struct WbcQpSolver {
+    eliminated: EliminatedQp,
+    solver: QpSolver<N_Y, 0, N_IN>,
+    /// The last solution (zero unless solved or stopped at the iteration bound).
+    x: SVector<f64, N_X>,
+    info: QpInfo,
+}
+
+impl WbcQpSolver {
+    /// A solver with its work storage; no allocation here or later.
+    pub fn new(settings: QpSettings) -> Self {
+        Self {
+            eliminated: EliminatedQp::new(),
+            solver: QpSolver::new(settings),
+            x: SVector::zeros(),
+            info: QpInfo::UNSOLVED,
+        }
+    }
+
+    /// Solves `qp`; base rows that do not determine μ_b are reported as invalid input.
+    pub fn solve(&mut self, qp: &WbcQp) -> QpInfo {
+        let Some(elimination) = BaseElimination::of(qp) else {
+            return self.refuse();
+        };
+        elimination.eliminate(qp, &mut self.eliminated);
+        let mut info = self.solver.solve(&self.eliminated);
+        self.x = SVector::zeros();
+        if matches!(info.status, QpStatus::Solved | QpStatus::MaxIterations) {
+            self.x = elimination.expand(self.solver.solution());
+            info.objective = qp.objective(&self.x);
+        }
+        self.info = info;
+        info
+    }
+
+    /// Records a problem not solved because its data cannot be used (no solution, invalid
+    /// input), as [`Self::solve`] does for singular base rows.
+    pub fn refuse(&mut self) -> QpInfo {
+        self.x = SVector::zeros();
+        self.info = QpInfo {
+            status: QpStatus::InvalidInput,
+            ..QpInfo::UNSOLVED
+        };
+        self.info
+    }
+
+    /// The solution x of the last solve.
+    pub fn solution(&self) -> &SVector<f64, N_X> {
+        &self.x
+    }
+
+    /// The summary of the last solve.
+    pub fn info(&self) -> &QpInfo {
+        &self.info
+    }
+
+    /// Whether inequality `i` was active at the last solution.
+    pub fn inequality_active(&self, i: usize) -> bool {
+        self.solver.inequality_active(i)
+    }
+
+    /// Forget the warm-start hint.
+    pub fn reset_warm_start(&mut self) {
+        self.solver.reset_warm_start();
     }
 }
 

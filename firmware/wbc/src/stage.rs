@@ -8,14 +8,14 @@
 use nalgebra::{SVector, Vector3};
 use quad_model::{ConfigVector, Data, Model, N_LEGS, NJ, TangentVector, compute_all_terms};
 
-use crate::elimination::{BaseElimination, EliminatedQp, N_Y};
+use crate::elimination::WbcQpSolver;
 use crate::formulation::{
-    ClfTerms, N_IN, N_X, ROW_CLF, ROW_FRICTION, Reduction, RigidBodyTerms, TaskTargets, WbcQp,
+    ClfTerms, N_X, ROW_CLF, ROW_FRICTION, Reduction, RigidBodyTerms, TaskTargets, WbcQp,
     formulate_wbc,
 };
 use crate::law::ControlLaw;
 use crate::messages::WbcReference;
-use crate::qp::{QpInfo, QpSolver, QpStatus};
+use crate::qp::QpInfo;
 use crate::settings::WbcSettings;
 use crate::stance::stance_consistent_acceleration;
 
@@ -26,16 +26,8 @@ pub(crate) struct WbcStage {
     pub data: Data,
     /// The QP of the last solve, as formulated (over x, with the floating-base equalities).
     pub qp: WbcQp,
-    /// μ_b solved from those equalities, and the QP over the remaining variables y it leaves
-    /// ([`crate::elimination`]): the problem the solver is given.
-    elimination: BaseElimination,
-    eliminated: EliminatedQp,
-    /// The solver of the QP over y (and its warm start).
-    pub solver: QpSolver<N_Y, 0, N_IN>,
-    /// The solution x of the last solve (zero unless solved or stopped at the iteration bound)
-    /// and its summary (objective over x).
-    x: SVector<f64, N_X>,
-    info: QpInfo,
+    /// Its solver (the equalities eliminated first, [`crate::elimination`]) and warm start.
+    pub solver: WbcQpSolver,
     /// The eliminations that map x back to (μ, F, τ).
     pub reduction: Reduction,
     /// ν̈_ff of the last solve as formulated: the caller's, with the stance legs' joint rows
@@ -58,11 +50,7 @@ impl WbcStage {
         Self {
             data: Data::new(model),
             qp: WbcQp::new(),
-            elimination: BaseElimination::default(),
-            eliminated: EliminatedQp::new(),
-            solver: QpSolver::new(settings.qp),
-            x: SVector::zeros(),
-            info: QpInfo::UNSOLVED,
+            solver: WbcQpSolver::new(settings.qp),
             reduction: Reduction::default(),
             vdot_ff: TangentVector::zeros(),
         }
@@ -129,40 +117,21 @@ impl WbcStage {
     /// over x). A singular stance leg, or base rows that do not determine μ_b, are reported as
     /// invalid input without a solve.
     pub fn solve_formulated(&mut self) -> QpInfo {
-        self.x = SVector::zeros();
-        let elimination = match self.reduction.singular_leg {
-            None => BaseElimination::of(&self.qp),
-            Some(_) => None,
-        };
-        let Some(elimination) = elimination else {
-            self.info = QpInfo {
-                status: QpStatus::InvalidInput,
-                iterations: 0,
-                objective: f64::INFINITY,
-                active_inequalities: 0,
-            };
-            return self.info;
-        };
-        self.elimination = elimination;
-        elimination.eliminate(&self.qp, &mut self.eliminated);
-        let mut info = self.solver.solve(&self.eliminated);
-        if matches!(info.status, QpStatus::Solved | QpStatus::MaxIterations) {
-            self.x = elimination.expand(self.solver.solution());
-            info.objective = self.qp.objective(&self.x);
+        if self.reduction.singular_leg.is_some() {
+            return self.solver.refuse();
         }
-        self.info = info;
-        info
+        self.solver.solve(&self.qp)
     }
 
     /// The solution x of the last solve (zero unless it was solved or stopped at the iteration
     /// bound).
     pub fn solution(&self) -> &SVector<f64, N_X> {
-        &self.x
+        self.solver.solution()
     }
 
     /// The summary of the last solve.
     pub fn info(&self) -> &QpInfo {
-        &self.info
+        self.solver.info()
     }
 
     /// The constraints active at the last solution.

@@ -11,7 +11,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use alloc_counter::{CountingAllocator, count_allocations};
-use mra_wbc::elimination::{BaseElimination, EliminatedQp, N_Y};
+use mra_wbc::elimination::WbcQpSolver;
 use mra_wbc::formulation::{N_EQ, N_IN, N_X, WbcQp};
 use mra_wbc::qp::{QpSettings, QpSolver};
 use mra_wbc::testbed::{DT, Scenario, payload_models};
@@ -98,17 +98,13 @@ fn main() {
         }
     }
     // As the controller solves it: the equalities eliminated, then the warm-started solve.
-    let mut eliminated_solver = QpSolver::<N_Y, 0, N_IN>::new(QpSettings::default());
-    let mut eliminated_qp = EliminatedQp::new();
+    let mut eliminated_solver = WbcQpSolver::new(QpSettings::default());
     let mut eliminated_us = Vec::new();
     let mut eliminated_iterations = 0usize;
     for _ in 0..ROUNDS {
         for qp in &problems {
             let t0 = Instant::now();
-            let elimination = BaseElimination::of(black_box(qp)).expect("A_b invertible");
-            elimination.eliminate(qp, &mut eliminated_qp);
-            let info = black_box(eliminated_solver.solve(&eliminated_qp));
-            black_box(elimination.expand(eliminated_solver.solution()));
+            let info = black_box(eliminated_solver.solve(black_box(qp)));
             eliminated_us.push(t0.elapsed().as_secs_f64() * 1e6);
             eliminated_iterations += info.iterations;
         }
