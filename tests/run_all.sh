@@ -9,6 +9,14 @@ cd "$root"
 
 step() { printf '\n==> %s\n' "$*"; }
 
+# A fresh run writes about 3 GB (target/ 2.1 GB, .venv 0.9 GB): said up front, since a full disk
+# otherwise shows up minutes later as a linker's bus error.
+free_mb=$(df -Pm "$root" | awk 'NR == 2 { print $4 }')
+echo "run_all.sh: ${free_mb} MB free where the checkout is (a fresh run writes about 3,000 MB)" >&2
+if [ "$free_mb" -lt 4000 ]; then
+  echo "run_all.sh: warning: under 4,000 MB free; the build may run out of disk" >&2
+fi
+
 step "set-up: Python reference environment (Pinocchio), MuJoCo library, Rust tools (versions: tools/setup/pins.txt)"
 PYTHON=$(bash tools/setup/python_env.sh)
 export PYTHON

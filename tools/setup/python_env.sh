@@ -31,7 +31,7 @@ if [ ! -x "$venv/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$requireme
   rm -rf "$venv"
   python3 -m venv "$venv" >&2
   # shellcheck disable=SC2086 # one requirement a word
-  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps $requirements >&2
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-cache-dir --no-deps $requirements >&2
   "$venv/bin/python" -m pip check >&2
   echo "$requirements" > "$stamp"
 fi
