@@ -118,6 +118,32 @@ pub fn current_policy() -> (&'static str, i32) {
     (name, param.sched_priority)
 }
 
+/// A request to the kernel's power management that CPUs wake from idle within 0 µs (no deep
+/// C-states, whose exit latency lands on the wake-up of every tick), held for as long as this
+/// value lives: the kernel drops the request when `/dev/cpu_dma_latency` is closed. Where the
+/// machine has no cpuidle driver (some VMs) the request is accepted and changes nothing.
+#[derive(Debug)]
+pub struct WakeupLatencyHold {
+    _file: std::fs::File,
+}
+
+/// Asks for 0 µs wake-up latency from idle (what cyclictest does unless told not to). The error
+/// is the warning to print: the loop runs without the request.
+pub fn hold_zero_wakeup_latency() -> Result<WakeupLatencyHold, String> {
+    use std::io::Write;
+    const PATH: &str = "/dev/cpu_dma_latency";
+    let warning = |e: std::io::Error| {
+        format!("warning: wake-up latency not held ({PATH}: {e}): idle states can delay wake-ups")
+    };
+    let mut file = std::fs::OpenOptions::new()
+        .write(true)
+        .open(PATH)
+        .map_err(warning)?;
+    // The device takes the latency as a binary 32-bit integer, µs.
+    file.write_all(&0i32.to_ne_bytes()).map_err(warning)?;
+    Ok(WakeupLatencyHold { _file: file })
+}
+
 /// Sleeps until `deadline_ns` on `CLOCK_MONOTONIC` (absolute; returns at once if it has
 /// passed), retrying when a signal interrupts. Allocates nothing.
 pub fn sleep_until_ns(deadline_ns: u64) {
@@ -174,5 +200,37 @@ impl Periodic {
     /// The period, ns.
     pub fn period_ns(&self) -> u64 {
         self.period_ns
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The kernel's current wake-up latency bound, µs (`/dev/cpu_dma_latency` reads it back).
+    fn current_wakeup_latency_us() -> std::io::Result<i32> {
+        use std::io::Read;
+        let mut bytes = [0u8; 4];
+        std::fs::File::open("/dev/cpu_dma_latency")?.read_exact(&mut bytes)?;
+        Ok(i32::from_ne_bytes(bytes))
+    }
+
+    #[test]
+    fn the_wakeup_latency_request_holds_while_its_value_lives() {
+        match hold_zero_wakeup_latency() {
+            // (What it reads once dropped depends on other processes' requests too.)
+            Ok(_hold) => assert_eq!(current_wakeup_latency_us().unwrap(), 0),
+            // Without the right to write the device (not root), the reason names it.
+            Err(w) => {
+                assert!(w.contains("/dev/cpu_dma_latency"), "{w}");
+                assert!(
+                    std::fs::OpenOptions::new()
+                        .write(true)
+                        .open("/dev/cpu_dma_latency")
+                        .is_err(),
+                    "the device opens for writing but the hold failed: {w}"
+                );
+            }
+        }
     }
 }

@@ -276,6 +276,9 @@ fn profile_with<H: Hal>(
     for w in report.warnings() {
         eprintln!("latency_profile: {w}");
     }
+    let _wakeup_latency = rt::hold_zero_wakeup_latency()
+        .inspect_err(|w| eprintln!("latency_profile: {w}"))
+        .ok();
     let (policy, priority) = rt::current_policy();
     let period_ns = args.period_us * 1000;
     let ticks = (args.duration_s * 1e9 / period_ns as f64).round() as u64;

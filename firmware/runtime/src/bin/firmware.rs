@@ -197,6 +197,9 @@ fn run_with<H: Hal>(config: &FirmwareConfig, member: &Member, hal: H) -> Result<
     for w in report.warnings() {
         eprintln!("firmware: {w}");
     }
+    let _wakeup_latency = rt::hold_zero_wakeup_latency()
+        .inspect_err(|w| eprintln!("firmware: {w}"))
+        .ok();
     let (policy, priority) = rt::current_policy();
     eprintln!(
         "firmware: robot {robot} ({:?}), {} µs period, {policy} priority {priority}, cpu {:?}",
