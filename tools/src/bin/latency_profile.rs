@@ -17,7 +17,9 @@
 //! cyclictest (Debian's rt-tests) for the same duration at the same period, priority and CPU,
 //! then the loop, and prints the loop's lateness percentiles over cyclictest's. `--plot` writes
 //! the wake-up lateness histograms as an SVG. The last line is JSON (keys such as
-//! `wakeup_late_p999_us`).
+//! `wakeup_late_p999_us`). A run in which some recorded tick did not run the MRA-WBC (the loop
+//! fell to damping or lost its estimate) exits 1 after its report: its figures are not the
+//! controller's.
 
 use std::process::Command;
 use std::sync::Arc;
@@ -336,6 +338,7 @@ fn profile_with<H: Hal>(
     let _ = link_thread.join();
     let _ = planner.join();
     let d = *node.diagnostics();
+    let c = *node.controller().counters();
     let info = serde_json::json!({
         "hal": if args.sim { "sim" } else { "mock" },
         "period_us": args.period_us,
@@ -348,6 +351,10 @@ fn profile_with<H: Hal>(
         "plans_accepted": d.plans_accepted,
         "plans_rejected": d.plans_rejected,
         "degraded_wbc_ticks": d.degraded_wbc_ticks,
+        "safe_stand_entries": d.safe_stand_entries,
+        "missed_samples": d.missed_samples,
+        "missed_estimates": c.missed_estimates,
+        "damping_ticks": c.damping_ticks,
         "final_mode": format!("{:?}", node.mode()),
     });
     Ok((p, info))
@@ -671,4 +678,19 @@ fn main() {
         }
     }
     println!("{json}");
+    // Figures of a loop that stopped running the MRA-WBC (damping, a safe stand's hold without
+    // estimates) are not the controller's: said, and the run fails.
+    if p.wbc.len() < p.tick.len() {
+        eprintln!(
+            "latency_profile: FAILED: {} of {} recorded ticks ran the MRA-WBC (final mode {}, \
+             {} safe-stand entries, {} damping ticks, {} ticks without an estimate)",
+            p.wbc.len(),
+            p.tick.len(),
+            json["final_mode"],
+            json["safe_stand_entries"],
+            json["damping_ticks"],
+            json["missed_estimates"],
+        );
+        std::process::exit(1);
+    }
 }
