@@ -9,10 +9,10 @@ cd "$root"
 
 step() { printf '\n==> %s\n' "$*"; }
 
-# A fresh run writes about 3 GB (target/ 2.1 GB, .venv 0.9 GB): said up front, since a full disk
+# A fresh run writes about 3.5 GB (target/ 2.5 GB, .venv 0.9 GB): said up front, since a full disk
 # otherwise shows up minutes later as a linker's bus error.
 free_mb=$(df -Pm "$root" | awk 'NR == 2 { print $4 }')
-echo "run_all.sh: ${free_mb} MB free where the checkout is (a fresh run writes about 3,000 MB)" >&2
+echo "run_all.sh: ${free_mb} MB free where the checkout is (a fresh run writes about 3,500 MB)" >&2
 if [ "$free_mb" -lt 4000 ]; then
   echo "run_all.sh: warning: under 4,000 MB free; the build may run out of disk" >&2
 fi
