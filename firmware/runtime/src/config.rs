@@ -17,6 +17,7 @@
 //! priority = 80              # SCHED_FIFO 1..=99; 0 = stay SCHED_OTHER
 //! cpu = 1                    # optional: pin the loop to this CPU
 //! lock_memory = true         # mlockall(MCL_CURRENT | MCL_FUTURE)
+//! max_sleep_us = 0           # 0: one sleep per period; 150 under a hypervisor (see RtConfig)
 //!
 //! [safety]
 //! max_plan_age_s = 0.05      # no plan newer than this → safe stand
@@ -133,6 +134,11 @@ pub struct RtConfig {
     pub cpu: Option<usize>,
     /// Lock all memory (no page faults in the loop). Default true.
     pub lock_memory: bool,
+    /// The longest single sleep of the wait between ticks, µs; 0 (the default) sleeps each
+    /// wait whole. Under a hypervisor that hands an idle CPU to other work after a polling
+    /// window (KVM: 200 µs), 150 keeps the loop's caches ([`crate::rt::sleep_until_bounded_ns`]).
+    /// 0, or 50 ..= `period_us`.
+    pub max_sleep_us: u64,
 }
 
 impl Default for RtConfig {
@@ -142,6 +148,7 @@ impl Default for RtConfig {
             priority: 80,
             cpu: None,
             lock_memory: true,
+            max_sleep_us: 0,
         }
     }
 }
@@ -280,7 +287,8 @@ impl std::error::Error for ConfigError {}
 /// Usage of the firmware binary.
 pub const USAGE: &str = "usage: firmware [--config FILE] [--robot go1|a1|aliengo] \
 [--robot-index N] [--hal unitree-udp|socketcan|sim] [--robot-addr IP:PORT] [--local-addr IP:PORT] \
-[--priority 0..99] [--cpu N] [--no-mlock] [--duration-s S] [--max-plan-age-s S] [--stand-s S]";
+[--priority 0..99] [--cpu N] [--max-sleep-us U] [--no-mlock] [--duration-s S] [--max-plan-age-s S] \
+[--stand-s S]";
 
 fn value(args: &[String], k: usize) -> Result<&str, ConfigError> {
     args.get(k + 1)
@@ -332,6 +340,7 @@ impl FirmwareConfig {
                 "--local-addr" => config.hal.local_addr = Some(address(flag, v)?),
                 "--priority" => config.rt.priority = number(flag, v)?,
                 "--cpu" => config.rt.cpu = Some(number(flag, v)?),
+                "--max-sleep-us" => config.rt.max_sleep_us = number(flag, v)?,
                 "--duration-s" => config.duration_s = Some(number(flag, v)?),
                 "--max-plan-age-s" => config.safety.max_plan_age_s = number(flag, v)?,
                 "--stand-s" => config.safety.stand_s = number(flag, v)?,
@@ -356,6 +365,13 @@ impl FirmwareConfig {
         if !(500..=10_000).contains(&self.rt.period_us) {
             return bad(format!(
                 "rt.period_us {}: expected 500..=10000",
+                self.rt.period_us
+            ));
+        }
+        let max_sleep_us = self.rt.max_sleep_us;
+        if max_sleep_us != 0 && !(50..=self.rt.period_us).contains(&max_sleep_us) {
+            return bad(format!(
+                "rt.max_sleep_us {max_sleep_us}: expected 0 or 50..={} (rt.period_us)",
                 self.rt.period_us
             ));
         }
@@ -510,6 +526,18 @@ mod tests {
             "--robot",
         ] {
             let e = FirmwareConfig::from_args(&args(bad));
+            assert!(e.is_err(), "{bad} accepted");
+        }
+        // The bound on one sleep: 0 (none) or 50 µs up to the period.
+        let c = FirmwareConfig::from_toml("robot = \"go1\"\n[rt]\nmax_sleep_us = 150\n").unwrap();
+        assert_eq!(c.rt.max_sleep_us, 150);
+        c.validate().unwrap();
+        for bad in [
+            "--max-sleep-us 20",
+            "--max-sleep-us 2000",
+            "--max-sleep-us -1",
+        ] {
+            let e = FirmwareConfig::from_args(&args(bad)).and_then(|c| c.validate());
             assert!(e.is_err(), "{bad} accepted");
         }
         let e = FirmwareConfig::from_toml("robot = \"go1\"\n[safety]\nwatchdog_gap_s = 5.0\n")

@@ -13,7 +13,7 @@
 use hal::clock::monotonic_ns;
 use nix::sys::mman::{MlockAllFlags, mlockall};
 use nix::sys::time::TimeSpec;
-use nix::time::{ClockId, ClockNanosleepFlags, clock_nanosleep};
+use nix::time::{ClockId, ClockNanosleepFlags, clock_gettime, clock_nanosleep};
 
 /// What the real-time set-up achieved (each `Err` is the reason a step was not taken).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -158,11 +158,48 @@ pub fn sleep_until_ns(deadline_ns: u64) {
     ) {}
 }
 
+/// Where a wait that may sleep at most `max_sleep_ns` at a time (0: no bound) sets its next
+/// wake-up, `now_ns` being the clock: the deadline, or `max_sleep_ns` from now if sooner.
+pub fn next_wake_ns(now_ns: u64, deadline_ns: u64, max_sleep_ns: u64) -> u64 {
+    if max_sleep_ns == 0 {
+        deadline_ns
+    } else {
+        deadline_ns.min(now_ns.saturating_add(max_sleep_ns))
+    }
+}
+
+/// Sleeps until `deadline_ns` in absolute sleeps of at most `max_sleep_ns` each (0: one sleep).
+///
+/// Why bound a sleep: a hypervisor that sees its virtual CPU halt polls for it a short while
+/// (KVM's `halt_poll_ns`, 200 µs by default) and then gives the physical CPU to other work,
+/// which evicts the loop's code and data from every cache level; the next tick then runs from
+/// memory, twice as slow. Waking within the polling window keeps the caches (see the README's
+/// latency figures). On a robot's own computer, with an isolated CPU, there is nothing to keep
+/// them from and one sleep is right.
+pub fn sleep_until_bounded_ns(deadline_ns: u64, max_sleep_ns: u64) {
+    loop {
+        let now = monotonic_ns();
+        if now >= deadline_ns {
+            return;
+        }
+        sleep_until_ns(next_wake_ns(now, deadline_ns, max_sleep_ns));
+    }
+}
+
+/// CPU time the calling thread has used, ns (`CLOCK_THREAD_CPUTIME_ID`; 0 if unreadable).
+pub fn thread_cpu_ns() -> u64 {
+    clock_gettime(ClockId::CLOCK_THREAD_CPUTIME_ID).map_or(0, |t| {
+        t.tv_sec() as u64 * 1_000_000_000 + t.tv_nsec() as u64
+    })
+}
+
 /// Deadlines `t0 + k·period` and the lateness of each wake-up against its deadline.
 #[derive(Clone, Copy, Debug)]
 pub struct Periodic {
     period_ns: u64,
     next_ns: u64,
+    /// The longest single sleep of a wait, ns (0: the whole wait is one sleep).
+    max_sleep_ns: u64,
     /// Wake-ups later than one period (a deadline missed).
     pub overruns: u64,
     /// Deadlines skipped after an overrun (the loop re-phases rather than bursting to catch up).
@@ -175,6 +212,7 @@ impl Periodic {
         Periodic {
             period_ns,
             next_ns: monotonic_ns() + period_ns,
+            max_sleep_ns: 0,
             overruns: 0,
             skipped: 0,
         }
@@ -184,7 +222,7 @@ impl Periodic {
     /// a period late counts as an overrun and the deadlines already missed are skipped.
     pub fn wait(&mut self) -> (u64, u64) {
         let deadline = self.next_ns;
-        sleep_until_ns(deadline);
+        sleep_until_bounded_ns(deadline, self.max_sleep_ns);
         let woke = monotonic_ns();
         let late = woke.saturating_sub(deadline);
         self.next_ns = deadline + self.period_ns;
@@ -195,6 +233,13 @@ impl Periodic {
             self.next_ns += missed * self.period_ns;
         }
         (woke, late)
+    }
+
+    /// Waits in sleeps of at most `max_sleep_ns` each (0: one sleep per wait; see
+    /// [`sleep_until_bounded_ns`]).
+    pub fn with_max_sleep_ns(mut self, max_sleep_ns: u64) -> Self {
+        self.max_sleep_ns = max_sleep_ns;
+        self
     }
 
     /// The period, ns.
@@ -213,6 +258,39 @@ mod tests {
         let mut bytes = [0u8; 4];
         std::fs::File::open("/dev/cpu_dma_latency")?.read_exact(&mut bytes)?;
         Ok(i32::from_ne_bytes(bytes))
+    }
+
+    #[test]
+    fn a_bounded_sleep_steps_to_its_deadline_and_never_past_it() {
+        // Unbounded: straight to the deadline.
+        assert_eq!(next_wake_ns(1_000, 2_250_000, 0), 2_250_000);
+        // Bounded: steps of the bound, then the deadline itself.
+        let (deadline, bound) = (1_250_000, 150_000);
+        let mut now = 0;
+        let mut steps = 0;
+        while now < deadline {
+            let wake = next_wake_ns(now, deadline, bound);
+            assert!(wake > now && wake - now <= bound && wake <= deadline);
+            now = wake;
+            steps += 1;
+        }
+        assert_eq!((now, steps), (deadline, 9));
+        // Near the end of the clock's range the step saturates instead of wrapping.
+        assert_eq!(next_wake_ns(u64::MAX - 10, u64::MAX, bound), u64::MAX);
+    }
+
+    #[test]
+    fn a_bounded_wait_wakes_at_its_deadlines_not_before() {
+        let mut periodic = Periodic::new(2_000_000).with_max_sleep_ns(150_000);
+        for _ in 0..5 {
+            let deadline = periodic.next_ns;
+            let (woke, late) = periodic.wait();
+            assert!(
+                woke >= deadline,
+                "woke {woke} before its deadline {deadline}"
+            );
+            assert_eq!(late, woke - deadline);
+        }
     }
 
     #[test]

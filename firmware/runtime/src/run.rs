@@ -109,18 +109,17 @@ pub fn iterate<H: Hal>(
     timing.publish_ns = t3 - t2;
 }
 
-/// The real-time loop: every `period_ns`, [`iterate`], until `stop` is raised or `max_ticks`
-/// ran; `on_tick` sees each iteration's timing (keep it allocation-free).
+/// The real-time loop: at each of `periodic`'s deadlines, [`iterate`], until `stop` is raised or
+/// `max_ticks` ran; `on_tick` sees each iteration's timing (keep it allocation-free).
 pub fn run_loop<H: Hal>(
     node: &mut FirmwareNode<H>,
     plans: &Subscriber<Ipc, RobotPlanMsg, ()>,
     out: &ArrayQueue<Outgoing>,
-    period_ns: u64,
+    mut periodic: Periodic,
     stop: &AtomicBool,
     max_ticks: Option<u64>,
     mut on_tick: impl FnMut(&TickTiming),
 ) -> Periodic {
-    let mut periodic = Periodic::new(period_ns);
     let mut timing = TickTiming::default();
     let mut k = 0u64;
     while !stop.load(Ordering::Relaxed) && max_ticks.is_none_or(|n| k < n) {

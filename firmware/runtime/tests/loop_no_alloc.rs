@@ -11,6 +11,7 @@ use alloc_counter::{CountingAllocator, count_allocations};
 use crossbeam::queue::ArrayQueue;
 use firmware::config::SupervisionConfig;
 use firmware::node::FirmwareNode;
+use firmware::rt::Periodic;
 use firmware::run::{OUTGOING_CAPACITY, Outgoing, run_loop};
 use firmware::standing::{StandingHal, standing_plan};
 use firmware::{EstimatedState, RobotController};
@@ -82,17 +83,34 @@ fn firmware_loop_allocates_nothing_after_start_up() {
     let stop = AtomicBool::new(false);
     // Start-up, not counted: the first estimate, the first plan, the QP's first active sets,
     // the queue's and iceoryx2's first use.
-    run_loop(&mut node, &plans, &out, 1_250_000, &stop, Some(400), |_| {});
+    run_loop(
+        &mut node,
+        &plans,
+        &out,
+        Periodic::new(1_250_000),
+        &stop,
+        Some(400),
+        |_| {},
+    );
     let before = *node.diagnostics();
     let mut late_max = 0;
+    // Counted in bounded sleeps (as a hypervisor-hosted rig runs it), the stepping included.
     let (_, allocations) = count_allocations(|| {
-        run_loop(&mut node, &plans, &out, 1_250_000, &stop, Some(1600), |t| {
-            late_max = late_max.max(t.late_ns);
-            // Drain like the link thread would (popping allocates nothing either).
-            while out.len() > OUTGOING_CAPACITY / 2 {
-                let _ = out.pop();
-            }
-        })
+        run_loop(
+            &mut node,
+            &plans,
+            &out,
+            Periodic::new(1_250_000).with_max_sleep_ns(150_000),
+            &stop,
+            Some(1600),
+            |t| {
+                late_max = late_max.max(t.late_ns);
+                // Drain like the link thread would (popping allocates nothing either).
+                while out.len() > OUTGOING_CAPACITY / 2 {
+                    let _ = out.pop();
+                }
+            },
+        )
     });
     stop_planner.store(true, Ordering::Relaxed);
     planner.join().unwrap();

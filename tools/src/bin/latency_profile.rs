@@ -4,7 +4,8 @@
 //! with a planner thread publishing a standing plan at 200 Hz from the firmware's state messages.
 //!
 //! `cargo run --release -p tools --bin latency_profile -- [--hal mock|sim] [--robot-addr ADDR]
-//! [--duration-s S] [--priority P] [--cpu N] [--period-us U] [--vs-cyclictest] [--plot FILE]`
+//! [--duration-s S] [--priority P] [--cpu N] [--period-us U] [--max-sleep-us M] [--vs-cyclictest]
+//! [--plot FILE]`
 //!
 //! Reports, as HdrHistogram percentiles (µs): wake-up lateness, each stage of the tick (HAL read,
 //! plan sample, estimation, the MRA-WBC's command, HAL write, then the MRA-WBC's reference model
@@ -40,7 +41,8 @@ use robot_messages::link;
 use robot_messages::{Header, RobotPlanMsg, monotonic_ns};
 
 const USAGE: &str = "usage: latency_profile [--hal mock|sim] [--robot-addr IP:PORT] \
-[--duration-s S] [--priority 0..99] [--cpu N] [--period-us U] [--vs-cyclictest] [--plot FILE]";
+[--duration-s S] [--priority 0..99] [--cpu N] [--period-us U] [--max-sleep-us M] [--vs-cyclictest] \
+[--plot FILE]";
 
 #[derive(Clone, Debug)]
 struct Args {
@@ -50,6 +52,7 @@ struct Args {
     priority: u8,
     cpu: Option<usize>,
     period_us: u64,
+    max_sleep_us: u64,
     vs_cyclictest: bool,
     plot: Option<String>,
 }
@@ -62,6 +65,7 @@ fn parse(args: &[String]) -> Result<Args, String> {
         priority: 80,
         cpu: None,
         period_us: 1250,
+        max_sleep_us: 0,
         vs_cyclictest: false,
         plot: None,
     };
@@ -100,6 +104,13 @@ fn parse(args: &[String]) -> Result<Args, String> {
                     .parse()
                     .ok()
                     .filter(|p| (500..=10_000).contains(p))
+                    .ok_or_else(bad)?
+            }
+            "--max-sleep-us" => {
+                a.max_sleep_us = v
+                    .parse()
+                    .ok()
+                    .filter(|m| *m == 0 || (50..=a.period_us).contains(m))
                     .ok_or_else(bad)?
             }
             "--plot" => a.plot = Some(v.clone()),
@@ -288,7 +299,7 @@ fn profile_with<H: Hal>(
     // One second of start-up (first plan, the QP's first active sets) is not recorded.
     let warm_up = 1_000_000_000 / period_ns;
     let mut k = 0u64;
-    let periodic = {
+    let (periodic, loop_cpu_fraction) = {
         let node_ref = &mut node;
         let mut record = |t: &run::TickTiming, stages: &firmware::StageNs| {
             k += 1;
@@ -329,7 +340,7 @@ fn profile_with<H: Hal>(
             node_ref,
             &plans,
             &out,
-            period_ns,
+            rt::Periodic::new(period_ns).with_max_sleep_ns(args.max_sleep_us * 1000),
             ticks + warm_up,
             &mut record,
         )
@@ -347,6 +358,8 @@ fn profile_with<H: Hal>(
         "sched_priority": priority,
         "cpu": args.cpu,
         "memory_locked": report.memory_locked.is_ok(),
+        "max_sleep_us": args.max_sleep_us,
+        "loop_cpu_fraction": (loop_cpu_fraction * 1e4).round() / 1e4,
         "overruns": periodic.overruns,
         "plans_accepted": d.plans_accepted,
         "plans_rejected": d.plans_rejected,
@@ -365,11 +378,11 @@ fn run_profiled<H: Hal>(
     node: &mut FirmwareNode<H>,
     plans: &iceoryx2::port::subscriber::Subscriber<link::Ipc, RobotPlanMsg, ()>,
     out: &ArrayQueue<Outgoing>,
-    period_ns: u64,
+    mut periodic: rt::Periodic,
     ticks: u64,
     record: &mut impl FnMut(&run::TickTiming, &firmware::StageNs),
-) -> rt::Periodic {
-    let mut periodic = rt::Periodic::new(period_ns);
+) -> (rt::Periodic, f64) {
+    let (wall_0, cpu_0) = (monotonic_ns(), rt::thread_cpu_ns());
     let mut timing = run::TickTiming::default();
     for k in 0..ticks {
         let overruns = periodic.overruns;
@@ -383,7 +396,9 @@ fn run_profiled<H: Hal>(
         );
         record(&timing, node.controller().stage_ns());
     }
-    periodic
+    let cpu_fraction =
+        (rt::thread_cpu_ns() - cpu_0) as f64 / (monotonic_ns() - wall_0).max(1) as f64;
+    (periodic, cpu_fraction)
 }
 
 /// The link's own latency, apart from the loop's polling: `n` plan messages, each stamped at
