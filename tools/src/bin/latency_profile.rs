@@ -18,9 +18,9 @@
 //! cyclictest (Debian's rt-tests) for the same duration at the same period, priority and CPU,
 //! then the loop, and prints the loop's lateness percentiles over cyclictest's. `--plot` writes
 //! the wake-up lateness histograms as an SVG. The last line is JSON (keys such as
-//! `wakeup_late_p999_us`). A run in which some recorded tick did not run the MRA-WBC (the loop
-//! fell to damping or lost its estimate) exits 1 after its report: its figures are not the
-//! controller's.
+//! `wakeup_late_p999_us`). A run in which some recorded tick read a sample and did not run the
+//! MRA-WBC (the loop fell to damping or lost its estimate) exits 1 after its report: its figures
+//! are not the controller's. Ticks without a new sample (a simulator behind) are counted.
 
 use std::process::Command;
 use std::sync::Arc;
@@ -145,6 +145,11 @@ struct Profile {
     tick: Histogram<u64>,
     iteration: Histogram<u64>,
     plan_latency: Histogram<u64>,
+    /// Recorded ticks without a new HAL sample (the last command resent, no WBC: a simulator
+    /// served over UDP falls behind now and then).
+    ticks_without_sample: u64,
+    /// Recorded ticks that had a sample and did not run the MRA-WBC (damping, no estimate).
+    ticks_without_wbc: u64,
 }
 
 impl Profile {
@@ -163,6 +168,8 @@ impl Profile {
             tick: histogram(),
             iteration: histogram(),
             plan_latency: histogram(),
+            ticks_without_sample: 0,
+            ticks_without_wbc: 0,
         }
     }
 }
@@ -319,6 +326,12 @@ fn profile_with<H: Hal>(
             if stages.estimate_ns > 0 {
                 let _ = p.estimate.record(stages.estimate_ns);
             }
+            // The estimate's stage runs on every tick that read a sample.
+            if stages.estimate_ns == 0 {
+                p.ticks_without_sample += 1;
+            } else if stages.wbc_ns == 0 {
+                p.ticks_without_wbc += 1;
+            }
             if stages.wbc_ns > 0 {
                 let _ = p.wbc.record(stages.wbc_ns);
                 for (h, ns) in p.wbc_stages.iter_mut().zip(stages.wbc.values()) {
@@ -358,6 +371,8 @@ fn profile_with<H: Hal>(
         "sched_priority": priority,
         "cpu": args.cpu,
         "memory_locked": report.memory_locked.is_ok(),
+        "ticks_without_sample": p.ticks_without_sample,
+        "ticks_without_wbc": p.ticks_without_wbc,
         "max_sleep_us": args.max_sleep_us,
         "loop_cpu_fraction": (loop_cpu_fraction * 1e4).round() / 1e4,
         "overruns": periodic.overruns,
@@ -695,12 +710,14 @@ fn main() {
     println!("{json}");
     // Figures of a loop that stopped running the MRA-WBC (damping, a safe stand's hold without
     // estimates) are not the controller's: said, and the run fails.
-    if p.wbc.len() < p.tick.len() {
+    if p.ticks_without_wbc > 0 || p.wbc.is_empty() {
         eprintln!(
-            "latency_profile: FAILED: {} of {} recorded ticks ran the MRA-WBC (final mode {}, \
-             {} safe-stand entries, {} damping ticks, {} ticks without an estimate)",
-            p.wbc.len(),
+            "latency_profile: FAILED: {} of {} recorded ticks had a sample and ran no MRA-WBC, \
+             {} ran it (final mode {}, {} safe-stand entries, {} damping ticks, {} ticks \
+             without an estimate)",
+            p.ticks_without_wbc,
             p.tick.len(),
+            p.wbc.len(),
             json["final_mode"],
             json["safe_stand_entries"],
             json["damping_ticks"],
