@@ -17,7 +17,7 @@
 //! priority = 80              # SCHED_FIFO 1..=99; 0 = stay SCHED_OTHER
 //! cpu = 1                    # optional: pin the loop to this CPU
 //! lock_memory = true         # mlockall(MCL_CURRENT | MCL_FUTURE)
-//! max_sleep_us = 0           # 0: one sleep per period; 150 under a hypervisor (see RtConfig)
+//! max_sleep_us = 0           # 0: one sleep per period; 150 on a quiet VM (see RtConfig)
 //!
 //! [safety]
 //! max_plan_age_s = 0.05      # no plan newer than this → safe stand
@@ -136,8 +136,9 @@ pub struct RtConfig {
     pub lock_memory: bool,
     /// The longest single sleep of the wait between ticks, µs; 0 (the default) sleeps each
     /// wait whole. Under a hypervisor that hands an idle CPU to other work after a polling
-    /// window (KVM: 200 µs), 150 keeps the loop's caches ([`crate::rt::sleep_until_bounded_ns`]).
-    /// 0, or 50 ..= `period_us`.
+    /// window (KVM: 200 µs), 150 keeps the loop's caches ([`crate::rt::sleep_until_bounded_ns`]),
+    /// on a quiet VM only: the CPU then never halts, and a host that limits the VM's CPU time
+    /// may stall it for tens of ms once its other CPUs are busy too. 0, or 50 ..= `period_us`.
     pub max_sleep_us: u64,
 }
 

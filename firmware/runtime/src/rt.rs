@@ -174,8 +174,10 @@ pub fn next_wake_ns(now_ns: u64, deadline_ns: u64, max_sleep_ns: u64) -> u64 {
 /// (KVM's `halt_poll_ns`, 200 µs by default) and then gives the physical CPU to other work,
 /// which evicts the loop's code and data from every cache level; the next tick then runs from
 /// memory, twice as slow. Waking within the polling window keeps the caches (see the README's
-/// latency figures). On a robot's own computer, with an isolated CPU, there is nothing to keep
-/// them from and one sleep is right.
+/// latency figures). The cost: the virtual CPU never halts, so the host counts it busy, and a
+/// host that caps the VM's CPU time stalled the loop for up to 30 ms here once the other CPU
+/// was busy as well. On a robot's own computer, with an isolated CPU, there is nothing to keep
+/// the caches from and one sleep is right.
 pub fn sleep_until_bounded_ns(deadline_ns: u64, max_sleep_ns: u64) {
     loop {
         let now = monotonic_ns();
