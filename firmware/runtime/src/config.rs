@@ -363,14 +363,15 @@ impl FirmwareConfig {
     /// Checks every value's range, the WBC settings built from the gains and the gait.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let bad = |s: String| Err(ConfigError::Invalid(s));
-        if !(500..=10_000).contains(&self.rt.period_us) {
+        if !crate::rt::PERIOD_US.contains(&self.rt.period_us) {
             return bad(format!(
-                "rt.period_us {}: expected 500..=10000",
-                self.rt.period_us
+                "rt.period_us {}: expected {:?}",
+                self.rt.period_us,
+                crate::rt::PERIOD_US
             ));
         }
         let max_sleep_us = self.rt.max_sleep_us;
-        if max_sleep_us != 0 && !(50..=self.rt.period_us).contains(&max_sleep_us) {
+        if !crate::rt::max_sleep_us_is_valid(max_sleep_us, self.rt.period_us) {
             return bad(format!(
                 "rt.max_sleep_us {max_sleep_us}: expected 0 or 50..={} (rt.period_us)",
                 self.rt.period_us

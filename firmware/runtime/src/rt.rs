@@ -158,6 +158,15 @@ pub fn sleep_until_ns(deadline_ns: u64) {
     ) {}
 }
 
+/// The loop periods the firmware runs at, µs.
+pub const PERIOD_US: core::ops::RangeInclusive<u64> = 500..=10_000;
+
+/// Whether `max_sleep_us` bounds a wait of a `period_us` loop sensibly: 0 (no bound), or from
+/// 50 µs (shorter sleeps are mostly wake-up overhead) up to the period.
+pub fn max_sleep_us_is_valid(max_sleep_us: u64, period_us: u64) -> bool {
+    max_sleep_us == 0 || (50..=period_us).contains(&max_sleep_us)
+}
+
 /// Where a wait that may sleep at most `max_sleep_ns` at a time (0: no bound) sets its next
 /// wake-up, `now_ns` being the clock: the deadline, or `max_sleep_ns` from now if sooner.
 pub fn next_wake_ns(now_ns: u64, deadline_ns: u64, max_sleep_ns: u64) -> u64 {
@@ -168,7 +177,8 @@ pub fn next_wake_ns(now_ns: u64, deadline_ns: u64, max_sleep_ns: u64) -> u64 {
     }
 }
 
-/// Sleeps until `deadline_ns` in absolute sleeps of at most `max_sleep_ns` each (0: one sleep).
+/// Sleeps until `deadline_ns` in absolute sleeps of at most `max_sleep_ns` each (0: one sleep);
+/// returns the clock at the wake-up that found the deadline passed.
 ///
 /// Why bound a sleep: a hypervisor that sees its virtual CPU halt polls for it a short while
 /// (KVM's `halt_poll_ns`, 200 µs by default) and then gives the physical CPU to other work,
@@ -178,11 +188,11 @@ pub fn next_wake_ns(now_ns: u64, deadline_ns: u64, max_sleep_ns: u64) -> u64 {
 /// host that caps the VM's CPU time stalled the loop for up to 30 ms here once the other CPU
 /// was busy as well. On a robot's own computer, with an isolated CPU, there is nothing to keep
 /// the caches from and one sleep is right.
-pub fn sleep_until_bounded_ns(deadline_ns: u64, max_sleep_ns: u64) {
+pub fn sleep_until_bounded_ns(deadline_ns: u64, max_sleep_ns: u64) -> u64 {
     loop {
         let now = monotonic_ns();
         if now >= deadline_ns {
-            return;
+            return now;
         }
         sleep_until_ns(next_wake_ns(now, deadline_ns, max_sleep_ns));
     }
@@ -224,8 +234,7 @@ impl Periodic {
     /// a period late counts as an overrun and the deadlines already missed are skipped.
     pub fn wait(&mut self) -> (u64, u64) {
         let deadline = self.next_ns;
-        sleep_until_bounded_ns(deadline, self.max_sleep_ns);
-        let woke = monotonic_ns();
+        let woke = sleep_until_bounded_ns(deadline, self.max_sleep_ns);
         let late = woke.saturating_sub(deadline);
         self.next_ns = deadline + self.period_ns;
         if late >= self.period_ns {
