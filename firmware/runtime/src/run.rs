@@ -20,6 +20,7 @@ use iceoryx2::port::subscriber::Subscriber;
 use robot_messages::link::{self, Ipc, LinkError, PLANNER_NODE_PREFIX};
 use robot_messages::{DiagnosticsMsg, RobotPlanMsg, RobotStateMsg};
 
+use crate::controller::StageNs;
 use crate::node::FirmwareNode;
 use crate::rt::Periodic;
 use hal::clock::monotonic_ns;
@@ -110,7 +111,8 @@ pub fn iterate<H: Hal>(
 }
 
 /// The real-time loop: at each of `periodic`'s deadlines, [`iterate`], until `stop` is raised or
-/// `max_ticks` ran; `on_tick` sees each iteration's timing (keep it allocation-free).
+/// `max_ticks` ran; `on_tick` sees each iteration's timing and the controller's stage times of
+/// its tick (keep it allocation-free).
 pub fn run_loop<H: Hal>(
     node: &mut FirmwareNode<H>,
     plans: &Subscriber<Ipc, RobotPlanMsg, ()>,
@@ -118,7 +120,7 @@ pub fn run_loop<H: Hal>(
     mut periodic: Periodic,
     stop: &AtomicBool,
     max_ticks: Option<u64>,
-    mut on_tick: impl FnMut(&TickTiming),
+    mut on_tick: impl FnMut(&TickTiming, &StageNs),
 ) -> Periodic {
     let mut timing = TickTiming::default();
     let mut k = 0u64;
@@ -132,7 +134,7 @@ pub fn run_loop<H: Hal>(
             timing.plans_ns + timing.tick_ns + timing.publish_ns,
             periodic.overruns > overruns,
         );
-        on_tick(&timing);
+        on_tick(&timing, node.controller().stage_ns());
         k += 1;
     }
     periodic

@@ -90,7 +90,7 @@ fn firmware_loop_allocates_nothing_after_start_up() {
         Periodic::new(1_250_000),
         &stop,
         Some(400),
-        |_| {},
+        |_, _| {},
     );
     let before = *node.diagnostics();
     let mut late_max = 0;
@@ -103,7 +103,7 @@ fn firmware_loop_allocates_nothing_after_start_up() {
             Periodic::new(1_250_000).with_max_sleep_ns(150_000),
             &stop,
             Some(1600),
-            |t| {
+            |t, _| {
                 late_max = late_max.max(t.late_ns);
                 // Drain like the link thread would (popping allocates nothing either).
                 while out.len() > OUTGOING_CAPACITY / 2 {

@@ -103,14 +103,14 @@ fn parse(args: &[String]) -> Result<Args, String> {
                 a.period_us = v
                     .parse()
                     .ok()
-                    .filter(|p| (500..=10_000).contains(p))
+                    .filter(|p| rt::PERIOD_US.contains(p))
                     .ok_or_else(bad)?
             }
             "--max-sleep-us" => {
                 a.max_sleep_us = v
                     .parse()
                     .ok()
-                    .filter(|m| *m == 0 || (50..=a.period_us).contains(m))
+                    .filter(|m| rt::max_sleep_us_is_valid(*m, a.period_us))
                     .ok_or_else(bad)?
             }
             "--plot" => a.plot = Some(v.clone()),
@@ -306,9 +306,9 @@ fn profile_with<H: Hal>(
     // One second of start-up (first plan, the QP's first active sets) is not recorded.
     let warm_up = 1_000_000_000 / period_ns;
     let mut k = 0u64;
-    let (periodic, loop_cpu_fraction) = {
-        let node_ref = &mut node;
-        let mut record = |t: &run::TickTiming, stages: &firmware::StageNs| {
+    let (wall_0, cpu_0) = (monotonic_ns(), rt::thread_cpu_ns());
+    let periodic = {
+        let record = |t: &run::TickTiming, stages: &firmware::StageNs| {
             k += 1;
             if k <= warm_up {
                 return;
@@ -323,14 +323,14 @@ fn profile_with<H: Hal>(
             if stages.reference_ns > 0 {
                 let _ = p.reference.record(stages.reference_ns);
             }
-            if stages.estimate_ns > 0 {
-                let _ = p.estimate.record(stages.estimate_ns);
-            }
             // The estimate's stage runs on every tick that read a sample.
             if stages.estimate_ns == 0 {
                 p.ticks_without_sample += 1;
-            } else if stages.wbc_ns == 0 {
-                p.ticks_without_wbc += 1;
+            } else {
+                let _ = p.estimate.record(stages.estimate_ns);
+                if stages.wbc_ns == 0 {
+                    p.ticks_without_wbc += 1;
+                }
             }
             if stages.wbc_ns > 0 {
                 let _ = p.wbc.record(stages.wbc_ns);
@@ -349,15 +349,18 @@ fn profile_with<H: Hal>(
                 let _ = p.plan_latency.record(l.max(1));
             }
         };
-        run_profiled(
-            node_ref,
+        run::run_loop(
+            &mut node,
             &plans,
             &out,
             rt::Periodic::new(period_ns).with_max_sleep_ns(args.max_sleep_us * 1000),
-            ticks + warm_up,
-            &mut record,
+            &AtomicBool::new(false),
+            Some(ticks + warm_up),
+            record,
         )
     };
+    let loop_cpu_fraction =
+        (rt::thread_cpu_ns() - cpu_0) as f64 / (monotonic_ns() - wall_0).max(1) as f64;
     stop.store(true, Ordering::Relaxed);
     let _ = link_thread.join();
     let _ = planner.join();
@@ -386,34 +389,6 @@ fn profile_with<H: Hal>(
         "final_mode": format!("{:?}", node.mode()),
     });
     Ok((p, info))
-}
-
-/// [`run::run_loop`] with the controller's stage times handed to `record` too.
-fn run_profiled<H: Hal>(
-    node: &mut FirmwareNode<H>,
-    plans: &iceoryx2::port::subscriber::Subscriber<link::Ipc, RobotPlanMsg, ()>,
-    out: &ArrayQueue<Outgoing>,
-    mut periodic: rt::Periodic,
-    ticks: u64,
-    record: &mut impl FnMut(&run::TickTiming, &firmware::StageNs),
-) -> (rt::Periodic, f64) {
-    let (wall_0, cpu_0) = (monotonic_ns(), rt::thread_cpu_ns());
-    let mut timing = run::TickTiming::default();
-    for k in 0..ticks {
-        let overruns = periodic.overruns;
-        let (_, late) = periodic.wait();
-        timing.late_ns = late;
-        run::iterate(node, plans, out, k, &mut timing);
-        node.record_timing(
-            late,
-            timing.plans_ns + timing.tick_ns + timing.publish_ns,
-            periodic.overruns > overruns,
-        );
-        record(&timing, node.controller().stage_ns());
-    }
-    let cpu_fraction =
-        (rt::thread_cpu_ns() - cpu_0) as f64 / (monotonic_ns() - wall_0).max(1) as f64;
-    (periodic, cpu_fraction)
 }
 
 /// The link's own latency, apart from the loop's polling: `n` plan messages, each stamped at

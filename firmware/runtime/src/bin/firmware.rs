@@ -210,7 +210,15 @@ fn run_with<H: Hal>(config: &FirmwareConfig, member: &Member, hal: H) -> Result<
         .duration_s
         .map(|d| (d * 1e9 / period_ns as f64).round() as u64);
     let periodic = rt::Periodic::new(period_ns).with_max_sleep_ns(config.rt.max_sleep_us * 1000);
-    let periodic = run::run_loop(&mut node, &plans, &out, periodic, &stop, max_ticks, |_| {});
+    let periodic = run::run_loop(
+        &mut node,
+        &plans,
+        &out,
+        periodic,
+        &stop,
+        max_ticks,
+        |_, _| {},
+    );
     // Stopping: damping for a few ticks, so the motors are not left holding the last command.
     stop.store(true, Ordering::Relaxed);
     let mut timing = run::TickTiming::default();
