@@ -13,7 +13,7 @@ use std::time::Instant;
 use alloc_counter::{CountingAllocator, count_allocations};
 use mra_wbc::elimination::WbcQpSolver;
 use mra_wbc::formulation::{N_EQ, N_IN, N_X, WbcQp};
-use mra_wbc::qp::{QpSettings, QpSolver};
+use mra_wbc::qp::{QpInfo, QpSettings, QpSolver};
 use mra_wbc::testbed::{DT, Scenario, payload_models};
 use mra_wbc::{MraWbc, WbcSettings, WbcStageNs, WbcStatus};
 use tools::{LatencyStats, json_line};
@@ -84,30 +84,17 @@ fn main() {
     let (mut warm_iterations, mut cold_iterations) = (0usize, 0usize);
     // Separate passes, so neither variant finds the problem data in cache from the other.
     for _ in 0..ROUNDS {
-        for qp in &problems {
-            let t0 = Instant::now();
-            let info = black_box(warm.solve(black_box(qp)));
-            warm_us.push(t0.elapsed().as_secs_f64() * 1e6);
-            warm_iterations += info.iterations;
-        }
-        for qp in &problems {
-            let t0 = Instant::now();
-            let info = black_box(cold.solve(black_box(qp)));
-            cold_us.push(t0.elapsed().as_secs_f64() * 1e6);
-            cold_iterations += info.iterations;
-        }
+        warm_iterations += timed_pass(&problems, &mut warm_us, |qp| warm.solve(qp));
+        cold_iterations += timed_pass(&problems, &mut cold_us, |qp| cold.solve(qp));
     }
     // As the controller solves it: the equalities eliminated, then the warm-started solve.
     let mut eliminated_solver = WbcQpSolver::new(QpSettings::default());
     let mut eliminated_us = Vec::new();
     let mut eliminated_iterations = 0usize;
     for _ in 0..ROUNDS {
-        for qp in &problems {
-            let t0 = Instant::now();
-            let info = black_box(eliminated_solver.solve(black_box(qp)));
-            eliminated_us.push(t0.elapsed().as_secs_f64() * 1e6);
-            eliminated_iterations += info.iterations;
-        }
+        eliminated_iterations += timed_pass(&problems, &mut eliminated_us, |qp| {
+            eliminated_solver.solve(qp)
+        });
     }
     let qp_warm = LatencyStats::from_samples_us(&mut warm_us);
     let qp_cold = LatencyStats::from_samples_us(&mut cold_us);
@@ -168,4 +155,21 @@ fn main() {
             ],
         )
     );
+}
+
+/// Solves each of `problems` once with `solve`, pushing each solve's time (µs) to `us`; returns
+/// the iterations of the pass.
+fn timed_pass(
+    problems: &[WbcQp],
+    us: &mut Vec<f64>,
+    mut solve: impl FnMut(&WbcQp) -> QpInfo,
+) -> usize {
+    let mut iterations = 0;
+    for qp in problems {
+        let t0 = Instant::now();
+        let info = black_box(solve(black_box(qp)));
+        us.push(t0.elapsed().as_secs_f64() * 1e6);
+        iterations += info.iterations;
+    }
+    iterations
 }
