@@ -5,7 +5,7 @@
 //!
 //! `cargo run --release -p tools --bin latency_profile -- [--hal mock|sim] [--robot-addr ADDR]
 //! [--duration-s S] [--priority P] [--cpu N] [--period-us U] [--max-sleep-us M] [--vs-cyclictest]
-//! [--plot FILE]`
+//! [--idle-penalty] [--plot FILE]`
 //!
 //! Reports, as HdrHistogram percentiles (µs): wake-up lateness, each stage of the tick (HAL read,
 //! plan sample, estimation, the MRA-WBC's command, HAL write, then the MRA-WBC's reference model
@@ -42,7 +42,7 @@ use robot_messages::{Header, RobotPlanMsg, monotonic_ns};
 
 const USAGE: &str = "usage: latency_profile [--hal mock|sim] [--robot-addr IP:PORT] \
 [--duration-s S] [--priority 0..99] [--cpu N] [--period-us U] [--max-sleep-us M] [--vs-cyclictest] \
-[--plot FILE]";
+[--idle-penalty] [--plot FILE]";
 
 #[derive(Clone, Debug)]
 struct Args {
@@ -54,6 +54,7 @@ struct Args {
     period_us: u64,
     max_sleep_us: u64,
     vs_cyclictest: bool,
+    idle_penalty: bool,
     plot: Option<String>,
 }
 
@@ -67,13 +68,19 @@ fn parse(args: &[String]) -> Result<Args, String> {
         period_us: 1250,
         max_sleep_us: 0,
         vs_cyclictest: false,
+        idle_penalty: false,
         plot: None,
     };
     let mut k = 0;
     while k < args.len() {
         let flag = args[k].as_str();
-        if flag == "--vs-cyclictest" {
-            a.vs_cyclictest = true;
+        let switch = match flag {
+            "--vs-cyclictest" => Some(&mut a.vs_cyclictest),
+            "--idle-penalty" => Some(&mut a.idle_penalty),
+            _ => None,
+        };
+        if let Some(on) = switch {
+            *on = true;
             k += 1;
             continue;
         }
@@ -454,6 +461,65 @@ fn transport_latency(n: usize, priority: u8, cpu: Option<usize>) -> Result<Histo
     Ok(h)
 }
 
+/// The longest single sleep of the idle-penalty probe's short-sleep series, µs: inside a KVM
+/// host's default halt-polling window (200 µs), so the virtual CPU is never given up.
+const IDLE_PROBE_SHORT_SLEEP_US: u64 = 150;
+
+/// A fixed amount of arithmetic with nothing but registers: 16 independent multiply-add chains
+/// (throughput-bound, like the WBC's dense products; no loads or stores, so no cache is
+/// involved), about 20 µs here, the order of the loop's tick. `x` comes through `black_box`, so
+/// nothing is folded away.
+#[inline(never)]
+fn register_kernel(x: f64) -> f64 {
+    let mut acc = [1.0f64; 16];
+    for i in 0..8_000 {
+        let xi = x * f64::from(i);
+        for a in &mut acc {
+            *a = *a * 0.999_999 + xi;
+        }
+    }
+    acc.iter().sum()
+}
+
+/// Periods per block of the idle-penalty probe: the two kinds of wait alternate in blocks of
+/// half a second at 800 Hz, so a host that gets busier during the probe weighs on both alike.
+const IDLE_PROBE_BLOCK: u64 = 400;
+
+/// The same register-only kernel ([`register_kernel`]) timed at the loop's period, priority and
+/// CPU after whole-period sleeps (the loop's default wait) and after sleeps of at most
+/// [`IDLE_PROBE_SHORT_SLEEP_US`], `duration_s` of each in alternating blocks: (whole, short).
+/// On a computer whose CPU is the loop's own the two agree; a virtual CPU that halts a whole
+/// period can come back to a physical core shared with other work, and then the same
+/// instructions take longer.
+fn idle_penalty(args: &Args, duration_s: f64) -> Result<(Histogram<u64>, Histogram<u64>), String> {
+    let (priority, cpu, period_ns) = (args.priority, args.cpu, args.period_us * 1000);
+    let n = (duration_s * 1e9 / period_ns as f64).round() as u64;
+    std::thread::spawn(move || {
+        let _ = rt::setup_current_thread(false, priority, cpu);
+        // (longest single sleep, ns; the kernel's times after such waits)
+        let mut series = [
+            (0, histogram()),
+            (IDLE_PROBE_SHORT_SLEEP_US * 1000, histogram()),
+        ];
+        for block in 0..n.div_ceil(IDLE_PROBE_BLOCK) {
+            let periods = IDLE_PROBE_BLOCK.min(n - block * IDLE_PROBE_BLOCK);
+            for (max_sleep_ns, h) in &mut series {
+                let mut periodic = rt::Periodic::new(period_ns).with_max_sleep_ns(*max_sleep_ns);
+                for _ in 0..periods {
+                    periodic.wait();
+                    let t0 = monotonic_ns();
+                    std::hint::black_box(register_kernel(std::hint::black_box(1e-9)));
+                    let _ = h.record((monotonic_ns() - t0).max(1));
+                }
+            }
+        }
+        let [(_, whole), (_, short)] = series;
+        (whole, short)
+    })
+    .join()
+    .map_err(|_| "idle-penalty probe panicked".to_string())
+}
+
 /// Runs cyclictest at the same period, priority and CPU for `duration_s`; its latency
 /// histogram (1 µs buckets) as an HdrHistogram of ns.
 fn cyclictest(args: &Args) -> Result<Histogram<u64>, String> {
@@ -591,6 +657,22 @@ fn main() {
     } else {
         None
     };
+    let idle = if args.idle_penalty {
+        let duration_s = args.duration_s.min(5.0);
+        eprintln!(
+            "latency_profile: idle penalty, {duration_s} s each of whole sleeps and of sleeps \
+             of at most {IDLE_PROBE_SHORT_SLEEP_US} µs, alternating ..."
+        );
+        match idle_penalty(&args, duration_s) {
+            Ok(h) => Some(h),
+            Err(e) => {
+                eprintln!("latency_profile: {e}");
+                std::process::exit(1);
+            }
+        }
+    } else {
+        None
+    };
     // Before the loop: the loop's set-up makes this thread SCHED_FIFO on the pinned CPU, where
     // a busy-polling receiver would starve its own sender.
     let transport = match transport_latency(4000, args.priority, args.cpu) {
@@ -669,6 +751,26 @@ fn main() {
         print!("{:<16} {:>9}", "ratio", "");
         for (_, q) in QUANTILES {
             print!(" {:>9.2}", us(&p.late, q) / us(c, q).max(1e-3));
+        }
+        println!();
+    }
+    if let Some((whole, short)) = &idle {
+        for (name, h) in [("kernel_whole", whole), ("kernel_short", short)] {
+            print!("{name:<16} {:>9}", h.len());
+            for (key, q) in QUANTILES {
+                let v = us(h, q);
+                print!(" {v:>9.1}");
+                json[format!("idle_{name}_{key}_us")] =
+                    serde_json::json!((v * 10.0).round() / 10.0);
+            }
+            println!();
+        }
+        print!("{:<16} {:>9}", "idle penalty", "");
+        for (key, q) in QUANTILES {
+            let ratio = us(whole, q) / us(short, q).max(1e-3);
+            print!(" {ratio:>9.2}");
+            json[format!("idle_penalty_{key}")] =
+                serde_json::json!((ratio * 100.0).round() / 100.0);
         }
         println!();
     }
