@@ -136,9 +136,10 @@ pub struct RtConfig {
     pub lock_memory: bool,
     /// The longest single sleep of the wait between ticks, µs; 0 (the default) sleeps each
     /// wait whole. Under a hypervisor that hands an idle CPU to other work after a polling
-    /// window (KVM: 200 µs), 150 keeps the loop's caches ([`crate::rt::sleep_until_bounded_ns`]),
-    /// on a quiet VM only: the CPU then never halts, and a host that limits the VM's CPU time
-    /// may stall it for tens of ms once its other CPUs are busy too. 0, or 50 ..= `period_us`.
+    /// window (KVM: 200 µs), 150 keeps the CPU and its caches the loop's
+    /// ([`crate::rt::sleep_until_bounded_ns`]), on a quiet VM only: the CPU then never halts,
+    /// and a host that limits the VM's CPU time may stall it for tens of ms once its other CPUs
+    /// are busy too. 0, or 50 ..= `period_us`.
     pub max_sleep_us: u64,
 }
 

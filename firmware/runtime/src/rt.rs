@@ -181,13 +181,17 @@ pub fn next_wake_ns(now_ns: u64, deadline_ns: u64, max_sleep_ns: u64) -> u64 {
 /// returns the clock at the wake-up that found the deadline passed.
 ///
 /// Why bound a sleep: a hypervisor that sees its virtual CPU halt polls for it a short while
-/// (KVM's `halt_poll_ns`, 200 µs by default) and then gives the physical CPU to other work,
-/// which evicts the loop's code and data from every cache level; the next tick then runs from
-/// memory, twice as slow. Waking within the polling window keeps the caches (see the README's
-/// latency figures). The cost: the virtual CPU never halts, so the host counts it busy, and a
-/// host that caps the VM's CPU time stalled the loop for up to 30 ms here once the other CPU
-/// was busy as well. On a robot's own computer, with an isolated CPU, there is nothing to keep
-/// the caches from and one sleep is right.
+/// (KVM's `halt_poll_ns`, 200 µs by default) and then gives the physical CPU to other work.
+/// After such a halt the same work runs slower for some hundreds of µs: on this project's VM a
+/// register-only arithmetic kernel by about 1.2x, the loop's tick by about 1.7x (the caches
+/// emptied as well); running the tick's code and touching its data 150 µs before the deadline,
+/// then spinning to it, won back less than a third of that (tick p50 50 → 44 µs, against 29 µs
+/// with short sleeps). `latency_profile --idle-penalty` measures the kernel's part on any
+/// machine; the README has the figures. Waking within the polling
+/// window keeps the CPU. The cost: the virtual CPU never halts, so the host counts it busy, and
+/// a host that caps the VM's CPU time stalled the loop for up to 30 ms here once the other CPU
+/// was busy as well. On a robot's own computer, with an isolated CPU, no one else runs on it
+/// and one sleep is right.
 pub fn sleep_until_bounded_ns(deadline_ns: u64, max_sleep_ns: u64) -> u64 {
     loop {
         let now = monotonic_ns();
