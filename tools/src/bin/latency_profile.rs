@@ -44,6 +44,18 @@ const USAGE: &str = "usage: latency_profile [--hal mock|sim] [--robot-addr IP:PO
 [--duration-s S] [--priority 0..99] [--cpu N] [--period-us U] [--max-sleep-us M] [--vs-cyclictest] \
 [--idle-penalty] [--plot FILE]";
 
+/// The flags that take a value.
+const VALUE_FLAGS: [&str; 8] = [
+    "--hal",
+    "--robot-addr",
+    "--duration-s",
+    "--priority",
+    "--cpu",
+    "--period-us",
+    "--max-sleep-us",
+    "--plot",
+];
+
 #[derive(Clone, Debug)]
 struct Args {
     sim: bool,
@@ -84,9 +96,13 @@ fn parse(args: &[String]) -> Result<Args, String> {
             k += 1;
             continue;
         }
-        let v = args
-            .get(k + 1)
-            .ok_or_else(|| format!("{flag}: missing value"))?;
+        let v = args.get(k + 1).ok_or_else(|| {
+            if VALUE_FLAGS.contains(&flag) {
+                format!("{flag}: missing value")
+            } else {
+                format!("unknown flag {flag}")
+            }
+        })?;
         let bad = || format!("{flag} {v}: invalid value");
         match flag {
             "--hal" => {
@@ -629,6 +645,14 @@ fn svg_plot(path: &str, series: &[(&str, &Histogram<u64>, &str)]) -> std::io::Re
     std::fs::write(path, svg)
 }
 
+/// The value, or the error said and exit status 1.
+fn or_exit<T>(result: Result<T, String>) -> T {
+    result.unwrap_or_else(|e| {
+        eprintln!("latency_profile: {e}");
+        std::process::exit(1)
+    })
+}
+
 fn main() {
     let argv: Vec<String> = std::env::args().skip(1).collect();
     if argv.iter().any(|a| a == "--help" || a == "-h") {
@@ -642,57 +666,32 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let reference = if args.vs_cyclictest {
+    let reference = args.vs_cyclictest.then(|| {
         eprintln!(
             "latency_profile: cyclictest, {} s at {} µs, SCHED_FIFO {}, cpu {:?} ...",
             args.duration_s, args.period_us, args.priority, args.cpu
         );
-        match cyclictest(&args) {
-            Ok(h) => Some(h),
-            Err(e) => {
-                eprintln!("latency_profile: {e}");
-                std::process::exit(1);
-            }
-        }
-    } else {
-        None
-    };
-    let idle = if args.idle_penalty {
+        or_exit(cyclictest(&args))
+    });
+    let idle = args.idle_penalty.then(|| {
         let duration_s = args.duration_s.min(5.0);
         eprintln!(
             "latency_profile: idle penalty, {duration_s} s each of whole sleeps and of sleeps \
              of at most {IDLE_PROBE_SHORT_SLEEP_US} µs, alternating ..."
         );
-        match idle_penalty(&args, duration_s) {
-            Ok(h) => Some(h),
-            Err(e) => {
-                eprintln!("latency_profile: {e}");
-                std::process::exit(1);
-            }
-        }
-    } else {
-        None
-    };
+        or_exit(idle_penalty(&args, duration_s))
+    });
     // Before the loop: the loop's set-up makes this thread SCHED_FIFO on the pinned CPU, where
     // a busy-polling receiver would starve its own sender.
-    let transport = match transport_latency(4000, args.priority, args.cpu) {
-        Ok(h) => h,
-        Err(e) => {
-            eprintln!("latency_profile: transport probe: {e}");
-            std::process::exit(1);
-        }
-    };
+    let transport = or_exit(
+        transport_latency(4000, args.priority, args.cpu)
+            .map_err(|e| format!("transport probe: {e}")),
+    );
     eprintln!(
         "latency_profile: firmware loop, {} s at {} µs ...",
         args.duration_s, args.period_us
     );
-    let (p, info) = match run_loop_profile(&args) {
-        Ok(x) => x,
-        Err(e) => {
-            eprintln!("latency_profile: {e}");
-            std::process::exit(1);
-        }
-    };
+    let (p, info) = or_exit(run_loop_profile(&args));
     let mut json = serde_json::json!({ "bench": "latency_profile" });
     if let (serde_json::Value::Object(m), serde_json::Value::Object(i)) = (&mut json, info) {
         m.extend(i);
