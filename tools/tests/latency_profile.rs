@@ -28,17 +28,20 @@ fn latency_profile_reports_the_loop_and_the_idle_penalty_probe() {
     assert_eq!(number("ticks_without_wbc"), 0.0);
     assert!(number("tick_p50_us") > 0.0);
     assert!(number("tick_p50_us") <= number("tick_p99_us"));
-    // The probe: the same kernel after both kinds of wait, and their ratio per percentile.
-    for series in ["kernel_whole", "kernel_short"] {
-        let p50 = number(&format!("idle_{series}_p50_us"));
-        let max = number(&format!("idle_{series}_max_us"));
-        assert!(p50 > 0.0 && p50 <= max, "{series}: {json}");
+    // The probe: each kernel after both kinds of wait, and their ratio per percentile.
+    for kernel in ["register", "memory"] {
+        for wait in ["whole", "short"] {
+            let p50 = number(&format!("idle_{kernel}_{wait}_p50_us"));
+            let max = number(&format!("idle_{kernel}_{wait}_max_us"));
+            assert!(p50 > 0.0 && p50 <= max, "{kernel}_{wait}: {json}");
+        }
+        let ratio = number(&format!("idle_{kernel}_penalty_p50"));
+        let expected = number(&format!("idle_{kernel}_whole_p50_us"))
+            / number(&format!("idle_{kernel}_short_p50_us"));
+        // The times are rounded to 0.1 µs in the JSON, the ratio to 0.01.
+        assert!(
+            ratio > 0.0 && (ratio - expected).abs() <= 0.05 * expected + 0.01,
+            "{kernel}: {ratio} vs {expected}: {json}"
+        );
     }
-    let ratio = number("idle_penalty_p50");
-    let expected = number("idle_kernel_whole_p50_us") / number("idle_kernel_short_p50_us");
-    // Both rounded to 0.1 µs and the ratio to 0.01 in the JSON.
-    assert!(
-        ratio > 0.0 && (ratio - expected).abs() <= 0.02 * expected + 0.01,
-        "{ratio} vs {expected}: {json}"
-    );
 }

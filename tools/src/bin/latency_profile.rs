@@ -497,40 +497,78 @@ fn register_kernel(x: f64) -> f64 {
     acc.iter().sum()
 }
 
+/// Cache lines the memory kernel reads: 256 kB, about the loop's own working set (the firmware
+/// node is 132 kB, the plan and the MRA-WBC's code add to it).
+const IDLE_PROBE_LINES: usize = 4096;
+
+/// One read of each of [`IDLE_PROBE_LINES`] cache lines of `buffer`, in an order the hardware
+/// prefetchers cannot follow (line i·2654435761 mod 4096, an odd multiplier: each line once).
+#[inline(never)]
+fn memory_kernel(buffer: &[u64]) -> u64 {
+    const WORDS_PER_LINE: usize = 8;
+    let mut sum = 0u64;
+    for i in 0..IDLE_PROBE_LINES {
+        let line = i.wrapping_mul(2_654_435_761) % IDLE_PROBE_LINES;
+        sum = sum.wrapping_add(buffer[line * WORDS_PER_LINE]);
+    }
+    sum
+}
+
 /// Periods per block of the idle-penalty probe: the two kinds of wait alternate in blocks of
 /// half a second at 800 Hz, so a host that gets busier during the probe weighs on both alike.
 const IDLE_PROBE_BLOCK: u64 = 400;
 
-/// The same register-only kernel ([`register_kernel`]) timed at the loop's period, priority and
-/// CPU after whole-period sleeps (the loop's default wait) and after sleeps of at most
-/// [`IDLE_PROBE_SHORT_SLEEP_US`], `duration_s` of each in alternating blocks: (whole, short).
-/// On a computer whose CPU is the loop's own the two agree; a virtual CPU that halts a whole
-/// period can come back to a physical core shared with other work, and then the same
-/// instructions take longer.
-fn idle_penalty(args: &Args, duration_s: f64) -> Result<(Histogram<u64>, Histogram<u64>), String> {
+/// What a whole-period sleep costs the work after it: the two kernels' times after whole
+/// sleeps (`whole`) and after sleeps of at most [`IDLE_PROBE_SHORT_SLEEP_US`] (`short`).
+struct IdleProbe {
+    /// [`register_kernel`], timed first after each wait: (whole, short).
+    register: (Histogram<u64>, Histogram<u64>),
+    /// [`memory_kernel`], right after it: (whole, short).
+    memory: (Histogram<u64>, Histogram<u64>),
+}
+
+/// The idle-penalty probe at the loop's period, priority and CPU: after each wait, the
+/// register-only kernel, then the memory kernel, timed; `duration_s` of whole-period sleeps (the
+/// loop's default wait) and as much of sleeps of at most [`IDLE_PROBE_SHORT_SLEEP_US`], in
+/// alternating blocks. On a computer whose CPU is the loop's own both pairs agree. A virtual CPU
+/// that halts a whole period may come back to a core that ran other work meanwhile: a slower
+/// register kernel says the core itself is slower, a slower memory kernel that the caches were
+/// emptied.
+fn idle_penalty(args: &Args, duration_s: f64) -> Result<IdleProbe, String> {
     let (priority, cpu, period_ns) = (args.priority, args.cpu, args.period_us * 1000);
     let n = (duration_s * 1e9 / period_ns as f64).round() as u64;
     std::thread::spawn(move || {
         let _ = rt::setup_current_thread(false, priority, cpu);
-        // (longest single sleep, ns; the kernel's times after such waits)
+        let buffer: Vec<u64> = (0..8 * IDLE_PROBE_LINES as u64).collect();
+        // (longest single sleep, ns; the register kernel's times, the memory kernel's)
         let mut series = [
-            (0, histogram()),
-            (IDLE_PROBE_SHORT_SLEEP_US * 1000, histogram()),
+            (0, histogram(), histogram()),
+            (IDLE_PROBE_SHORT_SLEEP_US * 1000, histogram(), histogram()),
         ];
         for block in 0..n.div_ceil(IDLE_PROBE_BLOCK) {
             let periods = IDLE_PROBE_BLOCK.min(n - block * IDLE_PROBE_BLOCK);
-            for (max_sleep_ns, h) in &mut series {
+            for (max_sleep_ns, register, memory) in &mut series {
                 let mut periodic = rt::Periodic::new(period_ns).with_max_sleep_ns(*max_sleep_ns);
                 for _ in 0..periods {
                     periodic.wait();
                     let t0 = monotonic_ns();
                     std::hint::black_box(register_kernel(std::hint::black_box(1e-9)));
-                    let _ = h.record((monotonic_ns() - t0).max(1));
+                    let t1 = monotonic_ns();
+                    std::hint::black_box(memory_kernel(std::hint::black_box(&buffer)));
+                    let t2 = monotonic_ns();
+                    let _ = register.record((t1 - t0).max(1));
+                    let _ = memory.record((t2 - t1).max(1));
                 }
             }
         }
-        let [(_, whole), (_, short)] = series;
-        (whole, short)
+        let [
+            (_, register_whole, memory_whole),
+            (_, register_short, memory_short),
+        ] = series;
+        IdleProbe {
+            register: (register_whole, register_short),
+            memory: (memory_whole, memory_short),
+        }
     })
     .join()
     .map_err(|_| "idle-penalty probe panicked".to_string())
@@ -753,25 +791,28 @@ fn main() {
         }
         println!();
     }
-    if let Some((whole, short)) = &idle {
-        for (name, h) in [("kernel_whole", whole), ("kernel_short", short)] {
-            print!("{name:<16} {:>9}", h.len());
+    if let Some(probe) = &idle {
+        for (kernel, (whole, short)) in [("register", &probe.register), ("memory", &probe.memory)] {
+            for (wait, h) in [("whole", whole), ("short", short)] {
+                let name = format!("{kernel}_{wait}");
+                print!("{name:<16} {:>9}", h.len());
+                for (key, q) in QUANTILES {
+                    let v = us(h, q);
+                    print!(" {v:>9.1}");
+                    json[format!("idle_{name}_{key}_us")] =
+                        serde_json::json!((v * 10.0).round() / 10.0);
+                }
+                println!();
+            }
+            print!("{:<16} {:>9}", format!("{kernel} penalty"), "");
             for (key, q) in QUANTILES {
-                let v = us(h, q);
-                print!(" {v:>9.1}");
-                json[format!("idle_{name}_{key}_us")] =
-                    serde_json::json!((v * 10.0).round() / 10.0);
+                let ratio = us(whole, q) / us(short, q).max(1e-3);
+                print!(" {ratio:>9.2}");
+                json[format!("idle_{kernel}_penalty_{key}")] =
+                    serde_json::json!((ratio * 100.0).round() / 100.0);
             }
             println!();
         }
-        print!("{:<16} {:>9}", "idle penalty", "");
-        for (key, q) in QUANTILES {
-            let ratio = us(whole, q) / us(short, q).max(1e-3);
-            print!(" {ratio:>9.2}");
-            json[format!("idle_penalty_{key}")] =
-                serde_json::json!((ratio * 100.0).round() / 100.0);
-        }
-        println!();
     }
     if let Some(path) = &args.plot {
         let mut series = vec![("firmware loop", &p.late, "#c03030")];
