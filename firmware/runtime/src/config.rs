@@ -136,7 +136,7 @@ pub struct RtConfig {
     pub lock_memory: bool,
     /// The longest single sleep of the wait between ticks, µs; 0 (the default) sleeps each
     /// wait whole. Under a hypervisor that hands an idle CPU to other work after a polling
-    /// window (KVM: 200 µs), 150 keeps the CPU and its caches the loop's
+    /// window (KVM: 200 µs), 150 keeps the CPU the loop's and its tick at its pace
     /// ([`crate::rt::sleep_until_bounded_ns`]), on a quiet VM only: the CPU then never halts,
     /// and a host that limits the VM's CPU time may stall it for tens of ms once its other CPUs
     /// are busy too. 0, or 50 ..= `period_us`.

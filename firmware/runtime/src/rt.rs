@@ -181,17 +181,16 @@ pub fn next_wake_ns(now_ns: u64, deadline_ns: u64, max_sleep_ns: u64) -> u64 {
 /// returns the clock at the wake-up that found the deadline passed.
 ///
 /// Why bound a sleep: a hypervisor that sees its virtual CPU halt polls for it a short while
-/// (KVM's `halt_poll_ns`, 200 µs by default) and then gives the physical CPU to other work.
-/// After such a halt the same work runs slower for some hundreds of µs: on this project's VM a
-/// register-only arithmetic kernel by about 1.2x, the loop's tick by about 1.7x (the caches
-/// emptied as well); running the tick's code and touching its data 150 µs before the deadline,
-/// then spinning to it, won back less than a third of that (tick p50 50 → 44 µs, against 29 µs
-/// with short sleeps). `latency_profile --idle-penalty` measures the kernel's part on any
-/// machine; the README has the figures. Waking within the polling
-/// window keeps the CPU. The cost: the virtual CPU never halts, so the host counts it busy, and
-/// a host that caps the VM's CPU time stalled the loop for up to 30 ms here once the other CPU
-/// was busy as well. On a robot's own computer, with an isolated CPU, no one else runs on it
-/// and one sleep is right.
+/// (KVM's `halt_poll_ns`, 200 µs by default) and then gives the physical CPU to other work. On
+/// this project's VM the loop's tick after a whole-period sleep takes about 1.7 times as long
+/// as after short sleeps (p50 about 50 against 29 µs), and what slows it was not found from
+/// inside: fixed arithmetic and random reads of 256 kB slow by 0–30 % and 0–20 %
+/// (`latency_profile --idle-penalty`), and running the WBC on a copy and reading the node's
+/// memory 150 µs before the deadline, then spinning to it, won back 6 of the 21 µs (README).
+/// Waking within the polling window keeps the tick at its pace. The cost: the virtual CPU never
+/// halts, so the host counts it busy, and a host that caps the VM's CPU time stalled the loop
+/// for up to 30 ms here once the other CPU was busy as well. On a robot's own computer, with an
+/// isolated CPU, no one else runs on it and one sleep is right.
 pub fn sleep_until_bounded_ns(deadline_ns: u64, max_sleep_ns: u64) -> u64 {
     loop {
         let now = monotonic_ns();
