@@ -62,4 +62,6 @@ pub use obstacles::{Body, CollisionSphere, Obstacle};
 pub use qp::{QpBackend, QpStatus};
 pub use reference::{FlatGround, ReferenceSettings, Target, TerrainHeight};
 pub use route::{RouteSettings, RouteStatus};
-pub use team::{N_ROBOTS, PayloadState, PayloadTrajectory, TeamGeometry, payload_from_robots};
+pub use team::{
+    N_ROBOTS, PayloadState, PayloadTrajectory, TeamGeometry, payload_from_robots, rod_yaw,
+};

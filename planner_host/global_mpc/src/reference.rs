@@ -83,7 +83,7 @@ impl Default for ReferenceSettings {
 }
 
 /// Wraps an angle to `(−π, π]`.
-pub(crate) fn wrap_angle(a: f64) -> f64 {
+pub fn wrap_angle(a: f64) -> f64 {
     let two_pi = std::f64::consts::TAU;
     let w = (a + std::f64::consts::PI).rem_euclid(two_pi) - std::f64::consts::PI;
     if w <= -std::f64::consts::PI {

@@ -206,6 +206,13 @@ impl PayloadTrajectory {
     }
 }
 
+/// The team's heading (rad, 0 facing +x) from its rod ends, robot 0's and robot 1's (world): the
+/// rod is the payload frame's y axis, robot 0 at its +y end.
+pub fn rod_yaw(end_0: &Vector3<f64>, end_1: &Vector3<f64>) -> f64 {
+    let y_axis = end_0 - end_1;
+    (-y_axis.x).atan2(y_axis.y)
+}
+
 /// The payload state (rod midpoint frame) from the two robots' estimated base positions and
 /// velocities `(p_i, v_i)` (world): the inverse of `p_r,i = p_b + R_b·[0, ±l/2, 0]ᵀ + c_i`.
 ///
@@ -224,7 +231,7 @@ pub fn payload_from_robots(
     let (end_0, end_1) = (end(0), end(1));
     // The rod's direction: the payload frame's y axis, robot 0 at +y.
     let y_axis = end_0 - end_1;
-    let yaw = (-y_axis.x).atan2(y_axis.y);
+    let yaw = rod_yaw(&end_0, &end_1);
     let roll = y_axis.z.atan2(y_axis.xy().norm());
     let relative_v = bases[0].1 - bases[1].1;
     let length_sq = y_axis.norm_squared();
