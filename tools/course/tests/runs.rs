@@ -66,9 +66,14 @@ fn walk_course_c_flat_ground_with_a_turn_reaches_its_goal_safely() {
     let report = run(&course, None);
     assert_reached_safely("c", &course, &report);
     // It turned to the goal's heading on the way: the route is 6.4 m along x, then 4.8 m along
-    // y; the midpoint ends within the tolerance.
+    // y; the midpoint ends within the tolerance, the team facing +y (0.3° off when measured).
     assert!(report.final_goal_distance_m <= 0.2);
     assert!(report.global.route_point == 1);
+    assert!(
+        report.final_goal_yaw_error_rad < 3f64.to_radians(),
+        "{:.1}°",
+        report.final_goal_yaw_error_rad.to_degrees()
+    );
 }
 
 #[test]

@@ -157,6 +157,10 @@ fn print_summary(name: &str, r: &TeamCourseReport, simulated_s: f64, sim_speed: 
             "distance to goal at end (m)",
             format!("{:.3}", r.final_goal_distance_m),
         ),
+        (
+            "heading error at end (deg)",
+            format!("{:.1}", r.final_goal_yaw_error_rad.to_degrees()),
+        ),
         ("min clearance payload (m)", opt(r.clearance.payload_m)),
         ("min clearance rod (m)", opt(r.clearance.rod_m)),
         ("min clearance robot 0 (m)", opt(r.clearance.robots_m[0])),

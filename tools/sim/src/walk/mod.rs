@@ -852,6 +852,8 @@ pub struct TeamCourseReport {
     pub time_to_goal_s: Option<f64>,
     /// The rod midpoint's distance to the goal at the end, m.
     pub final_goal_distance_m: f64,
+    /// |team heading (from MuJoCo's rod ends) − the goal's heading| at the end, rad.
+    pub final_goal_yaw_error_rad: f64,
     /// Clearances to the obstacles, sampled at the global MPC's rate.
     pub clearance: Clearances,
     /// The same for each obstacle, in the world's order (a course file's).
@@ -895,6 +897,7 @@ impl TeamCourseReport {
             "reached_safely": self.reached_safely(),
             "time_to_goal_s": self.time_to_goal_s,
             "final_goal_distance_m": self.final_goal_distance_m,
+            "final_goal_yaw_error_deg": self.final_goal_yaw_error_rad.to_degrees(),
             "min_clearance_m": {
                 "payload": self.clearance.payload_m,
                 "rod": self.clearance.rod_m,
@@ -1001,6 +1004,7 @@ pub fn run_team_course(
             },
             time_to_goal_s: metrics.reached_s,
             final_goal_distance_m: metrics.goal_distance_m,
+            final_goal_yaw_error_rad: metrics.goal_yaw_error_rad,
             clearance: metrics.clearance,
             clearance_by_obstacle: metrics.clearance_by_obstacle,
             payload_position_rms_error_m: (metrics.position_sq / n).sqrt(),
@@ -1058,6 +1062,7 @@ struct CourseMetrics {
     reached_s: Option<f64>,
     settled: bool,
     goal_distance_m: f64,
+    goal_yaw_error_rad: f64,
     clearance: Clearances,
     clearance_by_obstacle: Vec<Clearances>,
     position_sq: f64,
@@ -1485,6 +1490,8 @@ fn record_course_tick(
     let planning = layer.planning();
     let check = layer.goal_check(&mid);
     m.goal_distance_m = check.distance_m;
+    let yaw = global_mpc::rod_yaw(&Vector3::from(a), &Vector3::from(b));
+    m.goal_yaw_error_rad = global_mpc::reference::wrap_angle(yaw - planning.goal_yaw_rad).abs();
     if check.heading_for_goal && check.distance_m <= planning.goal_tolerance_m {
         m.reached_s.get_or_insert(t);
         *settled_ticks += 1;
