@@ -292,6 +292,25 @@ fn check_team(course: &Course) -> Check {
         }
     }
     let bases = course.start_base_positions();
+    // The simulator does not collide the robots with each other (nor can the planners keep them
+    // apart), so a rod too short for them to stand side by side is refused here: their body
+    // boxes (trunk and standing feet) must not overlap across the rod.
+    let h = course.base_height_m();
+    let half_widths = course
+        .robot_kinds()
+        .map(|k| sim::robot::body_box(k, h)[1] / 2.0);
+    let apart_m =
+        ((bases[0][0] - bases[1][0]).powi(2) + (bases[0][1] - bases[1][1]).powi(2)).sqrt();
+    let needed_m = half_widths[0] + half_widths[1];
+    if apart_m < needed_m {
+        return fail(
+            r.key("length_m"),
+            format!(
+                "the robots would stand {apart_m:.3} m apart, closer than their widths allow \
+                 ({needed_m:.3} m): their bodies would overlap"
+            ),
+        );
+    }
     for (i, b) in bases.iter().enumerate() {
         if course.walkable_height_at([b[0], b[1]]).is_none() {
             return fail(

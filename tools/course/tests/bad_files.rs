@@ -183,6 +183,24 @@ fn a_rod_length_that_is_not_positive_is_rejected() {
 }
 
 #[test]
+fn a_rod_too_short_for_the_robots_to_stand_side_by_side_is_rejected() {
+    // Two Go1s need 0.293 m between their bases (trunk and standing feet); the simulator would
+    // let their bodies pass through each other.
+    let text = edited("length_m = 1.0", "length_m = 0.25");
+    let e = rejected(&text);
+    assert_error(
+        &e,
+        ErrorKind::Invalid,
+        "team.rod.length_m",
+        line_of(&text, "length_m = 0.25"),
+        "overlap",
+    );
+    // Just wide enough is a course.
+    Course::from_toml(&edited("length_m = 1.0", "length_m = 0.3"), "test")
+        .unwrap_or_else(|e| panic!("{e}"));
+}
+
+#[test]
 fn empty_terrain_is_rejected() {
     let text = edited(
         "floors = [{ x_m = [-1.5, 6.0], y_m = [-1.5, 1.5] }]",
