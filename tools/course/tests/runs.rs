@@ -17,6 +17,14 @@ fn load(name: &str) -> Course {
     course::load(scenario(name)).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// Shipped course `name` with its line `shipped` replaced by `edited` (which must be there).
+fn shipped_edited(name: &str, shipped: &str, edited: &str) -> Course {
+    let text = std::fs::read_to_string(scenario(name)).unwrap();
+    assert!(text.contains(shipped), "{name}: no {shipped}");
+    Course::from_toml(&text.replace(shipped, edited), &format!("{name}, {edited}"))
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
 fn run(course: &Course, time_limit_s: Option<f64>) -> TeamCourseReport {
     let mut config = course.team_run().unwrap_or_else(|e| panic!("{e}"));
     if let Some(t) = time_limit_s {
@@ -143,18 +151,29 @@ fn walk_course_b_with_the_box_1_cm_higher_still_passes_under_it_clear_of_the_box
     // back-off aside) and the walking trunks strayed by more: with the box at 0.297 m the team
     // passed 1 mm clear, and at 0.31 m a Go1's hip touched the box's leading edge at 5.6 s.
     // The robots' spheres now reach `ROBOT_TRACKING_MARGIN_M` beyond their body boxes.
-    let text = std::fs::read_to_string(scenario("b_hardware_hanging_box.toml")).unwrap();
-    let shipped = "min_m = [2.0, -1.0, 0.297]";
-    assert!(text.contains(shipped));
-    let course = Course::from_toml(
-        &text.replace(shipped, "min_m = [2.0, -1.0, 0.31]"),
-        "b, box 1.3 cm higher",
-    )
-    .unwrap_or_else(|e| panic!("{e}"));
+    let course = shipped_edited(
+        "b_hardware_hanging_box.toml",
+        "min_m = [2.0, -1.0, 0.297]",
+        "min_m = [2.0, -1.0, 0.31]",
+    );
     let report = run(&course, None);
     assert_reached_safely("b, box at 0.31 m", &course, &report);
     let margin = report.clearance.min_m().unwrap();
     assert!(margin > 0.005, "b, box at 0.31 m: clearance {margin} m");
+}
+
+#[test]
+fn walk_course_b_with_two_a1s_passes_under_the_box_without_a_hip_touching_it() {
+    // The robots' collision spheres covered trunk and feet only; an A1's front hip housings
+    // stand 2.6 cm ahead of its feet, and with two A1s (no Go1 whose larger box covered them)
+    // robot 1's front-left hip touched the box's leading edge at 5.6 s.
+    let course = shipped_edited(
+        "b_hardware_hanging_box.toml",
+        "robots = [\"a1\", \"go1\"]",
+        "robots = [\"a1\", \"a1\"]",
+    );
+    let report = run(&course, None);
+    assert_reached_safely("b, two A1s", &course, &report);
 }
 
 #[test]

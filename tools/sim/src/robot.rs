@@ -5,7 +5,9 @@
 //! instead of keeping its own copy of Unitree's numbers.
 
 use crate::scenario::RobotSpec;
+use nalgebra::Vector3;
 use quad_model::description::{Geometry, RobotDescription};
+use quad_model::spatial::rpy_to_matrix;
 
 /// Which Unitree robot: the firmware model's kind, one definition for every crate.
 pub use quad_model::RobotKind;
@@ -34,9 +36,11 @@ pub fn trunk_half_height(desc: &RobotDescription) -> f64 {
 
 /// The box a robot of `kind` fills around its base while standing `base_height_m` above its
 /// feet: `[length along x, width along y, height along z]`, m, centred on the base. Length and
-/// width hold the trunk's collision box and the feet (spheres included) of the standing pose;
-/// the height is the trunk box's, twice its reach above the base (the legs below are inside the
-/// width and length). What the global MPC's collision spheres of a robot cover.
+/// width hold the trunk's collision box, the hip housings (the collision shapes riding on the
+/// hip bodies, which sit at the trunk's corners and reach 2.6 cm in front of an A1's or a Go1's
+/// feet) and the feet (spheres included) of the standing pose; the height is the trunk box's,
+/// twice its reach above the base (the legs below are inside the width and length). What the
+/// global MPC's collision spheres of a robot cover.
 pub fn body_box(kind: RobotKind, base_height_m: f64) -> [f64; 3] {
     let desc = description(kind);
     let model = kind.model();
@@ -54,6 +58,33 @@ pub fn body_box(kind: RobotKind, base_height_m: f64) -> [f64; 3] {
         if let Geometry::Box { size } = c.geometry {
             for (a, h) in half.iter_mut().enumerate() {
                 *h = h.max(c.origin.xyz[a].abs() + size[a] / 2.0);
+            }
+        }
+    }
+    // The hip bodies (`1 + 3·leg`): each shape's axis-aligned extent at the standing pose.
+    for link in desc.links.iter().filter(|l| l.body % 3 == 1) {
+        let (mut p, mut rot) = (data.o_p_body[link.body], data.o_r_body[link.body]);
+        for origin in link.chain {
+            p += rot * Vector3::from(origin.xyz);
+            rot *= rpy_to_matrix(&origin.rpy);
+        }
+        for c in link.collision {
+            let centre = p + rot * Vector3::from(c.origin.xyz) - Vector3::new(q[0], q[1], q[2]);
+            let r_c = rot * rpy_to_matrix(&c.origin.rpy);
+            for a in 0..2 {
+                let reach = match c.geometry {
+                    Geometry::Box { size } => {
+                        (0..3).map(|k| r_c[(a, k)].abs() * size[k] / 2.0).sum()
+                    }
+                    // A cylinder along its z axis: half its length along the axis, its radius
+                    // across it.
+                    Geometry::Cylinder { radius, length } => {
+                        let along = r_c[(a, 2)].abs();
+                        along * length / 2.0 + radius * (1.0 - along * along).max(0.0).sqrt()
+                    }
+                    Geometry::Sphere { radius } => radius,
+                };
+                half[a] = half[a].max(centre[a].abs() + reach);
             }
         }
     }
@@ -98,5 +129,16 @@ mod tests {
         }
         let [l, ..] = body_box(RobotKind::Aliengo, 0.35);
         assert!(l > body_box(RobotKind::Go1, 0.28)[0]);
+    }
+
+    #[test]
+    fn a_body_box_reaches_the_front_of_the_hip_housings() {
+        // The front hips' cylinders (radius 0.046 m about an axis along y, centred on the hip
+        // joint) stand 2.6 cm in front of the feet of an A1 and a Go1: an A1 pair under the
+        // hanging box of course (b) touched it with one while the box held only trunk and feet.
+        for (kind, hip_x_m) in [(RobotKind::A1, 0.1805), (RobotKind::Go1, 0.1881)] {
+            let [l, ..] = body_box(kind, 0.28);
+            assert!((l / 2.0 - (hip_x_m + 0.046)).abs() < 1e-9, "{kind:?}: {l}");
+        }
     }
 }
