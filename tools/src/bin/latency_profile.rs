@@ -44,18 +44,6 @@ const USAGE: &str = "usage: latency_profile [--hal mock|sim] [--robot-addr IP:PO
 [--duration-s S] [--priority 0..99] [--cpu N] [--period-us U] [--max-sleep-us M] [--vs-cyclictest] \
 [--idle-penalty] [--plot FILE]";
 
-/// The flags that take a value.
-const VALUE_FLAGS: [&str; 8] = [
-    "--hal",
-    "--robot-addr",
-    "--duration-s",
-    "--priority",
-    "--cpu",
-    "--period-us",
-    "--max-sleep-us",
-    "--plot",
-];
-
 #[derive(Clone, Debug)]
 struct Args {
     sim: bool,
@@ -96,47 +84,59 @@ fn parse(args: &[String]) -> Result<Args, String> {
             k += 1;
             continue;
         }
-        let v = args.get(k + 1).ok_or_else(|| {
-            if VALUE_FLAGS.contains(&flag) {
-                format!("{flag}: missing value")
-            } else {
-                format!("unknown flag {flag}")
-            }
-        })?;
-        let bad = || format!("{flag} {v}: invalid value");
+        // The flag's value, asked for only by the flags that take one (so an unknown flag given
+        // last is named as such, not as a missing value).
+        let value = || {
+            args.get(k + 1)
+                .map(String::as_str)
+                .ok_or_else(|| format!("{flag}: missing value"))
+        };
+        let bad = |v: &str| format!("{flag} {v}: invalid value");
         match flag {
             "--hal" => {
-                a.sim = match v.as_str() {
+                a.sim = match value()? {
                     "mock" => false,
                     "sim" => true,
-                    _ => return Err(format!("--hal {v}: expected mock or sim")),
+                    v => return Err(format!("--hal {v}: expected mock or sim")),
                 }
             }
-            "--robot-addr" => a.robot_addr = v.parse().map_err(|_| bad())?,
+            "--robot-addr" => {
+                let v = value()?;
+                a.robot_addr = v.parse().map_err(|_| bad(v))?
+            }
             "--duration-s" => {
+                let v = value()?;
                 a.duration_s = v
                     .parse()
                     .ok()
                     .filter(|d: &f64| d.is_finite() && *d > 0.0 && *d <= 3600.0)
-                    .ok_or_else(bad)?
+                    .ok_or_else(|| bad(v))?
             }
-            "--priority" => a.priority = v.parse().ok().filter(|p| *p <= 99).ok_or_else(bad)?,
-            "--cpu" => a.cpu = Some(v.parse().map_err(|_| bad())?),
+            "--priority" => {
+                let v = value()?;
+                a.priority = v.parse().ok().filter(|p| *p <= 99).ok_or_else(|| bad(v))?
+            }
+            "--cpu" => {
+                let v = value()?;
+                a.cpu = Some(v.parse().map_err(|_| bad(v))?)
+            }
             "--period-us" => {
+                let v = value()?;
                 a.period_us = v
                     .parse()
                     .ok()
                     .filter(|p| rt::PERIOD_US.contains(p))
-                    .ok_or_else(bad)?
+                    .ok_or_else(|| bad(v))?
             }
             "--max-sleep-us" => {
+                let v = value()?;
                 a.max_sleep_us = v
                     .parse()
                     .ok()
                     .filter(|m| rt::max_sleep_us_is_valid(*m, a.period_us))
-                    .ok_or_else(bad)?
+                    .ok_or_else(|| bad(v))?
             }
-            "--plot" => a.plot = Some(v.clone()),
+            "--plot" => a.plot = Some(value()?.to_string()),
             _ => return Err(format!("unknown flag {flag}")),
         }
         k += 2;
