@@ -299,6 +299,43 @@ impl Faults {
     fn insert(&mut self, other: Faults) {
         self.0 |= other.0;
     }
+
+    /// Every flag with its name, in bit order.
+    const NAMED: [(Faults, &'static str); 9] = [
+        (Faults::ESTOP, "ESTOP"),
+        (Faults::POWER, "POWER"),
+        (Faults::POSITION, "POSITION"),
+        (Faults::WATCHDOG, "WATCHDOG"),
+        (Faults::STALE_COMMAND, "STALE_COMMAND"),
+        (Faults::NON_FINITE_COMMAND, "NON_FINITE_COMMAND"),
+        (Faults::MOTOR_FAULT, "MOTOR_FAULT"),
+        (Faults::OVERHEAT, "OVERHEAT"),
+        (Faults::BATTERY, "BATTERY"),
+    ];
+}
+
+/// The set flags' names joined by `+` (`WATCHDOG+POWER`), `none` when empty, and any bit
+/// without a name in hex, so that a report never hides a flag.
+impl core::fmt::Display for Faults {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        if self.is_empty() {
+            return f.write_str("none");
+        }
+        let mut rest = self.0;
+        let mut first = true;
+        for (flag, name) in Self::NAMED {
+            if self.contains(flag) {
+                f.write_str(if first { "" } else { "+" })?;
+                f.write_str(name)?;
+                rest &= !flag.0;
+                first = false;
+            }
+        }
+        if rest != 0 {
+            write!(f, "{}{rest:#06x}", if first { "" } else { "+" })?;
+        }
+        Ok(())
+    }
 }
 
 /// Errors of the safety layer.

@@ -658,3 +658,23 @@ fn health_thresholds_in_the_wrong_order_are_refused() {
         SafetyConfigError::HealthThresholds
     );
 }
+
+#[test]
+fn faults_display_names_every_set_flag_and_no_other() {
+    assert_eq!(Faults::none().to_string(), "none");
+    assert_eq!(Faults::WATCHDOG.to_string(), "WATCHDOG");
+    let two = Faults(Faults::ESTOP.0 | Faults::BATTERY.0);
+    assert_eq!(two.to_string(), "ESTOP+BATTERY");
+    // A bit no constant names is still shown, so a report cannot hide it.
+    assert_eq!(
+        Faults(Faults::POWER.0 | 1 << 12).to_string(),
+        "POWER+0x1000"
+    );
+    for bit in 0..9 {
+        let name = Faults(1 << bit).to_string();
+        assert!(
+            !name.contains('+') && !name.starts_with("0x"),
+            "bit {bit}: {name}"
+        );
+    }
+}

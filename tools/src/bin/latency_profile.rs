@@ -409,6 +409,7 @@ fn profile_with<H: Hal>(
         "missed_samples": d.missed_samples,
         "missed_estimates": c.missed_estimates,
         "damping_ticks": c.damping_ticks,
+        "safety_faults": node.controller().safety().faults().to_string(),
         "final_mode": format!("{:?}", node.mode()),
     });
     Ok((p, info))
@@ -830,12 +831,13 @@ fn main() {
     if p.ticks_without_wbc > 0 || p.wbc.is_empty() {
         eprintln!(
             "latency_profile: FAILED: {} of {} recorded ticks had a sample and ran no MRA-WBC, \
-             {} ran it (final mode {}, {} safe-stand entries, {} damping ticks, {} ticks \
-             without an estimate)",
+             {} ran it (final mode {}, safety faults {}, {} safe-stand entries, {} damping \
+             ticks, {} ticks without an estimate)",
             p.ticks_without_wbc,
             p.tick.len(),
             p.wbc.len(),
             json["final_mode"],
+            json["safety_faults"],
             json["safe_stand_entries"],
             json["damping_ticks"],
             json["missed_estimates"],
