@@ -120,9 +120,10 @@ impl PlannerSettings {
 
 impl PlannerSettings {
     /// [`PlannerSettings::unitree_trot`] for `kind` at its walking height: the Go1 and the A1
-    /// (which share their leg lengths) at 0.28 m with a Go1's reach (nominal 0.30 m, at most
-    /// 0.38 m), the Aliengo at 0.35 m with the foothold planner's default reach, which is the
-    /// Aliengo's. What the walking tests run (a team adds its own damping, see the simulator's
+    /// at 0.28 m with a Go1's reach (nominal 0.30 m, at most 0.38 m; an A1's legs are a little
+    /// shorter, 0.2 m thigh and calf against 0.213 m, see the README on course (e)), the
+    /// Aliengo at 0.35 m with the foothold planner's default reach, which is the Aliengo's.
+    /// What the walking tests run (a team adds its own damping, see the simulator's
     /// `TeamWalkConfig::aliengo_pair`).
     pub fn unitree_trot_for(kind: quad_model::RobotKind) -> Self {
         match kind {
@@ -162,8 +163,8 @@ pub const GO1_BASE_HEIGHT_M: f64 = 0.28;
 /// Walking base height of the Aliengo above its feet, m.
 pub const ALIENGO_BASE_HEIGHT_M: f64 = 0.35;
 
-/// Foothold settings for a Go1's (and an A1's) leg length: nominal reach 0.30 m, hard reach
-/// 0.38 m.
+/// Foothold settings for a Go1's leg length, also used for the A1's slightly shorter legs:
+/// nominal reach 0.30 m, hard reach 0.38 m.
 pub fn go1_footholds() -> FootholdSettings {
     FootholdSettings {
         limits: terrain::KinematicLimits {

@@ -481,7 +481,7 @@ impl Course {
             });
         }
         let kinds = self.robot_kinds();
-        // The smaller robot's trot when the kinds differ (A1 + Go1 share theirs).
+        // The smaller robot's trot when the kinds differ (an A1 and a Go1 walk the same one).
         let kind = if kinds[0] == sim::RobotKind::Aliengo {
             kinds[1]
         } else {

@@ -334,10 +334,10 @@ impl WalkConfig {
     }
 
     /// Robot `kind` trotting as [`WalkConfig::go1_trot`] (same gait, base height and planner
-    /// settings: the A1 and the Go1 share their leg lengths).
+    /// settings; the A1's legs are 6 % shorter than the Go1's, 0.2 m thigh and calf).
     pub fn trot(kind: RobotKind, route: Vec<RouteSegment>, duration_s: f64) -> Self {
-        // Every kind walks the Go1's trot here (the A1 shares its legs; the team's Aliengos
-        // take their own, see `TeamWalkConfig::aliengo_pair`).
+        // Every kind walks the Go1's trot here (the A1 on its slightly shorter legs; the team's
+        // Aliengos take their own, see `TeamWalkConfig::aliengo_pair`).
         let planner = PlannerSettings::unitree_trot_for(RobotKind::Go1);
         WalkConfig {
             kind,
