@@ -217,6 +217,36 @@ fn us(h: &Histogram<u64>, q: f64) -> f64 {
     ns as f64 * 1e-3
 }
 
+/// Prints one table row, `label`, the sample count and each of [`QUANTILES`] of `h` in µs, and
+/// puts the same figures in `json` as `{key}_{quantile}_us` (0.1 µs).
+fn percentile_row(json: &mut serde_json::Value, label: &str, key: &str, h: &Histogram<u64>) {
+    print!("{label:<16} {:>9}", h.len());
+    for (quantile, q) in QUANTILES {
+        let v = us(h, q);
+        print!(" {v:>9.1}");
+        json[format!("{key}_{quantile}_us")] = serde_json::json!((v * 10.0).round() / 10.0);
+    }
+    println!();
+}
+
+/// Prints one table row, `label`, with the ratio of `num` to `den` at each of [`QUANTILES`],
+/// and puts it in `json` as `{key}_{quantile}` (0.01).
+fn ratio_row(
+    json: &mut serde_json::Value,
+    label: &str,
+    key: &str,
+    num: &Histogram<u64>,
+    den: &Histogram<u64>,
+) {
+    print!("{label:<16} {:>9}", "");
+    for (quantile, q) in QUANTILES {
+        let ratio = us(num, q) / us(den, q).max(1e-3);
+        print!(" {ratio:>9.2}");
+        json[format!("{key}_{quantile}")] = serde_json::json!((ratio * 100.0).round() / 100.0);
+    }
+    println!();
+}
+
 fn run_loop_profile(args: &Args) -> Result<(Profile, serde_json::Value), String> {
     let model = quad_model::Model::go1();
     let dt_s = args.period_us as f64 * 1e-6;
@@ -768,51 +798,26 @@ fn main() {
         "stage", "samples", "p50", "p99", "p99.9", "p99.99", "max"
     );
     for (name, h) in rows {
-        print!("{name:<16} {:>9}", h.len());
-        for (key, q) in QUANTILES {
-            let v = us(h, q);
-            print!(" {v:>9.1}");
-            json[format!("{name}_{key}_us")] = serde_json::json!((v * 10.0).round() / 10.0);
-        }
-        println!();
+        percentile_row(&mut json, &name, &name, h);
     }
     if let Some(c) = &reference {
-        print!("{:<16} {:>9}", "cyclictest", c.len());
-        for (key, q) in QUANTILES {
-            let v = us(c, q);
-            print!(" {v:>9.1}");
-            json[format!("cyclictest_{key}_us")] = serde_json::json!((v * 10.0).round() / 10.0);
-            json[format!("wakeup_late_vs_cyclictest_{key}")] =
-                serde_json::json!(((us(&p.late, q) / v.max(1e-3)) * 100.0).round() / 100.0);
-        }
-        println!();
-        print!("{:<16} {:>9}", "ratio", "");
-        for (_, q) in QUANTILES {
-            print!(" {:>9.2}", us(&p.late, q) / us(c, q).max(1e-3));
-        }
-        println!();
+        percentile_row(&mut json, "cyclictest", "cyclictest", c);
+        ratio_row(&mut json, "ratio", "wakeup_late_vs_cyclictest", &p.late, c);
     }
     if let Some(probe) = &idle {
         for (kernel, (whole, short)) in [("register", &probe.register), ("memory", &probe.memory)] {
             for (wait, h) in [("whole", whole), ("short", short)] {
                 let name = format!("{kernel}_{wait}");
-                print!("{name:<16} {:>9}", h.len());
-                for (key, q) in QUANTILES {
-                    let v = us(h, q);
-                    print!(" {v:>9.1}");
-                    json[format!("idle_{name}_{key}_us")] =
-                        serde_json::json!((v * 10.0).round() / 10.0);
-                }
-                println!();
+                percentile_row(&mut json, &name, &format!("idle_{name}"), h);
             }
-            print!("{:<16} {:>9}", format!("{kernel} penalty"), "");
-            for (key, q) in QUANTILES {
-                let ratio = us(whole, q) / us(short, q).max(1e-3);
-                print!(" {ratio:>9.2}");
-                json[format!("idle_{kernel}_penalty_{key}")] =
-                    serde_json::json!((ratio * 100.0).round() / 100.0);
-            }
-            println!();
+            let label = format!("{kernel} penalty");
+            ratio_row(
+                &mut json,
+                &label,
+                &format!("idle_{kernel}_penalty"),
+                whole,
+                short,
+            );
         }
     }
     if let Some(path) = &args.plot {
