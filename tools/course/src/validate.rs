@@ -294,7 +294,7 @@ fn check_team(course: &Course) -> Check {
     let bases = course.start_base_positions();
     // The simulator does not collide the robots with each other (nor can the planners keep them
     // apart), so a rod too short for them to stand side by side is refused here: their body
-    // boxes (trunk and standing feet) must not overlap across the rod.
+    // boxes (`sim::robot::body_box`) must not overlap across the rod.
     let h = course.base_height_m();
     let half_widths = course
         .robot_kinds()

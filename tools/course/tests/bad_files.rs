@@ -184,7 +184,7 @@ fn a_rod_length_that_is_not_positive_is_rejected() {
 
 #[test]
 fn a_rod_too_short_for_the_robots_to_stand_side_by_side_is_rejected() {
-    // Two Go1s need 0.293 m between their bases (trunk and standing feet); the simulator would
+    // Two Go1s need 0.293 m between their bases (their body boxes' half widths); the simulator would
     // let their bodies pass through each other.
     let text = edited("length_m = 1.0", "length_m = 0.25");
     let e = rejected(&text);

@@ -439,7 +439,7 @@ fn profile_with<H: Hal>(
         "missed_samples": d.missed_samples,
         "missed_estimates": c.missed_estimates,
         "damping_ticks": c.damping_ticks,
-        "safety_faults": node.controller().safety().faults().to_string(),
+        "safety_faults": node.controller().safety().faults().0,
         "final_mode": format!("{:?}", node.mode()),
     });
     Ok((p, info))
@@ -842,7 +842,8 @@ fn main() {
             p.tick.len(),
             p.wbc.len(),
             json["final_mode"],
-            json["safety_faults"],
+            // A bit set in the JSON, as in the firmware's and the course runner's reports.
+            hal::safety::Faults(json["safety_faults"].as_u64().unwrap_or(0) as u16),
             json["safe_stand_entries"],
             json["damping_ticks"],
             json["missed_estimates"],
