@@ -1,7 +1,15 @@
 //! The reference trajectory `x_b^ref` from the user's target and the terrain's height map
-//! (paper §III-A): a straight line in x-y at a limited speed, each point at the nominal carrying
-//! height above the highest terrain under the payload and both robots, the yaw turning to the
-//! target's yaw at a limited rate, roll and pitch level.
+//! (paper §III-A): a straight line in x-y at a limited speed, the yaw turning to the target's yaw
+//! at a limited rate, and each rod end at the nominal carrying height above the terrain under its
+//! robot: the rod rolls where the two robots stand at different heights (the whole rod lifted
+//! where the terrain under its middle stands higher than a step between the robots explains),
+//! pitch level.
+//!
+//! Why each robot's own terrain: with the rod level at the carrying height above the highest
+//! terrain under the payload and both robots, a team that met a slope or a step at an angle
+//! held the robot on the lower ground up by the difference. Turned 0.4 or 0.6 rad off its line
+//! on course (e)'s slope and stairs (one robot 0.39 or 0.56 m ahead of the other), ten of eleven
+//! such teams fell, a hip, thigh or trunk on the ground; with the rolled rod all eleven got down.
 //!
 //! The line goes through the corners of the route ([`crate::route`]) when obstacles the team can
 //! neither pass under nor over stand in the way: a straight line into such an obstacle left the
@@ -168,24 +176,59 @@ pub fn build_reference_along(
             at(travelled)
         };
         let turned = (settings.max_yaw_rate_radps * t).min(yaw_error.abs()) * yaw_error.signum();
-        let q = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw0 + turned);
-        // The team stands on the terrain under all three: the payload and both robots.
-        let mut ground = terrain.height_at(xy.x, xy.y);
-        for robot in 0..N_ROBOTS {
-            let r = q * geometry.rod_end_in_payload(robot) + geometry.base_offset[robot];
-            ground = ground.max(terrain.height_at(xy.x + r.x, xy.y + r.y));
-        }
+        let yaw = yaw0 + turned;
+        let level = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
+        // The terrain under each robot with the rod level (a rolled rod's ends come in by
+        // 1 − cos(roll) of their distance: 2.5 mm for a 1 m rod over a 0.1 m step).
+        let under_robot: [f64; N_ROBOTS] = core::array::from_fn(|robot| {
+            let r = level * geometry.rod_end_in_payload(robot) + geometry.base_offset[robot];
+            terrain.height_at(xy.x + r.x, xy.y + r.y)
+        });
+        let (z, roll) = rod_height_and_roll(
+            terrain.height_at(xy.x, xy.y),
+            under_robot,
+            geometry.rod_length_m,
+        );
         *node = PayloadState::at_rest(
-            Vector3::new(xy.x, xy.y, ground + settings.nominal_height_m),
-            q,
+            Vector3::new(xy.x, xy.y, z + settings.nominal_height_m),
+            UnitQuaternion::from_euler_angles(roll, 0.0, yaw),
         );
     }
     for k in 0..n.saturating_sub(1) {
-        let v = (out[k + 1].p - out[k].p) / dt_s;
-        let yaw_rate = wrap_angle(yaw_of(&out[k + 1].q) - yaw_of(&out[k].q)) / dt_s;
-        out[k].v = v;
-        out[k].omega = Vector3::new(0.0, 0.0, yaw_rate);
+        out[k].v = (out[k + 1].p - out[k].p) / dt_s;
+        // Body-frame, as `PayloadState::omega`: the rotation from one node to the next.
+        out[k].omega = (out[k].q.inverse() * out[k + 1].q).scaled_axis() / dt_s;
     }
+}
+
+/// The largest height difference between the two rod ends the reference asks for, as a fraction
+/// of the rod's length (the sine of the rod's roll): 0.5, a 30° rod. Terrain that differs more
+/// under the two robots is beyond what the team walks; the bound keeps the roll defined.
+const MAX_ROD_END_RISE: f64 = 0.5;
+
+/// The height of the rod's middle above which the carrying height is added, m, and the rod's
+/// roll, rad (robot 0's end, at the payload frame's `+y`, up for a positive roll): each end over
+/// the terrain under its robot, `under_robot`, unless the terrain under the middle,
+/// `under_payload`, stands higher than a step between the robots explains.
+pub(crate) fn rod_height_and_roll(
+    under_payload: f64,
+    under_robot: [f64; N_ROBOTS],
+    rod_length_m: f64,
+) -> (f64, f64) {
+    // Unknown terrain under a robot (NaN) reads as the terrain under the payload.
+    let [end_0, end_1] = under_robot.map(|g| if g.is_finite() { g } else { under_payload });
+    // A rod of no length (both robots at one point) has no roll to give.
+    let rise = if rod_length_m > 0.0 {
+        ((end_0 - end_1) / rod_length_m).clamp(-MAX_ROD_END_RISE, MAX_ROD_END_RISE)
+    } else {
+        0.0
+    };
+    // The middle over the terrain under it as the ends are over theirs, less half their
+    // difference: a step between the two robots (the middle over either side of it) leaves the
+    // rod straight between its ends, a bump under the middle alone lifts the whole rod.
+    let middle = 0.5 * (end_0 + end_1);
+    let lowest_middle = under_payload - 0.5 * (end_0 - end_1).abs();
+    (middle.max(lowest_middle), rise.asin())
 }
 
 #[cfg(test)]
@@ -218,6 +261,67 @@ mod tests {
         assert!((out[50].p.x - 1.5).abs() < 1e-9, "5 s at 0.3 m/s");
         assert!((out[50].p.z - 0.5).abs() < 1e-12);
         assert!((out[10].v.x - 0.3).abs() < 1e-9);
+    }
+
+    /// A team walking along its rod (yaw −90°: robot 0 in front) down a 0.09 m step at x = 1: the
+    /// rod rolls so that each end stays at the carrying height above the ground under its own
+    /// robot, and the angular velocity is the one of the orientations.
+    #[test]
+    fn each_rod_end_is_carried_above_the_ground_under_its_robot() {
+        let geometry = TeamGeometry::symmetric(1.0, 0.1);
+        let terrain = |x: f64, _y: f64| if x > 1.0 { 0.0 } else { 0.09 };
+        let yaw = -std::f64::consts::FRAC_PI_2;
+        let start = PayloadState::at_rest(
+            Vector3::new(0.0, 0.0, 0.39),
+            UnitQuaternion::from_euler_angles(0.0, 0.0, yaw),
+        );
+        let target = Target {
+            position_xy: Vector2::new(3.0, 0.0),
+            yaw_rad: yaw,
+        };
+        let settings = ReferenceSettings::default();
+        let dt = 0.1;
+        let mut out = vec![start; 51];
+        build_reference(
+            &start, &target, &terrain, &geometry, &settings, dt, &mut out,
+        );
+        let mut rolled = 0;
+        for node in &out {
+            // The ground is read where the end would be with the rod level (a rolled rod's ends
+            // come in by 1 − cos(roll): 2 mm here, enough to cross the edge in the test).
+            let level = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_of(&node.q));
+            for robot in 0..N_ROBOTS {
+                let end = node.p + node.q * geometry.rod_end_in_payload(robot);
+                let under = node.p + level * geometry.rod_end_in_payload(robot);
+                let ground = terrain(under.x, under.y);
+                assert!(
+                    (end.z - ground - settings.nominal_height_m).abs() < 1e-9,
+                    "robot {robot} at x = {:.3}: end {:.4} over ground {ground}",
+                    end.x,
+                    end.z
+                );
+            }
+            rolled += usize::from(node.q.euler_angles().0.abs() > 0.05);
+        }
+        // The front robot (0.5 m ahead) is down once the middle passes x = 0.5 m, the rear one
+        // not before x = 1.5 m, the end of 5 s at 0.3 m/s: 34 nodes with a robot on each level.
+        assert_eq!(rolled, 34);
+        for k in 0..50 {
+            let predicted = out[k].q * UnitQuaternion::from_scaled_axis(out[k].omega * dt);
+            assert!(predicted.angle_to(&out[k + 1].q) < 1e-9, "node {k}");
+        }
+        // Level ground under both robots: the rod level, the middle at the carrying height.
+        assert_eq!(rod_height_and_roll(0.2, [0.2, 0.2], 1.0), (0.2, 0.0));
+        // The middle over a bump: both ends up with it; over a step between the robots, on
+        // either side of it: straight between the ends.
+        assert_eq!(rod_height_and_roll(0.3, [0.2, 0.2], 1.0), (0.3, 0.0));
+        for under_payload in [0.0, 0.1] {
+            let (z, roll) = rod_height_and_roll(under_payload, [0.1, 0.0], 1.0);
+            assert!((z - 0.05).abs() < 1e-15 && (roll - 0.1f64.asin()).abs() < 1e-15);
+        }
+        // Unknown ground under a robot: the payload's; a rod of no length: level.
+        assert_eq!(rod_height_and_roll(0.2, [f64::NAN, 0.2], 1.0), (0.2, 0.0));
+        assert_eq!(rod_height_and_roll(0.2, [0.2, 0.2], 0.0), (0.2, 0.0));
     }
 
     #[test]

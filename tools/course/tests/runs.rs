@@ -198,6 +198,22 @@ fn walk_course_e_slope_and_stairs_goes_up_the_slope_and_down_the_stairs_safely()
     }
 }
 
+#[test]
+fn walk_course_e_turned_so_its_robots_reach_each_step_one_after_the_other_still_gets_down_safely() {
+    // Facing 0.4 rad right of the line of travel, robot 0 walks 0.39 m ahead of robot 1, so on
+    // the slope and at each step one robot stands lower than the other. With the rod's
+    // reference level over the highest ground under the team, the lower robot was held up by
+    // the difference, and robot 0's trunk came down on a tread at 18.5 s (at 0.6 rad either
+    // way, a hip or thigh on the slope at 7-10 s). The reference rolls the rod with the ground.
+    let course = shipped_edited(
+        "e_slope_and_stairs.toml",
+        "goal_xy_m = [7.5, 0.0]",
+        "goal_xy_m = [7.5, 0.0]\ngoal_yaw_rad = -0.4",
+    );
+    let report = run(&course, None);
+    assert_reached_safely("e, turned -0.4 rad", &course, &report);
+}
+
 /// Wall times are the one thing two runs may not share.
 fn without_timings(mut report: TeamCourseReport) -> TeamCourseReport {
     report.global.update_total_us = 0.0;
