@@ -9,7 +9,8 @@
 //! terrain under the payload and both robots, a team that met a slope or a step at an angle
 //! held the robot on the lower ground up by the difference. Turned 0.4 or 0.6 rad off its line
 //! on course (e)'s slope and stairs (one robot 0.39 or 0.56 m ahead of the other), ten of eleven
-//! such teams fell, a hip, thigh or trunk on the ground; with the rolled rod all eleven got down.
+//! such teams fell, a hip, thigh, calf or trunk on the ground; with the rolled rod all eleven
+//! got down.
 //!
 //! The line goes through the corners of the route ([`crate::route`]) when obstacles the team can
 //! neither pass under nor over stand in the way: a straight line into such an obstacle left the
