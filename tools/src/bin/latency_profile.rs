@@ -173,6 +173,8 @@ struct Profile {
     ticks_without_sample: u64,
     /// Recorded ticks that had a sample and did not run the MRA-WBC (damping, no estimate).
     ticks_without_wbc: u64,
+    /// The safety layer's latched faults at the end of the run.
+    safety_faults: hal::safety::Faults,
 }
 
 impl Profile {
@@ -193,6 +195,7 @@ impl Profile {
             plan_latency: histogram(),
             ticks_without_sample: 0,
             ticks_without_wbc: 0,
+            safety_faults: hal::safety::Faults::default(),
         }
     }
 }
@@ -419,6 +422,7 @@ fn profile_with<H: Hal>(
     let _ = planner.join();
     let d = *node.diagnostics();
     let c = *node.controller().counters();
+    p.safety_faults = node.controller().safety().faults();
     let info = serde_json::json!({
         "hal": if args.sim { "sim" } else { "mock" },
         "period_us": args.period_us,
@@ -439,7 +443,7 @@ fn profile_with<H: Hal>(
         "missed_samples": d.missed_samples,
         "missed_estimates": c.missed_estimates,
         "damping_ticks": c.damping_ticks,
-        "safety_faults": node.controller().safety().faults().0,
+        "safety_faults": p.safety_faults.0,
         "final_mode": format!("{:?}", node.mode()),
     });
     Ok((p, info))
@@ -842,8 +846,7 @@ fn main() {
             p.tick.len(),
             p.wbc.len(),
             json["final_mode"],
-            // A bit set in the JSON, as in the firmware's and the course runner's reports.
-            hal::safety::Faults(json["safety_faults"].as_u64().unwrap_or(0) as u16),
+            p.safety_faults,
             json["safe_stand_entries"],
             json["damping_ticks"],
             json["missed_estimates"],
