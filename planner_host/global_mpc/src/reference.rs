@@ -181,9 +181,10 @@ pub fn build_reference_along(
         let level = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
         // The terrain under each robot with the rod level (a rolled rod's ends come in by
         // 1 − cos(roll) of their distance: 2.5 mm for a 1 m rod over a 0.1 m step).
+        let on_ground = Vector3::new(xy.x, xy.y, 0.0);
         let under_robot: [f64; N_ROBOTS] = core::array::from_fn(|robot| {
-            let r = level * geometry.rod_end_in_payload(robot) + geometry.base_offset[robot];
-            terrain.height_at(xy.x + r.x, xy.y + r.y)
+            let r = geometry.robot_position(&on_ground, &level, robot);
+            terrain.height_at(r.x, r.y)
         });
         let (z, roll) = rod_height_and_roll(
             terrain.height_at(xy.x, xy.y),
